@@ -1,0 +1,12 @@
+"""LMI synthesis with certificates that are re-checked without the solver.
+
+Modules:
+
+* :mod:`consensus_verify.synthesis.certificate` -- the solver-independent
+  re-check (assemble each inequality, compute its eigenvalues, state the margin)
+  and the guarded solve that never silently accepts an inaccurate status.
+* :mod:`consensus_verify.synthesis.sampled_hinf` -- sampled-data H-infinity
+  consensus gains under random delay and packet loss (Fan et al.).
+* :mod:`consensus_verify.synthesis.observer_consensus` -- observer and consensus
+  gains for Lipschitz-type nonlinear agents (Arsal et al. 2024).
+"""

@@ -1,0 +1,22 @@
+"""Hypothesis profiles shared by the whole suite.
+
+* ``dev``      -- quick local runs (default when no profile is selected);
+* ``ci``       -- ``nox -s tests``: enough examples to catch regressions, the
+                 whole session well under 15 minutes on 2 cores;
+* ``thorough`` -- ``nox -s properties``: 10x the ``ci`` examples, for nightly runs.
+
+Select with ``pytest --hypothesis-profile=ci``.  Deadlines are disabled because
+LMI solves and simulations have heavy-tailed run times on shared CI machines;
+speed is measured in benchmarks, never in tests.
+"""
+
+from __future__ import annotations
+
+from hypothesis import HealthCheck, settings
+
+_COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=False)
+
+settings.register_profile("dev", max_examples=20, **_COMMON)
+settings.register_profile("ci", max_examples=50, print_blob=True, **_COMMON)
+settings.register_profile("thorough", max_examples=500, print_blob=True, **_COMMON)
+settings.load_profile("dev")
