@@ -103,7 +103,9 @@ def _recursion(
     return np.array(xs)
 
 
-def _random_inputs(rng: np.random.Generator, n_inputs: int, lo: int, hi: int) -> dict[int, np.ndarray]:
+def _random_inputs(
+    rng: np.random.Generator, n_inputs: int, lo: int, hi: int
+) -> dict[int, np.ndarray]:
     return {j: rng.normal(size=n_inputs) for j in range(lo, hi)}
 
 
@@ -119,7 +121,9 @@ IVP_RTOL = 1e-8
 @pytest.mark.paper("fan")
 @pytest.mark.parametrize("name", sorted(EXAMPLE_PLANTS))
 @pytest.mark.parametrize("tau_over_T", [0.0, 0.3, 1.0, 1.4, 2.0, 2.75])
-def test_discretisation_matches_solve_ivp_over_several_periods(name: str, tau_over_T: float) -> None:
+def test_discretisation_matches_solve_ivp_over_several_periods(
+    name: str, tau_over_T: float
+) -> None:
     """Fan et al. eqs. (8), (9), (12): the delayed ZOH recursion equals direct integration of the continuous system."""
     A, B = EXAMPLE_PLANTS[name]
     n, m_in = B.shape
@@ -280,7 +284,9 @@ def test_zoh_integral_block_exponential() -> None:
     Phi, Gam = zoh_integral(A, B, h)
     # int_0^h e^{As} ds B for x'' = -4x driven by a unit input: [(1-cos 2h)/4, sin(2h)/2]
     assert np.allclose(Gam.ravel(), [(1 - np.cos(2 * h)) / 4, np.sin(2 * h) / 2], rtol=1e-14)
-    assert np.allclose(Phi, [[np.cos(2 * h), np.sin(2 * h) / 2], [-2 * np.sin(2 * h), np.cos(2 * h)]])
+    assert np.allclose(
+        Phi, [[np.cos(2 * h), np.sin(2 * h) / 2], [-2 * np.sin(2 * h), np.cos(2 * h)]]
+    )
 
 
 def test_result_is_read_only() -> None:
