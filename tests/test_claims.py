@@ -245,8 +245,9 @@ def test_unknown_verdict_word_is_rejected() -> None:
 
 
 def test_compare_gives_reproduced_within_tolerance(ledger: Ledger) -> None:
-    claim = ledger.compare("eigs", np.array([5.0, 5.0 + 1e-14]), method="np.linalg.eigvals",
-                           tolerance=ROUNDOFF)
+    claim = ledger.compare(
+        "eigs", np.array([5.0, 5.0 + 1e-14]), method="np.linalg.eigvals", tolerance=ROUNDOFF
+    )
     assert claim.verdict is Verdict.REPRODUCED
     assert claim.evidence.numbers["max_abs_difference"] == pytest.approx(1e-14, abs=1e-15)
 
@@ -254,8 +255,9 @@ def test_compare_gives_reproduced_within_tolerance(ledger: Ledger) -> None:
 def test_compare_gives_deviates_and_requires_an_explanation(ledger: Ledger) -> None:
     with pytest.raises(ValueError, match="explain the deviation"):
         ledger.compare("rate", 0.8386, method="m", tolerance=FOUR_DP)
-    claim = ledger.compare("rate", 0.8386, method="m", tolerance=FOUR_DP,
-                           explanation="different definition")
+    claim = ledger.compare(
+        "rate", 0.8386, method="m", tolerance=FOUR_DP, explanation="different definition"
+    )
     assert claim.verdict is Verdict.DEVIATES
     assert claim.evidence.numbers["max_abs_difference"] == pytest.approx(0.0447)
 
@@ -288,17 +290,27 @@ def test_finalize_names_the_missing_claims(ledger: Ledger) -> None:
 
 
 def test_finalize_checks_cited_figures(ledger: Ledger) -> None:
-    ledger.compare("eigs", [5.0, 5.0], method="m", tolerance=ROUNDOFF,
-                   evidence=Evidence(figures=["fig-eigs"]))
+    ledger.compare(
+        "eigs", [5.0, 5.0], method="m", tolerance=ROUNDOFF, evidence=Evidence(figures=["fig-eigs"])
+    )
     ledger.compare("rate", 0.79391, method="m", tolerance=FOUR_DP)
-    ledger.record("proof-step", method="m", reproduced=None, verdict="not-checked",
-                  explanation="needs the nonlinear helper")
+    ledger.record(
+        "proof-step",
+        method="m",
+        reproduced=None,
+        verdict="not-checked",
+        explanation="needs the nonlinear helper",
+    )
     with pytest.raises(ValueError, match="cites figure 'fig-eigs'"):
         ledger.finalize()
     ledger.add_figure("fig-eigs", "<svg></svg>", "eigenvalues")
     ledger.finalize()
     assert ledger.verdict_counts() == {
-        "reproduced": 2, "deviates": 0, "not-reproducible": 0, "flaw": 0, "not-checked": 1
+        "reproduced": 2,
+        "deviates": 0,
+        "not-reproducible": 0,
+        "flaw": 0,
+        "not-checked": 1,
     }
 
 
@@ -319,24 +331,46 @@ def test_matplotlib_figure_becomes_inline_svg(ledger: Ledger) -> None:
 
 
 def test_write_json_round_trips_in_published_order(ledger: Ledger, tmp_path: Path) -> None:
-    ledger.record("proof-step", method="m", reproduced=None, verdict="flaw",
-                  explanation="false for 2 neighbours",
-                  evidence=Evidence(numbers={"ratio": np.float64(1.5)}, text="counterexample"))
+    ledger.record(
+        "proof-step",
+        method="m",
+        reproduced=None,
+        verdict="flaw",
+        explanation="false for 2 neighbours",
+        evidence=Evidence(numbers={"ratio": np.float64(1.5)}, text="counterexample"),
+    )
     ledger.compare("eigs", np.array([5.0, 5.0]), method="m", tolerance=ROUNDOFF)
     path = tmp_path / "claims.json"
     ledger.write_json(path)
     data = json.loads(path.read_text())
     assert [c["id"] for c in data] == ["eigs", "proof-step"]
     assert data[0]["reproduced"] == [5.0, 5.0]
-    assert data[0]["tolerance"] == {"value": 1e-12, "kind": "abs",
-                                    "why": "round-off of a 2x2 eigenproblem"}
+    assert data[0]["tolerance"] == {
+        "value": 1e-12,
+        "kind": "abs",
+        "why": "round-off of a 2x2 eigenproblem",
+    }
     assert data[0]["published"] == {"value": [5, 5], "units": "1/s", "quote": "lambda = 5"}
     assert data[1]["verdict"] == "flaw" and data[1]["evidence"]["numbers"] == {"ratio": 1.5}
 
 
 def test_to_jsonable_handles_numpy_complex_and_nonfinite() -> None:
-    out = to_jsonable({"a": np.array([1.0, 2.0]), "z": 1 + 2j, "n": math.nan, "i": -math.inf,
-                       "v": Verdict.FLAW, "t": (np.int64(3),)})
-    assert out == {"a": [1.0, 2.0], "z": {"re": 1.0, "im": 2.0}, "n": None, "i": "-inf",
-                   "v": "flaw", "t": [3]}
+    out = to_jsonable(
+        {
+            "a": np.array([1.0, 2.0]),
+            "z": 1 + 2j,
+            "n": math.nan,
+            "i": -math.inf,
+            "v": Verdict.FLAW,
+            "t": (np.int64(3),),
+        }
+    )
+    assert out == {
+        "a": [1.0, 2.0],
+        "z": {"re": 1.0, "im": 2.0},
+        "n": None,
+        "i": "-inf",
+        "v": "flaw",
+        "t": [3],
+    }
     json.dumps(out)

@@ -52,14 +52,22 @@ def build_parser() -> argparse.ArgumentParser:
         "property tests marked @pytest.mark.paper(PAPER), and write HTML/JSON reports.",
     )
     rep.add_argument("papers", nargs="*", metavar="PAPER", help="paper id(s); default: all")
-    rep.add_argument("--out", type=Path, default=None, help="report folder (default: <root>/reports)")
-    _add_root(rep)
-    rep.add_argument("--seed", type=int, default=0, help="base seed of every random quantity (default 0)")
     rep.add_argument(
-        "--quick", action="store_true", help="coarse grids and short runs: a smoke test, not a verdict"
+        "--out", type=Path, default=None, help="report folder (default: <root>/reports)"
+    )
+    _add_root(rep)
+    rep.add_argument(
+        "--seed", type=int, default=0, help="base seed of every random quantity (default 0)"
     )
     rep.add_argument(
-        "--no-properties", action="store_true", help="do not run the property tests guarding the papers"
+        "--quick",
+        action="store_true",
+        help="coarse grids and short runs: a smoke test, not a verdict",
+    )
+    rep.add_argument(
+        "--no-properties",
+        action="store_true",
+        help="do not run the property tests guarding the papers",
     )
     rep.add_argument(
         "--hypothesis-profile",
@@ -88,7 +96,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         help="pytest-benchmark JSON file (repeatable; default: <out>/benchmark*.json)",
     )
-    perf.add_argument("--out", type=Path, default=Path("reports"), help="report folder (default reports)")
+    perf.add_argument(
+        "--out", type=Path, default=Path("reports"), help="report folder (default reports)"
+    )
     perf.set_defaults(func=_cmd_performance)
     return parser
 

@@ -172,7 +172,9 @@ def scope_svg_ids(svg: str, prefix: str) -> str:
     if not ids:
         return svg
     pattern = re.compile(
-        r'(\bid="|href="#|url\(#)(' + "|".join(re.escape(i) for i in sorted(ids, key=len)[::-1]) + r')(?=["\)])'
+        r'(\bid="|href="#|url\(#)('
+        + "|".join(re.escape(i) for i in sorted(ids, key=len)[::-1])
+        + r')(?=["\)])'
     )
     return pattern.sub(lambda m: f"{m.group(1)}{prefix}{m.group(2)}", svg)
 
@@ -201,7 +203,9 @@ def _claim_rows(ledger: Ledger) -> list[dict[str, Any]]:
                 "paper": spec.paper,
                 "where": spec.where,
                 "statement": spec.statement,
-                "published": None if spec.published is None else to_jsonable(asdict(spec.published)),
+                "published": None
+                if spec.published is None
+                else to_jsonable(asdict(spec.published)),
                 "method": "",
                 "reproduced": None,
                 "tolerance": None,
@@ -244,20 +248,24 @@ def render_paper(ledger: Ledger, provenance: Provenance, *, error: str | None = 
         for i, f in enumerate(ledger.figures.values(), start=1)
     ]
     recon, recon_counts = _reconstruction(spec)
-    return _env().get_template("paper.html.j2").render(
-        spec=spec,
-        claims=_claim_rows(ledger),
-        verdict_counts=ledger.verdict_counts(),
-        figures=figures,
-        figure_anchor={f["name"]: f["anchor"] for f in figures},
-        properties=[asdict(p) for p in ledger.properties],
-        property_counts=_property_counts(ledger.properties),
-        reconstruction=recon,
-        reconstruction_counts=recon_counts,
-        provenance=provenance.as_dict(),
-        notes=ledger.notes,
-        error=error,
-        verdicts=[v.value for v in Verdict],
+    return (
+        _env()
+        .get_template("paper.html.j2")
+        .render(
+            spec=spec,
+            claims=_claim_rows(ledger),
+            verdict_counts=ledger.verdict_counts(),
+            figures=figures,
+            figure_anchor={f["name"]: f["anchor"] for f in figures},
+            properties=[asdict(p) for p in ledger.properties],
+            property_counts=_property_counts(ledger.properties),
+            reconstruction=recon,
+            reconstruction_counts=recon_counts,
+            provenance=provenance.as_dict(),
+            notes=ledger.notes,
+            error=error,
+            verdicts=[v.value for v in Verdict],
+        )
     )
 
 
@@ -407,8 +415,7 @@ def load_benchmarks(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
                         str(machine.get(k, "")) for k in ("system", "release", "machine")
                     ).strip(),
                     "python": " ".join(
-                        str(machine.get(k, ""))
-                        for k in ("python_implementation", "python_version")
+                        str(machine.get(k, "")) for k in ("python_implementation", "python_version")
                     ).strip(),
                 },
                 "commit": {"id": commit.get("id"), "dirty": commit.get("dirty")},
@@ -437,4 +444,3 @@ def write_performance(out_dir: str | Path, bench: Sequence[str | Path] = ()) -> 
     page = out / "performance.html"
     page.write_text(render_performance(load_benchmarks(paths)), encoding="utf-8")
     return page
-
