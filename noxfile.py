@@ -1,0 +1,80 @@
+"""Sessions for testing, reproducing and checking consensus_verify (``nox -l`` lists them).
+
+CI path: ``nox -s lint typecheck tests reproduce``.  Each session installs the package into its
+own virtual environment (uv when available, else virtualenv) with the Python that runs nox, so a
+session tests what a user would install, not the developer's site-packages.
+"""
+
+from __future__ import annotations
+
+import nox
+
+nox.options.default_venv_backend = "uv|virtualenv"
+nox.options.sessions = ["lint", "typecheck", "tests", "reproduce"]
+nox.options.reuse_existing_virtualenvs = True
+
+LINT_PATHS = ["src", "tests", "reproductions", "noxfile.py", "benchmarks"]
+
+
+@nox.session
+def tests(session: nox.Session) -> None:
+    """The whole test suite (without benchmarks/) under the hypothesis 'ci' profile."""
+    session.install("-e", ".[test]")
+    session.run(
+        "pytest",
+        "--hypothesis-profile=ci",
+        "--ignore=benchmarks",
+        "--durations=15",
+        *session.posargs,
+    )
+
+
+@nox.session
+def properties(session: nox.Session) -> None:
+    """Only the property tests (-m properties), 10x the examples (hypothesis 'thorough' profile)."""
+    session.install("-e", ".[test]")
+    session.run(
+        "pytest",
+        "-m",
+        "properties",
+        "--hypothesis-profile=thorough",
+        "--ignore=benchmarks",
+        *session.posargs,
+    )
+
+
+@nox.session
+def reproduce(session: nox.Session) -> None:
+    """Reproduce every paper and write the HTML reports to reports/ (open reports/index.html)."""
+    session.install("-e", ".")
+    session.run("consensus-verify", "reproduce", "--out", "reports", *session.posargs)
+
+
+@nox.session
+def lint(session: nox.Session) -> None:
+    """ruff check over the sources, tests, reproductions, benchmarks and this file."""
+    session.install("ruff>=0.5")
+    session.run("ruff", "check", *LINT_PATHS, *session.posargs)
+
+
+@nox.session
+def typecheck(session: nox.Session) -> None:
+    """mypy over src/ (configuration in pyproject.toml)."""
+    session.install("-e", ".", "mypy>=1.10")
+    session.run("mypy", "src", *session.posargs)
+
+
+@nox.session
+def bench(session: nox.Session) -> None:
+    """pytest-benchmark over benchmarks/, JSON to reports/benchmarks.json, then performance.html."""
+    session.install("-e", ".[test]")
+    session.run("python", "-c", "import pathlib; pathlib.Path('reports').mkdir(exist_ok=True)")
+    session.run(
+        "pytest",
+        "benchmarks",
+        "--benchmark-json=reports/benchmarks.json",
+        *session.posargs,
+    )
+    session.run(
+        "consensus-verify", "performance", "--bench", "reports/benchmarks.json", "--out", "reports"
+    )
