@@ -336,3 +336,44 @@ def test_properties_are_selected_by_paper_and_counted(demo_root: Path, tmp_path:
     assert "Squares are non-negative." in html and ">37<" in html
     assert "property tests/test_demo.py::test_fails: failed" in result.stderr
     assert (out / "properties.log").read_text().strip()
+
+
+STATS_TEXT = """tests/test_demo.py::test_square_nonneg:
+
+  - during reuse phase (0.00 seconds):
+    - Typical runtimes: ~ 1ms, of which < 1ms in data generation
+    - 3 passing examples, 0 failing examples, 0 invalid examples
+
+  - during generate phase (0.26 seconds):
+    - Typical runtimes: ~ 0-8 ms, of which < 1ms in data generation
+    - 47 passing examples, 1 failing examples, 2 invalid examples
+
+  - during shrink phase (0.10 seconds):
+    - Typical runtimes: ~ 0-8 ms, of which < 1ms in data generation
+    - 9 passing examples, 4 failing examples, 0 invalid examples
+    - Tried 13 shrinks of which 4 were successful
+
+  - Stopped because settings.max_examples=50
+"""
+
+
+def test_example_count_from_printed_statistics() -> None:
+    """The fallback parser counts passing and failing examples of all phases but shrinking."""
+    from consensus_verify.runner import _examples_from_text
+
+    assert _examples_from_text(STATS_TEXT) == 51
+    assert _examples_from_text("no statistics here") is None
+
+
+def test_example_count_from_statistics_dict() -> None:
+    from consensus_verify.runner import _examples_from_stats
+
+    stats = {
+        "reuse-phase": {"test-cases": [{"status": "valid"}]},
+        "generate-phase": {
+            "test-cases": [{"status": "valid"}] * 4
+            + [{"status": "interesting"}, {"status": "invalid"}, {"status": "overrun"}]
+        },
+        "shrink-phase": {"test-cases": [{"status": "valid"}] * 7},
+    }
+    assert _examples_from_stats(stats) == 6

@@ -259,21 +259,22 @@ def load_reproduction(spec: PaperSpec) -> Callable[[Ledger, Context], None]:
 
 # -- property checks -----------------------------------------------------------------------
 
-_EXAMPLES_RE = re.compile(r"- (\d+) passing examples")
+_EXAMPLES_RE = re.compile(r"- (\d+) passing examples, (\d+) failing examples")
 _COUNTED_PHASES = ("explicit", "reuse", "generate", "target")
 
 
 def _examples_from_stats(stats: dict[str, Any]) -> int:
-    """Number of valid examples run, from a hypothesis statistics dict.
+    """Number of examples run (passing or failing), from a hypothesis statistics dict.
 
     The dict is what :mod:`hypothesis.statistics` hands to its collector (and what
     ``--hypothesis-show-statistics`` prints): one ``"<phase>-phase"`` entry per
-    phase with its ``"test-cases"``.  Shrinking re-runs are not counted.
+    phase with its ``"test-cases"``.  Invalid examples (rejected by ``assume`` or a
+    filter) and the re-runs of the shrinking phase are not counted.
     """
     total = 0
     for phase in _COUNTED_PHASES:
         cases = stats.get(f"{phase}-phase", {}).get("test-cases", [])
-        total += sum(1 for case in cases if case.get("status") == "valid")
+        total += sum(1 for case in cases if case.get("status") in ("valid", "interesting"))
     return total
 
 
@@ -285,7 +286,7 @@ def _examples_from_text(text: str) -> int | None:
             continue
         m = _EXAMPLES_RE.search(block)
         if m:
-            counts.append(int(m.group(1)))
+            counts.append(int(m.group(1)) + int(m.group(2)))
     return sum(counts) if counts else None
 
 
