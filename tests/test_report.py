@@ -202,7 +202,7 @@ def test_paper_page_has_one_row_per_claim_with_verdicts(written: tuple[Path, str
     row = claim_row(html, "connectivity")
     assert "0.7939" in row and "0.838629" in row and "deviates" in row
     assert "rounds to 4 decimals (published to 4 decimals)" in row
-    assert "Under the Yu definition" in row and "wu_a1" in row and "0.79388" in row
+    assert "Under the Yu definition" in row and "wu_<wbr>a1" in row and "0.79388" in row
     assert "“a ( L ) = 0.7939”" in row
     eigs = claim_row(html, "eigs")
     assert "[5, 5, 5, 5]</span> 1/s" in eigs and "reproduced" in eigs

@@ -14,13 +14,20 @@ To add a claim: add its ``[[claims]]`` entry to ``published.toml``, write a func
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
-import scipy.linalg
 
-from consensus_verify.claims import Evidence, Ledger, Tolerance
-from consensus_verify.graphs import algebraic_connectivity, laplacian, left_null_vector
+from consensus_verify.claims import Evidence, Ledger, Tolerance, Verdict
+from consensus_verify.graphs import (
+    algebraic_connectivity,
+    graphs_with_left_null_vector,
+    integer_direction,
+    laplacian,
+    left_null_vector,
+    wu_algebraic_connectivity,
+)
 from consensus_verify.runner import Context
 
 # The paper prints its numbers with 4 decimals.
@@ -32,20 +39,15 @@ def _candidate(ctx: Context) -> tuple[str, np.ndarray, str]:
     return str(g["name"]), np.asarray(g["adjacency"], dtype=float), str(g["zeta_normalization"])
 
 
-def _wu_a1(lap: np.ndarray) -> float:
-    """Wu (2005) a_1 = min over x orthogonal to 1 of x'((L + L')/2)x / x'x (a cross-check only)."""
-    basis = scipy.linalg.null_space(np.ones((1, lap.shape[0])))
-    sym = 0.5 * (lap + lap.T)
-    return float(np.linalg.eigvalsh(basis.T @ sym @ basis)[0])
-
-
 def claim_left_null_vector(ledger: Ledger, ctx: Context) -> None:
     """Sec. 4: zeta, the positive left null vector of L (unit 2-norm), on the candidate G*."""
     name, adjacency, norm = _candidate(ctx)
+    spec = ledger.spec.claim("left-null-vector")
+    assert spec.published is not None
     ctx.progress(f"left null vector of the {name}")
     lap = laplacian(adjacency)
     zeta = left_null_vector(lap, normalization=norm)
-    ok = FOUR_DECIMALS.accepts(ledger.spec.claim("left-null-vector").published.value, zeta)  # type: ignore[union-attr]
+    ok = FOUR_DECIMALS.accepts(spec.published.value, zeta)
     ledger.compare(
         "left-null-vector",
         zeta,
@@ -53,57 +55,94 @@ def claim_left_null_vector(ledger: Ledger, ctx: Context) -> None:
         tolerance=FOUR_DECIMALS,
         explanation=""
         if ok
-        else f"The candidate graph G* (a guess, not the paper's Fig. 1) has zeta = {zeta.round(4)}.",
+        else f"The candidate G* (a guess, not the paper's Fig. 1) has zeta = {zeta.round(4)}.",
         evidence=Evidence(
             numbers={
                 "residual_norm_zeta_T_L": float(np.linalg.norm(zeta @ lap)),
-                "zeta_times_12": (12 * zeta).round(10),
-                "zeta_min": float(zeta.min()),
+                "integer_direction": list(integer_direction(zeta).weights),
+                "norm_2": float(np.linalg.norm(zeta)),
             }
         ),
     )
 
 
 def claim_general_algebraic_connectivity(ledger: Ledger, ctx: Context) -> None:
-    """Sec. 4: a(L) of Yu et al. (2010), on the candidate G*; compared with Wu's a_1."""
+    """Sec. 4: a(L) of Yu et al. (2010) on G*, and on every 0/1 graph with the published zeta."""
     name, adjacency, norm = _candidate(ctx)
+    spec = ledger.spec.claim("general-algebraic-connectivity")
+    zeta_spec = ledger.spec.claim("left-null-vector")
+    assert spec.published is not None and zeta_spec.published is not None
+    published = float(spec.published.value)
     ctx.progress(f"general algebraic connectivity of the {name}")
     lap = laplacian(adjacency)
     zeta = left_null_vector(lap, normalization=norm)
     a_yu = algebraic_connectivity(lap, zeta)
-    a_wu = _wu_a1(lap)
-    published = float(ledger.spec.claim("general-algebraic-connectivity").published.value)  # type: ignore[union-attr]
-    explanation = ""
-    if not FOUR_DECIMALS.accepts(published, a_yu):
-        wu_matches = FOUR_DECIMALS.accepts(published, a_wu)
-        explanation = (
-            f"On the candidate graph G* (a guess, not the paper's Fig. 1) the paper's own "
-            f"definition (Yu et al. 2010: min over x with zeta'x = 0 of x'Lhat x / x'Upsilon x) "
-            f"gives a(L) = {a_yu:.4f}, not {published:.4f}. "
-            + (
-                f"Wu's (2005) a_1 = min over x orthogonal to 1 of x'((L+L')/2)x / x'x is "
-                f"{a_wu:.4f} for G*, which matches the published value: the paper may have "
-                "computed another quantity than the one it defines. "
-                if wu_matches
-                else f"Wu's (2005) a_1 of G* is {a_wu:.4f}, which does not match either. "
-            )
-            + "The reconstruction notes (section b) report that no 0/1 graph with this zeta has "
-            "a Yu a(L) that rounds to 0.7939, so the deviation is not an artefact of the "
-            "choice of G* alone."
+    a_wu = wu_algebraic_connectivity(lap)
+
+    # Is there ANY unweighted graph with the published zeta and the published a(L)?
+    ctx.progress("enumerating the 0/1 digraphs whose left null vector is the published zeta")
+    family = graphs_with_left_null_vector(zeta_spec.published.value)
+    yu_all = np.array([algebraic_connectivity(laplacian(g.astype(float))) for g in family])
+    wu_all = np.array([wu_algebraic_connectivity(laplacian(g.astype(float))) for g in family])
+    yu_hits = int(sum(FOUR_DECIMALS.accepts(published, v) for v in yu_all))
+    wu_hits = int(sum(FOUR_DECIMALS.accepts(published, v) for v in wu_all))
+    candidate_in_family = any(np.array_equal(g, adjacency) for g in family)
+    nearest = float(yu_all[np.argmin(np.abs(yu_all - published))]) if yu_all.size else math.nan
+
+    evidence = Evidence(
+        numbers={
+            "a_yu_candidate": a_yu,
+            "wu_a1_candidate": a_wu,
+            "integer_direction_of_zeta": list(family.weights),
+            "strongly_connected_graphs_with_zeta": len(family),
+            "candidate_is_one_of_them": candidate_in_family,
+            "graphs_with_yu_a_rounding_to_published": yu_hits,
+            "graphs_with_wu_a1_rounding_to_published": wu_hits,
+            "yu_a_min_over_them": float(yu_all.min()) if yu_all.size else math.nan,
+            "yu_a_max_over_them": float(yu_all.max()) if yu_all.size else math.nan,
+            "yu_a_nearest_to_published": nearest,
+        }
+    )
+    if FOUR_DECIMALS.accepts(published, a_yu):
+        ledger.compare(
+            "general-algebraic-connectivity",
+            a_yu,
+            method=algebraic_connectivity,
+            tolerance=FOUR_DECIMALS,
+            evidence=evidence,
         )
-    ledger.compare(
+        return
+    if yu_hits == 0:
+        explanation = (
+            f"Fig. 1 is not in the source, so the graph is unknown. Every one of the {len(family)} "
+            f"strongly connected 0/1 digraphs whose left null vector is the published zeta "
+            f"(= {list(family.weights)}/{int(round(float(np.linalg.norm(family.weights))))}) was "
+            f"enumerated: under the paper's own definition (Yu et al. 2010, min over zeta'x = 0 "
+            f"of x'Lhat x / x'Upsilon x) their a(L) lies in [{yu_all.min():.4f}, "
+            f"{yu_all.max():.4f}] and none rounds to {published:.4f} (nearest {nearest:.4f}). "
+            f"So the published pair (zeta, a(L)) has no unweighted realisation: Fig. 1 has other "
+            f"weights, or a(L) was computed with another formula, or a number is misprinted. "
+            f"The candidate G* (a guess, not the paper's graph) gives a(L) = {a_yu:.4f}; Wu's "
+            f"(2005) a_1 = min over x orthogonal to 1 of x'((L+L')/2)x / x'x is {a_wu:.4f} for "
+            f"G*, and {wu_hits} of the enumerated graphs have a Wu a_1 that rounds to the "
+            f"published value -- a coincidence of one formula among many tried, not a recovery."
+        )
+        verdict = Verdict.NOT_REPRODUCIBLE
+    else:
+        explanation = (
+            f"The candidate G* (a guess, not the paper's graph) gives a(L) = {a_yu:.4f}, but "
+            f"{yu_hits} of the {len(family)} graphs with the published zeta match under the "
+            f"paper's definition: the candidate should be one of those."
+        )
+        verdict = Verdict.DEVIATES
+    ledger.record(
         "general-algebraic-connectivity",
-        a_yu,
         method=algebraic_connectivity,
+        reproduced=a_yu,
+        verdict=verdict,
         tolerance=FOUR_DECIMALS,
         explanation=explanation,
-        evidence=Evidence(
-            numbers={
-                "a_yu_candidate": a_yu,
-                "wu_a1_candidate": a_wu,
-                "spectral_norm_L": float(np.linalg.norm(lap, 2)),
-            }
-        ),
+        evidence=evidence,
     )
 
 

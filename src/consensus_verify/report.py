@@ -100,6 +100,7 @@ def _env() -> jinja2.Environment:
         env.filters["verdict_colour"] = lambda v: VERDICT_COLOURS.get(str(v), "#ffffff")
         env.filters["outcome_colour"] = lambda v: OUTCOME_COLOURS.get(str(v), "#ffffff")
         env.filters["seconds"] = _format_seconds
+        env.filters["wbr"] = _word_breaks
         _ENV = env
     return _ENV
 
@@ -153,6 +154,12 @@ def _format_seconds(value: Any) -> str:
     if v < 120:
         return f"{v:.1f} s"
     return f"{v / 60:.1f} min"
+
+
+def _word_breaks(text: Any) -> Markup:
+    """Escape ``text`` and allow line breaks after ``_``, ``.`` and ``-`` (long identifiers)."""
+    escaped = str(Markup.escape(str(text)))
+    return Markup(re.sub(r"([_.\-])", r"\1<wbr>", escaped))  # noqa: S704
 
 
 _ID_RE = re.compile(r'\bid="([^"]+)"')
