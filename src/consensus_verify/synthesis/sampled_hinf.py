@@ -1136,7 +1136,7 @@ def max_certifiable_alpha1(
     alpha_2: float | None = None,
     *,
     hi: float | None = None,
-    rtol: float = 1e-5,
+    rtol: float = 1e-3,
     max_doublings: int = 12,
 ) -> float:
     """Largest ``alpha_1`` (or ``alpha_ms``) at which the builder's LMIs are feasible, by bisection in ``log``.
@@ -1182,6 +1182,7 @@ def synthesize(
     n_grid: int = 101,
     rate_fraction: float = 0.5,
     alpha2_grid: Sequence[float] | None = None,
+    refine: int = 4,
     builder: SampledHinfSynthesis | None = None,
     **builder_kw: Any,
 ) -> SynthesisResult:
@@ -1192,9 +1193,10 @@ def synthesize(
     * a pair ``(alpha_1, alpha_2)`` (ADS) or a number ``alpha_ms`` (MS): solve there;
     * a sequence of those: solve each, keep the certified one with the smallest ``gamma``;
     * ``None`` (automatic): for each ``alpha_2`` of ``alpha2_grid`` (default
-      ``exp(-sigma T)``, ``sigma in {0.5, 1, 2, 3, 5}``) find the largest feasible
+      ``exp(-sigma T)``, ``sigma in {1, 2, 5, 10, 20, 40}``) find the largest feasible
       ``alpha_1`` (:func:`max_certifiable_alpha1`), keep the ``alpha_2`` with the
-      best rate ``alpha_1^eta alpha_2^(1-eta)``, then back off to the ``alpha_1``
+      best rate ``alpha_1^eta alpha_2^(1-eta)`` (refined by ``refine`` golden-section
+      steps in ``log alpha_2`` between its grid neighbours), then back off to the ``alpha_1``
       whose log-rate is ``rate_fraction`` of the best (a rate margin buys a
       smaller ``gamma``) and minimise ``gamma`` there.  MS: the same on ``alpha_ms``.
 
@@ -1230,16 +1232,42 @@ def synthesize(
             cands = [(a_max**rate_fraction, None)]
             search.append((a_max, None, True, float("nan")))
         else:
-            grid = alpha2_grid if alpha2_grid is not None else [math.exp(-sg * T) for sg in (0.5, 1, 2, 3, 5)]
-            best: tuple[float, float, float] | None = None
-            for a2g in grid:
-                a1m = max_certifiable_alpha1(builder, float(a2g))
-                ok = bool(np.isfinite(a1m))
-                search.append((a1m, float(a2g), ok, float("nan")))
-                if ok:
-                    r = _rate(eta, a1m, float(a2g))
-                    if best is None or r > best[0]:
-                        best = (r, a1m, float(a2g))
+            grid = (
+                list(alpha2_grid)
+                if alpha2_grid is not None
+                else [math.exp(-sg * T) for sg in (1.0, 2.0, 5.0, 10.0, 20.0, 40.0)]
+            )
+            evaluated: dict[float, float] = {}
+
+            def rate_at(a2g: float) -> float:
+                if a2g not in evaluated:
+                    a1m = max_certifiable_alpha1(builder, a2g)
+                    ok = bool(np.isfinite(a1m))
+                    search.append((a1m, a2g, ok, float("nan")))
+                    evaluated[a2g] = _rate(eta, a1m, a2g) if ok else 0.0
+                    best_a1[a2g] = a1m
+                return evaluated[a2g]
+
+            best_a1: dict[float, float] = {}
+            grid = sorted(float(check_positive(g, "alpha_2")) for g in grid)
+            rates = [rate_at(g) for g in grid]
+            ib = int(np.argmax(rates))
+            if refine and len(grid) >= 2:
+                # golden-section refinement of log alpha_2 between the neighbours of the best
+                lo_g = math.log(grid[max(ib - 1, 0)])
+                hi_g = math.log(grid[min(ib + 1, len(grid) - 1)])
+                invphi = (math.sqrt(5) - 1) / 2
+                c = hi_g - invphi * (hi_g - lo_g)
+                d = lo_g + invphi * (hi_g - lo_g)
+                for _ in range(refine):
+                    if rate_at(math.exp(c)) > rate_at(math.exp(d)):
+                        hi_g = d
+                    else:
+                        lo_g = c
+                    c = hi_g - invphi * (hi_g - lo_g)
+                    d = lo_g + invphi * (hi_g - lo_g)
+            a2b = max(evaluated, key=lambda g: evaluated[g])
+            best = (evaluated[a2b], best_a1[a2b], a2b) if evaluated[a2b] > 0 else None
             if best is None or best[0] <= 1:
                 raise InfeasibleError(
                     "sampled H-infinity synthesis",
