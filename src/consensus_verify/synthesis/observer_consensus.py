@@ -293,7 +293,7 @@ def _laplacian_strongly_connected(laplacian: ArrayLike) -> FloatArray:
         raise ValueError("laplacian must have nonpositive off-diagonal entries (L = D - A)")
     if not np.allclose(L.sum(axis=1), 0.0, atol=1e-12 * max(1.0, float(np.abs(L).max()))):
         raise ValueError("laplacian must have zero row sums (L = D - A)")
-    from consensus_verify import graphs
+    import consensus_verify.graphs as graphs
 
     if not graphs.is_strongly_connected(-off):
         raise ValueError(
@@ -309,7 +309,7 @@ def theorem1_constants(
     L_ob: ArrayLike,
     C: ArrayLike,
     *,
-    normalization: str = "l2",
+    normalization: Literal["sum", "max", "l2"] = "l2",
     a: float | None = None,
 ) -> Theorem1Constants:
     """The constants ``zeta_M, zeta_m, a(L), kappa, Lambda`` of Arsal et al. (2024), Theorem 1.
@@ -332,10 +332,15 @@ def theorem1_constants(
     Raises ``ValueError`` for a graph that is not strongly connected or ``mu``
     outside the interval (both named in the message).
     """
-    from consensus_verify import graphs
+    import consensus_verify.graphs as graphs
 
     L = _laplacian_strongly_connected(laplacian)
-    zeta = np.asarray(graphs.left_null_vector(L, normalization=normalization), dtype=float)
+    if normalization not in ("sum", "max", "l2"):
+        raise ValueError(f"normalization must be 'sum', 'max' or 'l2', got {normalization!r}")
+    zeta: FloatArray = np.asarray(
+        graphs.left_null_vector(L, normalization=normalization),
+        dtype=np.float64,
+    )
     if a is None:
         a_val = float(graphs.algebraic_connectivity(L, zeta))
         src = "computed (Yu et al. 2010)"
@@ -620,7 +625,7 @@ def check_theorem1(
     eps: float,
     P: ArrayLike,
     theta: float,
-    normalization: str = "l2",
+    normalization: Literal["sum", "max", "l2"] = "l2",
     a: float | None = None,
     tol: float = DEFAULT_MARGIN,
 ) -> Certificate:

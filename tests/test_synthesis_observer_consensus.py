@@ -1,0 +1,684 @@
+"""Tests for consensus_verify.synthesis.observer_consensus (Arsal et al. (2024), Thms 1-2)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, find, given, settings
+from hypothesis import strategies as st
+from scipy.signal import place_poles
+
+from consensus_verify import graphs
+from consensus_verify.synthesis.certificate import InfeasibleError, SynthesisError
+from consensus_verify.synthesis.observer_consensus import (
+    ControllerLMIData,
+    analyze_observer_gain,
+    certify_observer_gain,
+    check_condition14,
+    check_condition15,
+    check_observable,
+    check_theorem1,
+    condition14_matrix,
+    condition15_matrix,
+    consensus_spectral_abscissa,
+    controller_lmi_obstruction,
+    factor_consensus_gain,
+    hinf_norm,
+    hinf_norm_peak,
+    lmi44_matrix,
+    lmi45_matrix,
+    lmi45_schur_complement,
+    synthesize_controller,
+    synthesize_observer,
+    theorem1_constants,
+)
+from consensus_verify.testing.strategies import digraphs, plants
+
+# Expensive properties (one or more LMI solves per example) scale from the profile.
+LMI_EXAMPLES = max(3, settings().max_examples // 10)
+
+# Sign comparisons of congruent matrices: congruence preserves inertia exactly, but
+# the eigenvalues computed for the two sides differ in magnitude (by up to
+# ||S||^2 here, S with entries O(1)) and by round-off ~1e-13 relative to the entries.
+# Examples whose extreme eigenvalue is within 1e-8 of zero (relative to the matrix
+# norm) are not sign-decidable in floating point and are skipped.
+SIGN_RTOL = 1e-8
+
+I3, Z3 = np.eye(3), np.zeros((3, 3))
+AUV_A = np.block([[Z3, I3], [Z3, Z3]])
+AUV_B = np.vstack([Z3, I3])
+AUV_H = AUV_B.copy()
+AUV_C = np.hstack([I3, Z3])
+
+
+def _lmax(M: np.ndarray) -> float:
+    return float(np.linalg.eigvalsh((M + M.T) / 2)[-1])
+
+
+def _decidable(M: np.ndarray) -> bool:
+    return abs(_lmax(M)) > SIGN_RTOL * max(1.0, float(np.linalg.norm(M, 2)))
+
+
+def _spd(draw: st.DrawFn, n: int, lo: float = 0.2, hi: float = 3.0) -> np.ndarray:
+    """A symmetric positive definite matrix with eigenvalues in [lo, hi], from small data."""
+    vals = draw(st.lists(st.floats(lo, hi), min_size=n, max_size=n))
+    seed = draw(st.integers(0, 2**16))
+    Qm, _ = np.linalg.qr(np.random.default_rng(seed).standard_normal((n, n)))
+    return Qm @ np.diag(vals) @ Qm.T
+
+
+def _matrix(draw: st.DrawFn, rows: int, cols: int, scale: float = 1.0) -> np.ndarray:
+    seed = draw(st.integers(0, 2**16))
+    return scale * np.random.default_rng(seed).standard_normal((rows, cols))
+
+
+@st.composite
+def controller_data(draw: st.DrawFn) -> tuple:
+    """Random (A, B, H, S, theta_bar, data) for the (15)/(45) equivalences."""
+    n = draw(st.integers(1, 4))
+    m = draw(st.integers(1, 3))
+    q = draw(st.integers(1, 3))
+    shift = draw(st.floats(0.0, 6.0))
+    A = _matrix(draw, n, n) - shift * np.eye(n)
+    B = _matrix(draw, n, q)
+    H = _matrix(draw, n, m, 0.5)
+    S = _spd(draw, n)
+    tb = draw(st.floats(0.1, 10.0))
+    zM = draw(st.floats(0.1, 1.0))
+    zm = draw(st.floats(0.05, 1.0)) * zM
+    data = ControllerLMIData(
+        kappa=draw(st.floats(0.0, 5.0)),
+        zeta_max=zM,
+        zeta_min=zm,
+        Lambda=draw(st.floats(0.0, 2.0)),
+        U=draw(st.floats(0.0, 2.0)),
+    )
+    return A, B, H, S, tb, data
+
+
+# ------------------------------------------------------------------ (15) <-> (45)
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@given(controller_data())
+def test_lmi45_congruence_form_equivalent_to_15(case: tuple) -> None:
+    """(45) in congruence form < 0 iff (15) holds with P = S^-1, theta = 1/thetabar (Schur + congruence)."""
+    A, B, H, S, tb, d = case
+    M45 = lmi45_matrix(A, B, H, S, tb, d, form="congruence")
+    P = np.linalg.inv(S)
+    M15 = condition15_matrix(A, B, H, P, d) + np.eye(A.shape[0]) / tb
+    Sc = lmi45_schur_complement(A, B, H, S, tb, d, form="congruence")
+    # the Schur complement is exactly the congruence S (LHS(15) + theta I) S
+    np.testing.assert_allclose(Sc, S @ M15 @ S, atol=1e-10 * max(1.0, np.abs(Sc).max()))
+    if not (_decidable(M45) and _decidable(M15)):
+        return
+    assert (_lmax(M45) < 0) == (_lmax(M15) < 0)
+
+
+#: The shrunk witness (kept readable) that the printed (45) is NOT equivalent to (15):
+#: n = m = q = 1, A = -1, B = 0, H = 1, zeta_M = zeta_m = 1/2, Lambda = 0, U = 1,
+#: kappa = 0, S = 2, thetabar = 4.  Printed Schur complement:
+#: 2(-1)(2) + 0.25 + 1/0.5 + 4/4 = -0.75 < 0, but (15) at P = 1/2:
+#: congruence Schur complement -4 + 0.5 + 4/0.5 + 1 = 5.5 > 0.
+PRINTED_WITNESS = dict(
+    A=[[-1.0]], B=[[0.0]], H=[[1.0]], S=[[2.0]], theta_bar=4.0,
+    data=ControllerLMIData(kappa=0.0, zeta_max=0.5, zeta_min=0.5, Lambda=0.0, U=1.0),
+)  # fmt: skip
+
+
+def _printed_disagrees(case: tuple) -> bool:
+    A, B, H, S, tb, d = case
+    Mp = lmi45_matrix(A, B, H, S, tb, d, form="printed")
+    M15 = condition15_matrix(A, B, H, np.linalg.inv(S), d) + np.eye(A.shape[0]) / tb
+    if not (_decidable(Mp) and _decidable(M15)):
+        return False
+    return (_lmax(Mp) < 0) != (_lmax(M15) < 0)
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+def test_printed_lmi45_not_equivalent_to_15_search() -> None:
+    """The printed (45) is not equivalent to (15): hypothesis finds S where they disagree."""
+    found = find(
+        controller_data(),
+        _printed_disagrees,
+        settings=settings(
+            database=None, max_examples=3000, derandomize=True,
+            suppress_health_check=[HealthCheck.too_slow],
+        ),
+    )  # fmt: skip
+    assert _printed_disagrees(found)
+
+
+@pytest.mark.paper("arsal2024")
+def test_printed_lmi45_witness() -> None:
+    """Printed (45) holds at S = 2, thetabar = 4 (scalar example) while (15) fails at P = 1/2."""
+    w = PRINTED_WITNESS
+    A, B, H, S, tb, d = w["A"], w["B"], w["H"], w["S"], w["theta_bar"], w["data"]
+    Sc_p = lmi45_schur_complement(A, B, H, S, tb, d, form="printed")
+    Sc_c = lmi45_schur_complement(A, B, H, S, tb, d, form="congruence")
+    assert Sc_p[0, 0] == pytest.approx(-0.75, abs=1e-14)
+    assert Sc_c[0, 0] == pytest.approx(5.5, abs=1e-14)
+    assert _lmax(lmi45_matrix(A, B, H, S, tb, d, form="printed")) < 0
+    c15 = check_condition15(A, B, H, [[0.5]], 1.0 / tb, d)
+    assert not c15.valid
+    assert c15.checks[0].extreme_eigenvalue == pytest.approx(5.5 / 4, abs=1e-14)
+    # and the converse direction: a = -2, S = 1/2, thetabar = 1 satisfies (15) but not printed (45)
+    Sc_p2 = lmi45_schur_complement([[-2.0]], B, H, [[0.5]], 1.0, d, form="printed")
+    Sc_c2 = lmi45_schur_complement([[-2.0]], B, H, [[0.5]], 1.0, d, form="congruence")
+    assert Sc_p2[0, 0] == pytest.approx(0.5, abs=1e-14) and Sc_c2[0, 0] == pytest.approx(-0.75, abs=1e-14)
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@given(controller_data())
+def test_printed_lmi45_schur(case: tuple) -> None:
+    """Printed (45) < 0 iff Phi + zeta_M^2 H H^T + U^2/zeta_m I + theta S^2 < 0 (its Schur complement)."""
+    A, B, H, S, tb, d = case
+    M = lmi45_matrix(A, B, H, S, tb, d, form="printed")
+    Sc = lmi45_schur_complement(A, B, H, S, tb, d, form="printed")
+    if not (_decidable(M) and _decidable(Sc)):
+        return
+    assert (_lmax(M) < 0) == (_lmax(Sc) < 0)
+
+
+# ------------------------------------------------------------------ (14) <-> (44)
+
+
+@st.composite
+def observer_data(draw: st.DrawFn) -> tuple:
+    n = draw(st.integers(1, 4))
+    r = draw(st.integers(1, 2))
+    m = draw(st.integers(1, 2))
+    A = _matrix(draw, n, n)
+    C = _matrix(draw, r, n)
+    H = _matrix(draw, n, m)
+    L = _matrix(draw, n, r)
+    G = _spd(draw, n)
+    Q = _spd(draw, n, 0.1, 2.0)
+    eps = draw(st.floats(0.05, 5.0))
+    U = draw(st.floats(0.0, 2.0))
+    return A, C, H, L, G, Q, eps, U
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@given(observer_data())
+def test_lmi44_equals_condition14(case: tuple) -> None:
+    """(44) with Y = Gamma L_ob is (14) entry by entry, so one holds exactly when the other does."""
+    A, C, H, L, G, Q, eps, U = case
+    M14 = condition14_matrix(A, C, H, L, G, Q, eps, U)
+    M44 = lmi44_matrix(A, C, H, G, G @ L, Q, eps, U)
+    np.testing.assert_allclose(M44, M14, atol=1e-12 * max(1.0, np.abs(M14).max()))
+    cert = check_condition14(A, C, H, L, G, Q, eps, U, require_q_above_identity=False)
+    assert cert.checks[0].passed == (_lmax(M44) < -cert.checks[0].tol)
+
+
+# ------------------------------------------------------------------ observer synthesis
+
+
+def _observable_H(draw: st.DrawFn, n: int) -> np.ndarray:
+    m = draw(st.integers(1, 2))
+    return _matrix(draw, n, m, 0.5)
+
+
+@st.composite
+def observer_problems(draw: st.DrawFn) -> tuple:
+    """Observable (A, C), an H, and a U below what a pole-placement L_ob certifies."""
+    A, _, C = draw(plants(min_states=1, max_states=4, max_outputs=2, observable=True))
+    H = _observable_H(draw, A.shape[0])
+    n = A.shape[0]
+    poles = -1.0 - np.arange(n) * 0.7
+    L0 = place_poles(A.T, C.T, poles).gain_matrix.T
+    an = analyze_observer_gain(A, C, H, L0)
+    frac = draw(st.floats(0.1, 0.9))
+    return A, C, H, frac * an.U_sup
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@settings(max_examples=LMI_EXAMPLES)
+@given(observer_problems())
+def test_observer_synthesis_certified(case: tuple) -> None:
+    """(44) synthesis on random observable plants gives L_ob passing (14) with Q > I; perturbed, it fails."""
+    A, C, H, U = case
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        design = synthesize_observer(A, C, H, U)
+    assert design.certificate.valid
+    assert any("Q - I" in c.name for c in design.certificate.checks)
+    re_cert = check_condition14(A, C, H, design.L_ob, design.Gamma, design.Q, design.eps, U)
+    assert re_cert.valid and re_cert.min_margin == pytest.approx(design.certificate.min_margin)
+    assert np.max(np.linalg.eigvals(A - design.L_ob @ C).real) < 0
+    # perturb Q by c I with c = 1 - lambda_min(top block of (14)): then [x; 0]^T (14) [x; 0] >= 1
+    # for the unit vector x of that lambda_min, so (14) fails (and Q stays > 0).
+    M = condition14_matrix(A, C, H, design.L_ob, design.Gamma, design.Q, design.eps, U)
+    n = A.shape[0]
+    c = 1.0 - float(np.linalg.eigvalsh(M[:n, :n])[0])
+    bad = check_condition14(A, C, H, design.L_ob, design.Gamma, design.Q + c * np.eye(n), design.eps, U)
+    assert not bad.valid and not bad.checks[0].passed
+
+
+def test_observer_synthesis_auv_and_objective() -> None:
+    """AUV plant: (44) is feasible at U = 0.45 and the min ||Y||_F gain is Hurwitz and block-diagonal per axis."""
+    d = synthesize_observer(AUV_A, AUV_C, AUV_H, 0.45)
+    assert d.certificate.valid
+    # the problem is invariant under rotations of the 3 axes, so the min-norm
+    # solution is L_ob = [l1 I; l2 I] up to solver accuracy (1e-5 relative).
+    l1, l2 = d.L_ob[0, 0], d.L_ob[3, 0]
+    np.testing.assert_allclose(d.L_ob, np.vstack([l1 * I3, l2 * I3]), atol=1e-5 * l1)
+    feas = synthesize_observer(AUV_A, AUV_C, AUV_H, 0.45, objective="feasibility", gamma_lower=None)
+    assert feas.certificate.valid
+    only_pos = synthesize_observer(AUV_A, AUV_C, AUV_H, 0.45, q_lower=1e-3)
+    assert only_pos.certificate.valid
+    assert not any("Q - I" in c.name for c in only_pos.certificate.checks)
+
+
+def test_unstated_q_above_identity_flagged() -> None:
+    """A (14) solution with 0 < Q < I passes the stated conditions but fails the flagged Q > I check."""
+    d = synthesize_observer(AUV_A, AUV_C, AUV_H, 0.45)
+    Qs = 0.5 * np.eye(6)  # decreasing Q keeps (14) < 0
+    cert = check_condition14(AUV_A, AUV_C, AUV_H, d.L_ob, d.Gamma, Qs, d.eps, 0.45)
+    failed = cert.failures()
+    assert not cert.valid and len(failed) == 1 and "Q - I" in failed[0]
+    stated = check_condition14(
+        AUV_A, AUV_C, AUV_H, d.L_ob, d.Gamma, Qs, d.eps, 0.45, require_q_above_identity=False
+    )
+    assert stated.valid
+
+
+# ------------------------------------------------------------------ H-inf, bounded real
+
+
+@st.composite
+def stable_systems(draw: st.DrawFn) -> tuple:
+    A, B, C = draw(plants(min_states=1, max_states=4, max_inputs=2, max_outputs=2, stability="stable"))
+    return A, B, C
+
+
+@pytest.mark.properties
+@given(stable_systems())
+def test_hinf_norm_vs_frequency_sweep(sys: tuple) -> None:
+    """||G||_inf from the Hamiltonian iteration >= every swept sigma_max(G(jw)), and is attained."""
+    A, B, C = sys
+    g, w = hinf_norm_peak(A, B, C)
+    ws = np.concatenate([[0.0], np.logspace(-3, 3, 600)])
+    n = A.shape[0]
+    sweep = max(np.linalg.svd(C @ np.linalg.solve(1j * x * np.eye(n) - A, B), compute_uv=False)[0] for x in ws)
+    # the sweep is a lower bound; the returned value is within 2e-10 relative of the norm
+    assert sweep <= g * (1 + 1e-8)
+    at_peak = np.linalg.svd(C @ np.linalg.solve(1j * w * np.eye(n) - A, B), compute_uv=False)[0]
+    assert at_peak == pytest.approx(g, rel=1e-12)
+
+
+@pytest.mark.properties
+@given(stable_systems())
+def test_hinf_norm_vs_python_control(sys: tuple) -> None:
+    """Agrees with python-control's norm(sys, 'inf') (square systems: padded with zero columns/rows)."""
+    import control
+
+    A, B, C = sys
+    k = max(B.shape[1], C.shape[0])
+    Bp = np.hstack([B, np.zeros((A.shape[0], k - B.shape[1]))])
+    Cp = np.vstack([C, np.zeros((k - C.shape[0], A.shape[0]))])
+    if not np.any(B) or not np.any(C):
+        assert hinf_norm(A, B, C) == 0.0
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = control.norm(control.ss(A, Bp, Cp, np.zeros((k, k))), p="inf", tol=1e-10)
+    # python-control bisects to relative 1e-10 with isclose-based axis detection
+    assert hinf_norm(A, B, C) == pytest.approx(ref, rel=1e-6)
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@settings(max_examples=max(2, settings().max_examples // 20))
+@given(observer_problems())
+def test_condition14_feasible_iff_U_below_hinf_bound(case: tuple) -> None:
+    """(14) with L_ob fixed is feasible iff U ||(sI - A_c)^-1 H||_inf < 1: LMI bisection on U agrees."""
+    A, C, H, _ = case
+    n = A.shape[0]
+    L0 = place_poles(A.T, C.T, -1.0 - np.arange(n) * 0.7).gain_matrix.T
+    an = analyze_observer_gain(A, C, H, L0)
+
+    def feasible(U: float) -> bool:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                certify_observer_gain(A, C, H, L0, U, precheck=False)
+            return True
+        except SynthesisError:  # includes InfeasibleError and inaccurate solves
+            return False
+
+    lo, hi = 0.0, 2.0 * an.U_sup
+    assert feasible(0.5 * an.U_sup) and not feasible(1.5 * an.U_sup)
+    for _ in range(12):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+    # the LMI is posed with margin 1e-6 and Q >= 1.001 I, so the numerical boundary
+    # sits slightly inside; 12 halvings of [0, 2 U_sup] resolve 5e-4 U_sup, and
+    # near U_sup Gamma grows like 1/(1 - U gamma): 2 % is the accuracy we claim.
+    assert lo == pytest.approx(an.U_sup, rel=2e-2)
+
+
+def test_certify_observer_gain_precheck_reasons() -> None:
+    """A given L_ob: (14) is refused with the bounded-real numbers above U_sup, or if not Hurwitz."""
+    L = np.vstack([I3, I3])
+    an = analyze_observer_gain(AUV_A, AUV_C, AUV_H, L)
+    ok = certify_observer_gain(AUV_A, AUV_C, AUV_H, L, 0.9 * an.U_sup)
+    assert ok.certificate.valid
+    with pytest.raises(InfeasibleError, match="bounded-real"):
+        certify_observer_gain(AUV_A, AUV_C, AUV_H, L, 1.01 * an.U_sup)
+    with pytest.raises(InfeasibleError, match="not Hurwitz"):
+        certify_observer_gain(AUV_A, AUV_C, AUV_H, -L, 0.1)
+    bad = analyze_observer_gain(AUV_A, AUV_C, AUV_H, -L)
+    assert not bad.hurwitz and bad.U_sup == 0.0
+
+
+# ------------------------------------------------------------------ obstruction
+
+
+@st.composite
+def critical_controller_problems(draw: st.DrawFn) -> tuple:
+    A, B, _ = draw(plants(min_states=1, max_states=4, max_inputs=2, stability="critical"))
+    n = A.shape[0]
+    H = _matrix(draw, n, draw(st.integers(1, 2)), 0.5)
+    S = _spd(draw, n)
+    tb = draw(st.floats(0.1, 10.0))
+    zM = draw(st.floats(0.1, 1.0))
+    d = ControllerLMIData(
+        kappa=draw(st.floats(0.0, 3.0)),
+        zeta_max=zM,
+        zeta_min=draw(st.floats(0.1, 1.0)) * zM,
+        Lambda=draw(st.floats(0.0, 3.0)),
+        U=draw(st.floats(0.0, 1.0)),
+    )
+    return A, B, H, S, tb, d
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@given(critical_controller_problems(), st.sampled_from(["congruence", "printed"]))
+def test_obstruction_bound_holds_for_every_S(case: tuple, form: str) -> None:
+    """w^* Sc(S) w >= w^* M0 w for A^T w = lam w, Re lam >= 0, and every S > 0 (the obstruction's premise)."""
+    A, B, H, S, tb, d = case
+    ob = controller_lmi_obstruction(A, B, H, d, form=form)  # type: ignore[arg-type]
+    assert ob.w is not None and ob.eigenvalue is not None and ob.eigenvalue.real >= -1e-9
+    w = ob.w
+    assert np.linalg.norm(A.T @ w - ob.eigenvalue * w) < 1e-6 * max(1.0, np.linalg.norm(A))
+    Sc = lmi45_schur_complement(A, B, H, S, tb, d, form=form)  # type: ignore[arg-type]
+    lhs = float(np.real(w.conj() @ Sc @ w))
+    assert lhs >= ob.value - 1e-9 * max(1.0, np.abs(Sc).max())
+    if ob.obstructed:
+        assert _lmax(lmi45_matrix(A, B, H, S, tb, d, form=form)) > -1e-9  # type: ignore[arg-type]
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@settings(max_examples=LMI_EXAMPLES)
+@given(critical_controller_problems())
+def test_obstruction_agrees_with_solver(case: tuple) -> None:
+    """When the analytic obstruction proves (45) infeasible, the solver reports infeasible too."""
+    A, B, H, _, _, d = case
+    ob = controller_lmi_obstruction(A, B, H, d)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        if ob.obstructed:
+            # a solver "optimal" would either pass the certificate (the obstruction is
+            # wrong: no raise, test fails) or fail it (SynthesisError, a solver inaccuracy)
+            with pytest.raises(SynthesisError):
+                synthesize_controller(A, B, H, d, 0.1, check_obstruction=False)
+            return
+        try:
+            des = synthesize_controller(A, B, H, d, 0.1, check_obstruction=False)
+        except SynthesisError:
+            return  # infeasible for another reason, or inaccurate: the test is only necessary
+    assert des.certificate.valid and des.theorem1_holds
+
+
+def test_obstruction_not_applicable_for_hurwitz_A() -> None:
+    """A Hurwitz A has no S-independent direction: the test reports no obstruction and why."""
+    d = ControllerLMIData(kappa=0.0, zeta_max=1.0, zeta_min=1.0, Lambda=100.0, U=1.0)
+    ob = controller_lmi_obstruction(-np.eye(2), np.eye(2), np.eye(2), d)
+    assert not ob.obstructed and "no eigenvalue with Re >= 0" in ob.reason
+
+
+def test_controller_synthesis_feasible_example_certified() -> None:
+    """A feasible (45) (stable A, strong kappa): congruence solution satisfies (15) at P = S^-1."""
+    A = np.array([[0.0, 1.0], [-1.0, -1.0]])
+    B = np.array([[0.0], [1.0]])
+    d = ControllerLMIData(kappa=5.0, zeta_max=0.5, zeta_min=0.3, Lambda=0.1, U=0.2)
+    des = synthesize_controller(A, B, B, d, mu=0.2)
+    assert des.certificate.valid and des.theorem1_holds
+    np.testing.assert_allclose(des.K, 0.2 * B.T @ des.P, rtol=1e-12)
+    c15 = check_condition15(A, B, B, des.P, des.theta, d, tol=1e-10)
+    assert c15.valid
+    pr = synthesize_controller(A, B, B, d, mu=0.2, form="printed", objective="min_theta_bar")
+    assert pr.certificate.checks[0].passed  # (45) as printed holds; (15) reported separately
+
+
+# ------------------------------------------------------------------ the AUV example
+
+
+@pytest.fixture(scope="module")
+def auv_graph() -> np.ndarray:
+    """Candidate graph G* of the reconstruction notes (in-neighbour rows)."""
+    return np.array(
+        [
+            [0, 0, 0, 0, 0, 1],
+            [1, 0, 1, 0, 0, 1],
+            [0, 0, 0, 1, 0, 0],
+            [0, 0, 0, 0, 1, 1],
+            [0, 1, 0, 1, 0, 0],
+            [1, 1, 0, 1, 1, 0],
+        ],
+        dtype=float,
+    )
+
+
+#: Published gains (Arsal et al. (2024), Sec. 4.1) -- test inputs only.
+PUBLISHED_LOB = np.array(
+    [[0.9631, 0.0003, 0], [0.0003, 0.9631, 0], [0, 0, 0.9631],
+     [1.3280, 0.0008, 0], [0.0008, 1.3280, 0], [0, 0, 1.3280]]
+)  # fmt: skip
+PUBLISHED_K = np.array(
+    [[0.21, 0.0004, 0, 0.491, 0, 0], [0.0004, 0.21, 0, 0, 0.491, 0], [0, 0, 0.21, 0, 0, 0.491]]
+)
+PUBLISHED_MU = 0.0869
+
+
+@pytest.mark.paper("arsal2024")
+def test_auv_published_observer_gain() -> None:
+    """Published L_ob: A - L_ob C Hurwitz (-0.48 +- 1.047j), ||(sI-A_c)^-1 H||_inf = 1.6838, so U < 0.5939."""
+    an = analyze_observer_gain(AUV_A, AUV_C, AUV_H, PUBLISHED_LOB)
+    assert an.hurwitz
+    np.testing.assert_allclose(np.sort(an.eigenvalues.real), -0.4816 * np.ones(6), atol=5e-4)
+    np.testing.assert_allclose(np.abs(an.eigenvalues.imag), 1.047 * np.ones(6), atol=1e-3)
+    assert an.hinf == pytest.approx(1.6838, abs=5e-5)
+    assert an.U_sup == pytest.approx(0.5939, abs=5e-5)
+    # the per-axis formula |[1, jw + l1]| / |l2 - w^2 + j l1 w| without the couplings
+    l1, l2 = 0.9631, 1.3280
+    w = np.linspace(0, 5, 200001)
+    per_axis = np.max(np.sqrt(1 + w**2 + l1**2) / np.abs(l2 - w**2 + 1j * l1 * w))
+    assert per_axis == pytest.approx(hinf_norm(AUV_A - np.vstack([l1 * I3, l2 * I3]) @ AUV_C, AUV_H, np.eye(6)), rel=1e-8)
+
+
+@pytest.mark.paper("arsal2024")
+def test_auv_published_gain_infeasible_with_reason(auv_graph: np.ndarray) -> None:
+    """(45)/(15) are infeasible for the AUV example: kappa << zeta_M (Lambda + 1) on the velocity directions."""
+    L = graphs.laplacian(auv_graph)
+    const = theorem1_constants(L, PUBLISHED_MU, PUBLISHED_LOB, AUV_C)
+    assert const.zeta_max == pytest.approx(7 / 12, rel=1e-12)
+    assert const.zeta_min == pytest.approx(3 / 12, rel=1e-12)
+    assert const.norm_L == pytest.approx(5.0823, abs=5e-5)
+    assert const.a == pytest.approx(0.83863, abs=5e-6)
+    assert 0 < const.kappa < const.kappa_opt < 0.05
+    for U in (0.3, 0.5939):
+        d = const.lmi_data(U)
+        for form in ("congruence", "printed"):
+            ob = controller_lmi_obstruction(AUV_A, AUV_B, AUV_H, d, form=form)  # type: ignore[arg-type]
+            assert ob.obstructed and ob.eigenvalue == 0
+            # w lies in the velocity subspace
+            assert np.linalg.norm(ob.w[:3]) < 1e-12
+            need = const.zeta_max * (const.Lambda + 1) if form == "congruence" else (
+                const.zeta_max * const.Lambda + const.zeta_max**2 + U**2 / const.zeta_min
+            )
+            assert ob.value == pytest.approx(need - const.kappa, rel=1e-10)
+            with pytest.raises(InfeasibleError, match="infeasible for every S"):
+                synthesize_controller(AUV_A, AUV_B, AUV_H, d, PUBLISHED_MU, form=form)  # type: ignore[arg-type]
+            with pytest.raises(InfeasibleError, match="status 'infeasible'"):
+                synthesize_controller(
+                    AUV_A, AUV_B, AUV_H, d, PUBLISHED_MU, form=form, check_obstruction=False  # type: ignore[arg-type]
+                )
+    # with the published a(L) = 0.7939 the conclusion is the same
+    const2 = theorem1_constants(L, PUBLISHED_MU, PUBLISHED_LOB, AUV_C, a=0.7939)
+    assert controller_lmi_obstruction(AUV_A, AUV_B, AUV_H, const2.lmi_data(0.3)).obstructed
+
+
+@pytest.mark.paper("arsal2024")
+def test_auv_published_K_factorisation(auv_graph: np.ndarray) -> None:
+    """Published K = mu B^T P for a symmetric P > 0 (velocity block 5.650 I), P_11 (positions) free."""
+    f = factor_consensus_gain(PUBLISHED_K, AUV_B, PUBLISHED_MU)
+    assert f.factorisable and f.asymmetry == 0.0 and f.residual < 1e-14
+    np.testing.assert_allclose(f.P11_tilde, 0.491 / PUBLISHED_MU * I3, rtol=1e-12)
+    assert f.U2.shape == (6, 3) and np.linalg.norm(f.U2[3:]) < 1e-12  # free block = positions
+    P = f.completion()
+    assert np.linalg.eigvalsh(P)[0] > 0
+    np.testing.assert_allclose(PUBLISHED_MU * AUV_B.T @ P, PUBLISHED_K, atol=1e-14)
+    L = graphs.laplacian(auv_graph)
+    assert consensus_spectral_abscissa(AUV_A, AUV_B, PUBLISHED_K, L) == pytest.approx(-0.2173, abs=5e-4)
+    # and no P at all satisfies (15): the obstruction is independent of P
+    const = theorem1_constants(L, PUBLISHED_MU, PUBLISHED_LOB, AUV_C)
+    c15 = check_condition15(AUV_A, AUV_B, AUV_H, P, 1e-3, const.lmi_data(0.3))
+    assert not c15.valid
+
+
+@pytest.mark.properties
+@given(
+    P=st.integers(0, 2**16).map(lambda s: np.random.default_rng(s).standard_normal((4, 4))),
+    mu=st.floats(0.01, 2.0),
+)
+def test_factor_consensus_gain_recovers_P(P: np.ndarray, mu: float) -> None:
+    """K = mu B^T P with P > 0 is recognised; its determined blocks are recovered exactly."""
+    P = P @ P.T + 0.5 * np.eye(4)
+    B = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.3, 1.0]])
+    f = factor_consensus_gain(mu * B.T @ P, B, mu)
+    assert f.factorisable and f.residual < 1e-10
+    np.testing.assert_allclose(mu * B.T @ f.completion(), mu * B.T @ P, atol=1e-9 * np.abs(P).max())
+
+
+def test_factor_consensus_gain_rejects() -> None:
+    """A K whose determined block is asymmetric or indefinite is not mu B^T P with P > 0."""
+    B = np.vstack([np.zeros((2, 2)), np.eye(2)])
+    K_asym = np.hstack([np.eye(2), np.array([[1.0, 0.5], [0.0, 1.0]])])
+    assert not factor_consensus_gain(K_asym, B, 1.0).factorisable
+    K_indef = np.hstack([np.eye(2), np.diag([1.0, -1.0])])
+    f = factor_consensus_gain(K_indef, B, 1.0)
+    assert not f.factorisable and f.lambda_min_P11 < 0
+
+
+# ------------------------------------------------------------------ constants, theorem check
+
+
+@pytest.mark.properties
+@given(digraphs(min_nodes=2, max_nodes=6, kind="strongly_connected"), st.floats(0.05, 0.95))
+def test_theorem1_constants_match_graphs(adj: np.ndarray, frac: float) -> None:
+    """kappa and the mu bound agree with consensus_verify.graphs; kappa > 0 inside the bound."""
+    L = graphs.laplacian(adj)
+    zeta = graphs.left_null_vector(L, normalization="l2")
+    bound = graphs.mu_bound(L, zeta)
+    mu = frac * bound
+    c = theorem1_constants(L, mu, np.ones((2, 1)), np.ones((1, 2)))
+    assert c.mu_bound == pytest.approx(bound, rel=1e-10)
+    assert c.kappa == pytest.approx(graphs.kappa(mu, L, zeta), rel=1e-10)
+    assert 0 < c.kappa <= c.kappa_opt * (1 + 1e-12)
+    assert c.Lambda == pytest.approx(c.norm_L**2 * 4.0, rel=1e-12)  # ||ones(2, 2)||_2 = 2
+
+
+def test_check_theorem1_full() -> None:
+    """check_theorem1 assembles (14), (15), Q > I and kappa > 0 for a small feasible design."""
+    A = np.array([[0.0, 1.0], [-2.0, -3.0]])
+    B = np.array([[0.0], [1.0]])
+    C = np.array([[1.0, 0.0]])
+    H = 0.1 * B
+    adj = np.array([[0, 1, 1], [1, 0, 1], [1, 1, 0]], dtype=float)
+    L = graphs.laplacian(adj)
+    zeta = graphs.left_null_vector(L, normalization="l2")
+    mu = 0.5 * graphs.mu_bound(L, zeta)
+    U = 0.2
+    od = synthesize_observer(A, C, H, U)
+    const = theorem1_constants(L, mu, od.L_ob, C)
+    cd = synthesize_controller(A, B, H, const.lmi_data(U), mu)
+    cert = check_theorem1(
+        A, B, C, H, laplacian=L, mu=mu, U=U, L_ob=od.L_ob, Gamma=od.Gamma, Q=od.Q, eps=od.eps,
+        P=cd.P, theta=cd.theta, tol=1e-9,
+    )  # fmt: skip
+    assert cert.valid, cert.failures()
+
+
+# ------------------------------------------------------------------ bad input
+
+
+def test_not_observable_raises() -> None:
+    """Non-observable (A, C) is refused by the PBH test, naming the eigenvalue."""
+    with pytest.raises(ValueError, match="not observable"):
+        check_observable(np.diag([-1.0, -2.0]), np.array([[1.0, 0.0]]))
+    with pytest.raises(ValueError, match="not observable"):
+        synthesize_observer(AUV_A, np.hstack([Z3, I3]), AUV_H, 0.1)  # velocity outputs only
+
+
+def test_not_strongly_connected_raises() -> None:
+    """Theorem 1 constants need a strongly connected graph (Assumption 2)."""
+    chain = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
+    with pytest.raises(ValueError, match="not strongly connected"):
+        theorem1_constants(graphs.laplacian(chain), 0.01, np.ones((2, 1)), np.ones((1, 2)))
+
+
+def test_bad_laplacian_and_normalization_raise() -> None:
+    """A matrix that is not a Laplacian, or an unknown zeta normalisation, is refused."""
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    with pytest.raises(ValueError, match="zero row sums"):
+        theorem1_constants(L + np.eye(3), 0.1, np.ones((2, 1)), np.ones((1, 2)))
+    with pytest.raises(ValueError, match="nonpositive off-diagonal"):
+        theorem1_constants(-L, 0.1, np.ones((2, 1)), np.ones((1, 2)))
+    with pytest.raises(ValueError, match="normalization"):
+        theorem1_constants(L, 0.1, np.ones((2, 1)), np.ones((1, 2)), normalization="l1")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("mu", [0.0, -0.1, 10.0, float("nan")])
+def test_mu_outside_range_raises(mu: float) -> None:
+    """mu outside (0, 2 a(L) / (zeta_M ||L||^2)) is refused, naming mu."""
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    with pytest.raises(ValueError, match="mu"):
+        theorem1_constants(L, mu, np.ones((2, 1)), np.ones((1, 2)))
+
+
+def test_matrix_bad_input() -> None:
+    """Shape mismatch, NaN, bad form names and inconsistent data raise ValueError."""
+    d = ControllerLMIData(kappa=1.0, zeta_max=0.5, zeta_min=0.2, Lambda=1.0, U=0.5)
+    with pytest.raises(ValueError, match="form"):
+        lmi45_matrix(AUV_A, AUV_B, AUV_H, np.eye(6), 1.0, d, form="paper")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="S must be 6x6"):
+        lmi45_matrix(AUV_A, AUV_B, AUV_H, np.eye(5), 1.0, d)
+    with pytest.raises(ValueError, match="H must have 6 rows"):
+        condition15_matrix(AUV_A, AUV_B, np.ones((5, 3)), np.eye(6), d)
+    with pytest.raises(ValueError, match="NaN"):
+        condition14_matrix(AUV_A, AUV_C, AUV_H, np.full((6, 3), np.nan), np.eye(6), np.eye(6), 1.0, 0.1)
+    with pytest.raises(ValueError, match="zeta_min"):
+        ControllerLMIData(kappa=1.0, zeta_max=0.2, zeta_min=0.5, Lambda=1.0, U=0.5)
+    with pytest.raises(ValueError, match="U must be >= 0"):
+        ControllerLMIData(kappa=1.0, zeta_max=0.5, zeta_min=0.2, Lambda=1.0, U=-0.5)
+    with pytest.raises(ValueError, match="Hurwitz"):
+        hinf_norm(AUV_A, AUV_H, np.eye(6))
+    with pytest.raises(ValueError, match="full column rank"):
+        factor_consensus_gain(np.ones((2, 4)), np.ones((4, 2)), 1.0)
+    with pytest.raises(ValueError, match="mu must be > 0"):
+        factor_consensus_gain(PUBLISHED_K, AUV_B, 0.0)
+    with pytest.raises(ValueError, match="zero eigenvalues"):
+        consensus_spectral_abscissa(AUV_A, AUV_B, PUBLISHED_K, np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="objective"):
+        synthesize_observer(AUV_A, AUV_C, AUV_H, 0.1, objective="max")  # type: ignore[arg-type]
