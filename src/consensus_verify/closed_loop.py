@@ -68,8 +68,14 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import FloatArray, as_matrix, as_square_matrix, check_finite_scalar
-from .sampled import DelayedDiscretization, discretize_delayed
+from ._validation import (
+    FloatArray,
+    as_matrix,
+    as_square_matrix,
+    check_finite_scalar,
+    check_positive,
+)
+from .sampled import DelayedDiscretization, delay_case, discretize_delayed
 from .uncertainty import DelayUncertainty
 
 __all__ = [
@@ -86,6 +92,7 @@ __all__ = [
     "paper_state_from_history",
     "uncertain_closed_loop",
     "iterate_modes",
+    "delay_case_of_range",
 ]
 
 Coordinates = Literal["minimal", "paper", "paper_literal"]
@@ -511,3 +518,34 @@ def iterate_modes(
             z = z + md.Gtil @ wa[k]
         out.append(z)
     return np.asarray(out)
+
+
+def delay_case_of_range(tau_range: Sequence[float], T: float) -> tuple[int, tuple[float, float]]:
+    """Delay case ``m`` and fractional range ``(tau_lo - (m-1)T, tau_hi - (m-1)T)`` of a delay range.
+
+    ``m`` is the case of ``tau_hi`` (:func:`consensus_verify.sampled.delay_case`);
+    ``tau_lo`` may sit on the case's lower end ``(m-1)T`` (an open end, as in Fan
+    et al.'s case B ``T < tau < 2T``).  A range spanning two cases raises
+    ``ValueError``.
+
+    Examples
+    --------
+    >>> delay_case_of_range((0.01, 0.02), 0.01)
+    (2, (0.0, 0.01))
+    """
+    TT = check_positive(T, "T")
+    if len(tau_range) != 2:
+        raise ValueError(f"tau_range must be a pair (tau_min, tau_max), got {tau_range!r}")
+    lo = check_positive(tau_range[0], "tau_min", allow_zero=True)
+    hi = check_positive(tau_range[1], "tau_max", allow_zero=True)
+    if not lo < hi:
+        raise ValueError(f"tau_range = ({lo}, {hi}) must have tau_min < tau_max")
+    m, frac_hi = delay_case(hi, TT)
+    base = (m - 1) * TT
+    frac_lo = lo - base
+    if frac_lo < -1e-12 * TT:
+        raise ValueError(
+            f"tau_range = ({lo}, {hi}) spans two delay cases: tau_max is in case m = {m} "
+            f"({base} < tau <= {m * TT}) but tau_min = {lo} < {base}"
+        )
+    return m, (max(frac_lo, 0.0), frac_hi)

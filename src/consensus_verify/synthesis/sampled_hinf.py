@@ -80,6 +80,7 @@ from ..closed_loop import (
     UncertainClosedLoop,
     case_a_modes,
     closed_loop_modes,
+    delay_case_of_range,
     subsystem_input_matrix,
     uncertain_closed_loop,
 )
@@ -130,39 +131,6 @@ DEFAULT_SOLVER_MARGIN = 1e-6
 # =============================================================================================
 # problem data
 # =============================================================================================
-
-
-def delay_case_of_range(tau_range: Sequence[float], T: float) -> tuple[int, tuple[float, float]]:
-    """Delay case ``m`` and fractional range ``(tau_lo - (m-1)T, tau_hi - (m-1)T)`` of a delay range.
-
-    ``m`` is the case of ``tau_hi`` (:func:`consensus_verify.sampled.delay_case`);
-    ``tau_lo`` may sit on the case's lower end ``(m-1)T`` (an open end, as in Fan
-    et al.'s case B ``T < tau < 2T``).  A range spanning two cases raises
-    ``ValueError``.
-
-    Examples
-    --------
-    >>> delay_case_of_range((0.01, 0.02), 0.01)
-    (2, (0.0, 0.01))
-    """
-    from ..sampled import delay_case
-
-    TT = check_positive(T, "T")
-    if len(tau_range) != 2:
-        raise ValueError(f"tau_range must be a pair (tau_min, tau_max), got {tau_range!r}")
-    lo = check_positive(tau_range[0], "tau_min", allow_zero=True)
-    hi = check_positive(tau_range[1], "tau_max", allow_zero=True)
-    if not lo < hi:
-        raise ValueError(f"tau_range = ({lo}, {hi}) must have tau_min < tau_max")
-    m, frac_hi = delay_case(hi, TT)
-    base = (m - 1) * TT
-    frac_lo = lo - base
-    if frac_lo < -1e-12 * TT:
-        raise ValueError(
-            f"tau_range = ({lo}, {hi}) spans two delay cases: tau_max is in case m = {m} "
-            f"({base} < tau <= {m * TT}) but tau_min = {lo} < {base}"
-        )
-    return m, (max(frac_lo, 0.0), frac_hi)
 
 
 def check_stabilisable(A: ArrayLike, B: ArrayLike, T: float | None = None) -> None:
