@@ -124,7 +124,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         summary = ", ".join(f"{n} {v}" for v, n in counts.items() if n) or "no claims"
         props = run.ledger.properties
         bad = sum(p.outcome in {"failed", "error"} for p in props)
-        status = "FAILED: " + run.error if run.error else "ok"
+        if run.error:
+            status = "FAILED: " + run.error
+        else:
+            status = "ok" if run.ok else f"FAILED: {bad} property check(s)"
         print(
             f"{run.spec.id}: {summary}; properties {len(props) - bad}/{len(props)} ok; "
             f"{status} -> {run.report_dir}"
