@@ -7,6 +7,8 @@ session tests what a user would install, not the developer's site-packages.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import nox
 
 nox.options.default_venv_backend = "uv|virtualenv"
@@ -68,13 +70,12 @@ def typecheck(session: nox.Session) -> None:
 def bench(session: nox.Session) -> None:
     """pytest-benchmark over benchmarks/, JSON to reports/benchmarks.json, then performance.html."""
     session.install("-e", ".[test]")
-    session.run("python", "-c", "import pathlib; pathlib.Path('reports').mkdir(exist_ok=True)")
+    Path("reports").mkdir(exist_ok=True)
+    result = Path("reports/benchmarks.json")
+    result.unlink(missing_ok=True)
+    # exit code 5 = no benchmark collected yet: the page then says "no benchmark run yet"
     session.run(
-        "pytest",
-        "benchmarks",
-        "--benchmark-json=reports/benchmarks.json",
-        *session.posargs,
+        "pytest", "benchmarks", f"--benchmark-json={result}", *session.posargs, success_codes=[0, 5]
     )
-    session.run(
-        "consensus-verify", "performance", "--bench", "reports/benchmarks.json", "--out", "reports"
-    )
+    bench_args = ["--bench", str(result)] if result.is_file() else []
+    session.run("consensus-verify", "performance", *bench_args, "--out", "reports")

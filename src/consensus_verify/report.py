@@ -149,8 +149,12 @@ def _format_seconds(value: Any) -> str:
     if value is None:
         return "—"
     v = float(value)
+    if v < 1e-6:
+        return f"{v * 1e9:.3g} ns"
+    if v < 1e-3:
+        return f"{v * 1e6:.3g} µs"
     if v < 1:
-        return f"{v * 1000:.0f} ms"
+        return f"{v * 1e3:.3g} ms"
     if v < 120:
         return f"{v:.1f} s"
     return f"{v / 60:.1f} min"
