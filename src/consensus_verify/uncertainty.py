@@ -102,6 +102,9 @@ RECONSTRUCTION_TOL = 1e-9
 #: ``cond(S)`` above which ``A`` is treated as not diagonalisable.
 _COND_LIMIT = 1e8
 
+#: Re-anchoring interval of the grid recurrence in :func:`generic_delta_bound`.
+_ANCHOR = 32
+
 #: Slack on the delay range accepted by ``F(tau)`` (relative to ``T``); ``F`` exceeds norm
 #: 1 by at most ``~|lambda| T * 1e-12`` there.
 _TAU_SLACK = 1e-12
@@ -254,6 +257,36 @@ def _g(lam: np.ndarray, h: float) -> np.ndarray:
     return out
 
 
+def _phi(lam: np.ndarray, x: float) -> np.ndarray:
+    """``(e^{lam x} - 1)/lam`` elementwise (``x`` at ``lam = 0``), without cancellation."""
+    return _g(lam, x)
+
+
+def _centred_cd(lam: np.ndarray, T: float, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
+    """Midpoint ``c`` and half-range ``d`` of ``g(tau) = int_0^{T-tau} e^{lam s} ds`` on ``[lo, hi]``.
+
+    ``2d = g(T-lo) - g(T-hi) = e^{lam (T-hi)} (e^{lam (hi-lo)} - 1)/lam`` is computed in
+    that form (no cancellation, so a tiny range keeps its relative accuracy).
+    """
+    d = 0.5 * np.exp(lam * (T - hi)) * _phi(lam, hi - lo)
+    c = _g(lam, T - hi) + d
+    return c, d
+
+
+def _centred_f(lam: np.ndarray, lo: float, hi: float, tau: float) -> np.ndarray:
+    """``f = (g(tau) - c)/d = 2 phi(hi - tau)/phi(hi - lo) - 1`` in ``[-1, 1]`` (0 if ``hi = lo``).
+
+    The common factor ``e^{lam (T - hi)}/lam`` cancels exactly, so ``|f| <= 1`` holds
+    up to a few ulps whatever the width of the range.
+    """
+    den = _phi(lam, hi - lo)
+    num = _phi(lam, hi - tau)
+    ok = den != 0  # den == 0 only for hi == lo (or a width that underflows): no uncertainty
+    f = np.zeros(lam.shape)
+    f[ok] = 2.0 * num[ok] / den[ok] - 1.0
+    return f
+
+
 def _check_range(tau_range: Sequence[float], T: float) -> tuple[float, float]:
     if len(tau_range) != 2:
         raise ValueError(f"tau_range must be a pair (tau_min, tau_max), got {tau_range!r}")
@@ -267,25 +300,94 @@ def _check_range(tau_range: Sequence[float], T: float) -> tuple[float, float]:
     return lo, hi
 
 
-def _real_eigendecomposition(A: FloatArray, form: str) -> tuple[np.ndarray, FloatArray]:
-    lam, S = np.linalg.eig(A)
-    if np.any(lam.imag != 0):
-        cplx = lam[lam.imag != 0]
-        raise ValueError(
-            f"form={form!r} needs real eigenvalues, but A has complex eigenvalues "
-            f"{np.round(cplx, 6).tolist()}; use form='real_jordan' or form='generic'"
-        )
-    order = np.argsort(lam.real, kind="stable")
-    lam_r = lam.real[order]
-    S_r = np.asarray(S.real[:, order], dtype=float)
-    cond = float(np.linalg.cond(S_r))
+#: ``|Im lambda| <= _IMAG_TOL * max(1, ||A||)`` counts as a real eigenvalue (round-off can
+#: split a repeated real eigenvalue of a non-normal A into a pair ``mu +- 1e-15 i``).
+_IMAG_TOL = 1e-6
+#: Real eigenvalues closer than ``_CLUSTER_TOL * max(1, ||A||)`` are treated as one repeated value.
+_CLUSTER_TOL = 1e-6
+#: A cluster of k eigenvalues at mu is semisimple if ``A - mu I`` has k singular values below this
+#: (times ``max(1, ||A||)``); a Jordan chain has only one tiny singular value per chain.
+_SEMISIMPLE_TOL = 1e-8
+
+
+def _eigen_structure(
+    A: FloatArray,
+) -> tuple[np.ndarray, FloatArray, list[tuple[float, float, np.ndarray]]]:
+    """Real eigenvalues (ascending) with a real eigenvector basis, and the complex pairs.
+
+    Returns ``(lam_real, V_real, pairs)`` with ``pairs = [(sigma, omega, v), ...]``,
+    ``omega > 0`` and ``v`` the eigenvector of ``sigma + i omega``, sorted by
+    ``(sigma, omega)``.  Repeated real eigenvalues are handled as clusters: the
+    eigenvectors of a cluster of size ``k`` at ``mu`` are the ``k`` right singular
+    vectors of ``A - mu I`` with the smallest singular values, provided those are all
+    round-off small (a semisimple eigenvalue); otherwise (Jordan chain, or distinct
+    close eigenvalues) LAPACK's eigenvectors are kept and the caller's ``cond(S)``
+    check decides.  This is what keeps a diagonalisable ``A`` with a repeated
+    eigenvalue from being reported as complex or defective.
+    """
+    n = A.shape[0]
+    scale = max(1.0, float(np.linalg.norm(A, 2)))
+    lam, V = np.linalg.eig(A)
+    is_real = np.abs(lam.imag) <= _IMAG_TOL * scale
+    real_idx = [int(i) for i in np.argsort(lam.real) if is_real[i]]
+    pairs = sorted(
+        [
+            (float(lam[i].real), float(lam[i].imag), V[:, i])
+            for i in range(n)
+            if lam[i].imag > 0 and not is_real[i]
+        ],
+        key=lambda t: (t[0], t[1]),
+    )
+    lam_out: list[float] = []
+    cols: list[np.ndarray] = []
+    k = 0
+    while k < len(real_idx):
+        cluster = [real_idx[k]]
+        while k + len(cluster) < len(real_idx) and (
+            lam[real_idx[k + len(cluster)]].real - lam[cluster[-1]].real <= _CLUSTER_TOL * scale
+        ):
+            cluster.append(real_idx[k + len(cluster)])
+        size = len(cluster)
+        mu = float(np.mean(lam[cluster].real))
+        basis = None
+        if size > 1:
+            _, sv, Vh = np.linalg.svd(A - mu * np.eye(n))
+            if sv[n - size] <= _SEMISIMPLE_TOL * scale:
+                basis = Vh[n - size :].T
+        if basis is None:
+            for i in cluster:
+                cols.append(V[:, i].real)
+                lam_out.append(float(lam[i].real))
+        else:
+            # Rayleigh quotient of the (numerically invariant) eigenspace: its eigenvalue
+            mu = float(np.trace(basis.T @ A @ basis)) / size
+            cols.extend(basis.T)
+            lam_out.extend([mu] * size)
+        k += size
+    V_real = np.column_stack(cols) if cols else np.zeros((n, 0))
+    return np.array(lam_out, dtype=float), np.asarray(V_real, dtype=float), pairs
+
+
+def _check_cond(S: FloatArray, form: str) -> None:
+    cond = float(np.linalg.cond(S)) if S.size else 1.0
     if not np.isfinite(cond) or cond > _COND_LIMIT:
         raise ValueError(
             f"form={form!r} needs a diagonalisable A, but its eigenvector matrix has "
             f"cond(S) = {cond:.3e} (A is defective or nearly so, e.g. a Jordan block); "
             "use form='generic'"
         )
-    return lam_r, S_r
+
+
+def _real_eigendecomposition(A: FloatArray, form: str) -> tuple[np.ndarray, FloatArray]:
+    lam, S, pairs = _eigen_structure(A)
+    if pairs:
+        cplx = [complex(sg, w) for sg, w, _ in pairs]
+        raise ValueError(
+            f"form={form!r} needs real eigenvalues, but A has complex eigenvalues "
+            f"{np.round(cplx, 6).tolist()} (and conjugates); use form='real_jordan' or form='generic'"
+        )
+    _check_cond(S, form)
+    return lam, S
 
 
 def _admissible_a(lam: np.ndarray, T: float, lo: float, hi: float) -> np.ndarray:
@@ -388,21 +490,35 @@ def generic_delta_bound(
         raise ValueError(f"n_grid must be >= 2, got {n_grid}")
     tc = 0.5 * (lo + hi)
     _, B0c = _zoh(Am, Bm, TT - tc)
-    if hi == lo:
-        return float(1e-12 * max(np.linalg.norm(B0c, 2), np.finfo(float).tiny)), 0.0
-    taus = np.linspace(lo, hi, n_grid)
-    dist = np.empty(n_grid)
-    slope = np.empty(n_grid)
-    size = 0.0
-    for k, t in enumerate(taus):
-        Phi, B0 = _zoh(Am, Bm, TT - t)
-        dist[k] = np.linalg.norm(B0 - B0c, 2)
-        slope[k] = np.linalg.norm(Phi @ Bm, 2)
-        size = max(size, float(np.linalg.norm(B0, 2)))
-    width = float(taus[1] - taus[0])
+    allowance = 1e-12 * max(float(np.linalg.norm(B0c, 2)), np.finfo(float).tiny)
+    if hi - lo <= 1e-9 * TT:
+        # a (nearly) constant delay: one cell, every tau within (hi - lo)/2 of tau_c
+        w = hi - lo
+        Phi_lo, _ = _zoh(Am, Bm, TT - hi)
+        M0 = float(np.exp(np.linalg.norm(Am, 2) * w) * np.linalg.norm(Phi_lo @ Bm, 2))
+        return 0.5 * w * M0 + allowance, 0.0
+    # B0 on the uniform grid h_j = (T - hi) + j*Delta (j = 0..n_grid-1, i.e. tau from hi down to
+    # lo) by the exact semigroup recurrence Phi(h + Delta) = Phi(h) Phi(Delta),
+    # Gam(h + Delta) = Gam(h) + Phi(h) Gam(Delta), re-anchored with a fresh expm every
+    # _ANCHOR steps so round-off cannot accumulate beyond ~_ANCHOR ulps.
+    width = (hi - lo) / (n_grid - 1)
+    Phi_step, Gam_step = _zoh(Am, Bm, width)
+    n = Am.shape[0]
+    Phis = np.empty((n_grid, n, n))
+    Gams = np.empty((n_grid, n, Bm.shape[1]))
+    for j in range(n_grid):
+        h = (TT - hi) + j * width if j < n_grid - 1 else TT - lo
+        if j % _ANCHOR == 0 or j == n_grid - 1:
+            Phis[j], Gams[j] = _zoh(Am, Bm, h)
+        else:
+            Gams[j] = Gams[j - 1] + Phis[j - 1] @ Gam_step
+            Phis[j] = Phis[j - 1] @ Phi_step
+    dist = np.linalg.norm(Gams - B0c[None, :, :], ord=2, axis=(1, 2))
+    slope = np.linalg.norm(Phis @ Bm, ord=2, axis=(1, 2))  # ||e^{A h_j} B||
+    size = float(np.max(np.linalg.norm(Gams, ord=2, axis=(1, 2))))
     growth = float(np.exp(np.linalg.norm(Am, 2) * width))
-    # the cell [tau_k, tau_{k+1}] has its smallest h at tau_{k+1}
-    M = growth * slope[1:]
+    # cell j = [h_j, h_{j+1}] (tau from tau_{j+1} to tau_j): its smallest h is h_j
+    M = growth * slope[:-1]
     cell = 0.5 * (dist[:-1] + dist[1:] + width * M)
     delta = float(np.max(cell)) + 1e-12 * max(size, np.finfo(float).tiny)
     return delta, float(np.max(dist))
@@ -547,14 +663,10 @@ def delay_uncertainty(
                 **common,  # type: ignore[arg-type]
             )
             return _self_check(unc)
-        g_lo, g_hi = _g(lam, TT - lo), _g(lam, TT - hi)
-        c = 0.5 * (g_lo + g_hi)
-        d = 0.5 * (g_lo - g_hi)
+        c, d = _centred_cd(lam, TT, lo, hi)
 
         def F_centred(tau: float) -> FloatArray:
-            g = _g(lam, TT - tau)
-            f = np.divide(g - c, d, out=np.zeros_like(g), where=d > 0)
-            return np.diag(f)
+            return np.diag(_centred_f(lam, lo, hi, tau))
 
         B0bar = S @ np.diag(c) @ E
         unc = DelayUncertainty(
@@ -571,44 +683,27 @@ def delay_uncertainty(
         return _self_check(unc)
 
     # ---- real_jordan
-    lam_c, V = np.linalg.eig(Am)
-    real_idx = [i for i in range(n) if lam_c[i].imag == 0]
-    pos_idx = [i for i in range(n) if lam_c[i].imag > 0]
-    real_idx.sort(key=lambda i: lam_c[i].real)
-    pos_idx.sort(key=lambda i: (lam_c[i].real, lam_c[i].imag))
-    cols: list[np.ndarray] = []
-    for i in real_idx:
-        cols.append(V[:, i].real)
-    for i in pos_idx:
-        cols.append(V[:, i].real)
-        cols.append(V[:, i].imag)
-    S_r = np.column_stack(cols) if cols else np.zeros((0, 0))
-    cond = float(np.linalg.cond(S_r))
-    if not np.isfinite(cond) or cond > _COND_LIMIT:
-        raise ValueError(
-            f"form='real_jordan' needs A diagonalisable over C, but the real Jordan basis has "
-            f"cond(S) = {cond:.3e} (A is defective or nearly so); use form='generic'"
-        )
+    lam_r, V_r, pairs = _eigen_structure(Am)
+    cols = [V_r] + [np.column_stack([v.real, v.imag]) for _, _, v in pairs]
+    S_r = np.hstack(cols)
+    _check_cond(S_r, "real_jordan")
     Sinv = np.linalg.inv(S_r)
     E = Sinv @ Bm
-    lam_r = lam_c[real_idx].real
-    sig = lam_c[pos_idx].real
-    om = lam_c[pos_idx].imag
-    aj = _check_a(a, sig, TT, lo, hi, "complex pair") if pos_idx else None
-    if a is not None and not pos_idx:
+    sig = np.array([p[0] for p in pairs])
+    om = np.array([p[1] for p in pairs])
+    aj = _check_a(a, sig, TT, lo, hi, "complex pair") if pairs else None
+    if a is not None and not pairs:
         raise ValueError(
             "a was given but A has no complex eigenvalue pairs (real ones use the centred rule)"
         )
-    nr = len(real_idx)
-    g_lo, g_hi = _g(lam_r, TT - lo), _g(lam_r, TT - hi)
-    c = 0.5 * (g_lo + g_hi)
-    d = 0.5 * (g_lo - g_hi)
+    nr = lam_r.size
+    c, d = _centred_cd(lam_r, TT, lo, hi)
     Cbar = np.zeros((n, n))
     Dblk = np.zeros((n, n))
     Cbar[:nr, :nr] = np.diag(c)
     Dblk[:nr, :nr] = np.diag(d)
     Js: list[FloatArray] = []
-    for j in range(len(pos_idx)):
+    for j in range(len(pairs)):
         J = np.array([[sig[j], om[j]], [-om[j], sig[j]]])
         Jinv = np.linalg.inv(J)
         k = nr + 2 * j
@@ -619,9 +714,7 @@ def delay_uncertainty(
 
     def F_rj(tau: float) -> FloatArray:
         out = np.zeros((n, n))
-        g = _g(lam_r, TT - tau)
-        f = np.divide(g - c, d, out=np.zeros_like(g), where=d > 0)
-        out[:nr, :nr] = np.diag(f)
+        out[:nr, :nr] = np.diag(_centred_f(lam_r, lo, hi, tau))
         for j, J in enumerate(Js):
             k = nr + 2 * j
             assert aj is not None
@@ -629,12 +722,8 @@ def delay_uncertainty(
         return out
 
     B0bar = S_r @ Cbar @ E
-    eig_order = (
-        np.concatenate(
-            [lam_c[real_idx], np.ravel(np.column_stack([lam_c[pos_idx], lam_c[pos_idx].conj()]))]
-        )
-        if pos_idx
-        else lam_c[real_idx]
+    eig_order = np.concatenate(
+        [lam_r.astype(complex), np.ravel(np.column_stack([sig + 1j * om, sig - 1j * om]))]
     )
     unc = DelayUncertainty(
         B0bar=B0bar,
@@ -645,7 +734,7 @@ def delay_uncertainty(
         S=S_r,
         a=aj,
         _F=F_rj,
-        _block_sizes=(1,) * nr + (2,) * len(pos_idx),
+        _block_sizes=(1,) * nr + (2,) * len(pairs),
         **common,  # type: ignore[arg-type]
     )
     return _self_check(unc)
