@@ -611,10 +611,14 @@ _HERMITE_AT_C = np.array(
 )
 
 
-def _quartic_weights(theta: float) -> list[float]:
-    """Weights of ``[y0, y1, h y0', h y1', h y'(c)]`` in the quartic at ``theta``."""
-    powers = np.array([1.0, theta, theta**2, theta**3, theta**4])
-    return (powers @ _QUARTIC_VINV).tolist()
+def _quartic_weights(theta: float) -> tuple[list[float], list[float]]:
+    """Weights of ``[y0, y1, h y0', h y1', h y'(c)]`` in the quartic and its theta-derivative."""
+    t2 = theta * theta
+    rows = np.array(
+        [[1.0, theta, t2, t2 * theta, t2 * t2], [0.0, 1.0, 2 * theta, 3 * t2, 4 * t2 * theta]]
+    )
+    q, dq = (rows @ _QUARTIC_VINV).tolist()
+    return q, dq
 
 
 class _StepConstants:
@@ -816,7 +820,8 @@ def simulate(
     aug = np.zeros(naug)
     aug[-1] = 1.0
     a_w = aug[:nw]
-    a_phi = aug[nw:-1]
+    a_w2 = a_w.reshape(2 * N, p)  # views: the stage input per (agent, observer) row
+    a_phi2 = aug[nw:-1].reshape(2 * N, m)
     BK = net.B @ net.K
     coeffs = setup.coeffs
     state_rule = coeffs is not None
@@ -868,7 +873,7 @@ def simulate(
 
         def rhs(out: FloatArray) -> None:
             """out = f(aug[:nw]) for the held inputs (the stage input is in aug[:nw])."""
-            a_phi[:] = np.asarray(phi(a_w.reshape(2 * N, p))).reshape(-1)
+            a_phi2[...] = phi(a_w2)  # shape (2N, m), checked when the network was built
             np.dot(Maug, aug, out=out)
 
     else:
@@ -952,25 +957,36 @@ def simulate(
             )
             out_next = j
 
+    Hq = np.zeros((5, N))  # eta0, eta0', eta1, eta1', eta'(c) for the quartic
+    f_ev = np.empty(nw)
+
     def event_state_quartic(theta: float, hs: float) -> None:
-        """w0, eta0 <- state at theta from the quartic interpolant of the step.
+        """(w0, eta0) <- state at theta, f_ev <- f there (old inputs), from the quartic.
 
         The quartic matches the values and derivatives at both ends and the
         derivative at theta = 1/4, evaluated by one right-hand side on the cubic
-        Hermite state there (see :data:`_QUARTIC_C`).
+        Hermite state there (see :data:`_QUARTIC_C`).  Its derivative at theta
+        (error O(dt^4)) replaces a right-hand side at the event: as the first
+        RK4 stage of the next step it contributes O(dt^5) to the local error.
         """
         hc = _HERMITE_AT_C * np.array([1.0, hs, 1.0, hs])
         a_w[:] = hc @ Rk[hermite_rows]
         rhs(k2)  # f at theta = c, old inputs
-        q = _quartic_weights(theta)
-        wts = np.array([q[0], hs * q[2], hs * q[4], 0.0, 0.0, q[1], hs * q[3]])
+        q, dq = _quartic_weights(theta)
+        wts = np.array(
+            [
+                [q[0], hs * q[2], hs * q[4], 0.0, 0.0, q[1], hs * q[3]],
+                [dq[0] / hs, dq[2], dq[4], 0.0, 0.0, dq[1] / hs, dq[3]],
+            ]
+        )
         if dynamic:
-            S_c = a_w @ LselT
-            eta_c = hc @ Hs
-            etad_c = negbeta * eta_c - rate * esq_of(S_c)
-            eta0[:] = q[0] * eta0 + q[1] * eta1 + hs * (q[2] * etad0 + q[3] * etad1 + q[4] * etad_c)
-        np.dot(wts, Rk, out=a_w)
-        w0[:] = a_w
+            # eta'(c) from the Hermite eta and e at c; rows of Hq: eta0, eta0', eta1, eta1', eta'(c)
+            Hq[:4] = Hs
+            np.subtract(negbeta * (hc @ Hs), rate * esq_of(a_w @ LselT), out=Hq[4])
+            eta0[:] = np.array([q[0], hs * q[2], q[1], hs * q[3], hs * q[4]]) @ Hq
+        W2 = wts @ Rk
+        w0[:] = W2[0]
+        f_ev[:] = W2[1]
 
     consts_dt = _StepConstants(dt, beta, rate, dynamic)
     T = setup.t_final
@@ -1049,15 +1065,28 @@ def simulate(
                 else:
                     event_state_quartic(theta_ev, hs)
                     n_rhs += 1
+            elif not restep:
+                f_ev[:] = f0
             np.dot(w0, LselT, out=S0)
-            gev = bn * (esq_of(S0) - eta0)
+            esq_ev = esq_of(S0)
+            gev = bn * (esq_ev - eta0)
             due = set(agents)
             if gev.max() >= 0.0:
                 due |= {int(j) for j in np.flatnonzero(gev >= 0.0)}
-            fire(sorted(due), t_ev, _TRIGGER, S0, gev)
+            fired = sorted(due)
             t = t_ev
-            restart()
-            n_rhs += 1
+            if restep:
+                fire(fired, t_ev, _TRIGGER, S0, gev)
+                restart()
+                n_rhs += 1
+            else:
+                # f is affine in the held inputs: f_new = f_old + (c_new - c_old)
+                np.subtract(f_ev, cvec, out=f0)
+                fire(fired, t_ev, _TRIGGER, S0, gev)
+                f0 += cvec
+                np.dot(f0, LselT, out=dS0)
+                esq_ev[fired] = 0.0  # e_i = 0 right after agent i's reset
+                np.subtract(negbeta * eta0, rate * esq_ev, out=etad0)
         # --- at a stop time (exactly) ---
         t = t_stop
         rec.stops.append(t)
