@@ -1,0 +1,391 @@
+"""Tests for consensus_verify.triggering: rules, parameter checks, Lyapunov function, Zeno bound.
+
+The AUV-like data (A, B, C, K, L_ob, graph A*, trigger parameters) are the
+project notes' reconstruction / guesses for Arsal et al. (2024) and live here,
+in the tests only.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from consensus_verify.graphs import laplacian, left_null_vector
+from consensus_verify.testing.strategies import digraphs
+from consensus_verify.triggering import (
+    DynamicTrigger,
+    PeriodicSampler,
+    StaticTrigger,
+    TriggerNotSimulableError,
+    UnstatedConditionWarning,
+    ZenoBound,
+    ZeroThresholdTrigger,
+    bhat_norm,
+    bhat_norm_from_gain,
+    disagreement_gain,
+    lyapunov_value,
+    zeno_bound,
+    zeno_W0,
+)
+
+I3 = np.eye(3)
+Z3 = np.zeros((3, 3))
+A_AUV = np.block([[Z3, I3], [Z3, Z3]])
+B_AUV = np.vstack([Z3, I3])
+C_AUV = np.hstack([I3, Z3])
+K_AUV = np.hstack([0.21 * I3, 0.491 * I3])
+LOB_AUV = np.vstack([0.9631 * I3, 1.3280 * I3])
+MU_AUV = 0.0869
+A_STAR = np.array(
+    [
+        [0, 0, 0, 0, 0, 1],
+        [1, 0, 1, 0, 0, 1],
+        [0, 0, 0, 1, 0, 0],
+        [0, 0, 0, 0, 1, 1],
+        [0, 1, 0, 1, 0, 0],
+        [1, 1, 0, 1, 1, 0],
+    ],
+    dtype=float,
+)
+P21 = (0.21 / MU_AUV) * I3
+P22 = (0.491 / MU_AUV) * I3
+# The notes' P guess: K / mu = B^T P fixes the lower block row; P11 = 2 P21^T P22^-1 P21.
+P_AUV = np.block([[2 * P21.T @ np.linalg.inv(P22) @ P21, P21.T], [P21, P22]])
+
+_SIM_EXAMPLES = max(5, settings().max_examples // 4)
+
+
+def _random_spd(rng: np.random.Generator, n: int) -> np.ndarray:
+    M = rng.standard_normal((n, n))
+    return M @ M.T + 0.5 * np.eye(n)
+
+
+# ---------------------------------------------------------------------------
+# rule objects and parameter validation
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("nu", [0.0, 1.0, -0.2, 1.5, float("nan"), float("inf")])
+def test_dynamic_rule_rejects_nu_outside_open_unit_interval(nu: float) -> None:
+    with pytest.raises(ValueError, match="nu"):
+        DynamicTrigger(bhat_norm=1.0, pi=1.0, beta=0.6, nu=nu, h0=1.0)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("pi", -1.0),
+        ("pi", 0.0),
+        ("beta", -0.1),
+        ("beta", 0.0),
+        ("h0", 0.0),
+        ("h0", -1.0),
+        ("pi", [1.0, float("nan")]),
+        ("bhat_norm", 0.0),
+        ("bhat_norm", float("inf")),
+    ],
+)
+def test_dynamic_rule_rejects_bad_parameters(field: str, value: object) -> None:
+    kwargs: dict[str, object] = dict(bhat_norm=1.0, pi=1.0, beta=0.6, nu=0.5, h0=1.0)
+    kwargs[field] = value
+    with pytest.raises(ValueError, match=field):
+        DynamicTrigger(**kwargs)  # type: ignore[arg-type]
+
+
+def test_dynamic_rule_rejects_inconsistent_and_2d_per_agent_parameters() -> None:
+    with pytest.raises(ValueError, match="inconsistent lengths"):
+        DynamicTrigger(1.0, pi=[1.0, 1.0], beta=[0.6, 0.6, 0.6], nu=0.5, h0=1.0)
+    with pytest.raises(ValueError, match="1-D"):
+        DynamicTrigger(1.0, pi=np.ones((2, 2)), beta=0.6, nu=0.5, h0=1.0)
+    rule = DynamicTrigger(1.0, pi=[1.0, 1.1], beta=0.6, nu=0.5, h0=1.0)
+    with pytest.raises(ValueError, match="3 agents"):
+        rule.coefficients(3)
+
+
+def test_unstated_decay_condition_is_flagged_not_rejected() -> None:
+    """beta_i > (1 - nu) pi_i (notes e.10) is reported by a warning, not an error."""
+    with pytest.warns(UnstatedConditionWarning, match=r"beta_i > \(1 - nu\) pi_i"):
+        weak = DynamicTrigger(1.0, pi=2.0, beta=0.5, nu=0.5, h0=1.0)  # 0.5 <= 0.5 * 2
+    assert not weak.satisfies_decay_condition
+    assert float(weak.decay_condition()) == pytest.approx(-0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnstatedConditionWarning)
+        ok = DynamicTrigger(1.0, pi=1.0, beta=0.6, nu=0.5, h0=1.0)  # notes' guesses
+    assert ok.satisfies_decay_condition
+
+
+def test_static_rule_needs_positive_threshold_and_freezes_h() -> None:
+    with pytest.raises(ValueError, match="ZeroThresholdTrigger"):
+        StaticTrigger(1.0, pi=1.0, h0=0.0)
+    with pytest.raises(ValueError, match="pi"):
+        StaticTrigger(1.0, pi=-1.0, h0=1.0)
+    rule = StaticTrigger(bhat_norm=4.0, pi=[1.0, 2.0], h0=[0.5, 1.0])
+    c = rule.coefficients(2)
+    assert np.all(c.beta == 0) and c.nu == 0.0
+    assert np.all(c.h_rate(e_sq=[3.0, 7.0], h=[0.5, 1.0]) == 0.0)
+    np.testing.assert_allclose(rule.threshold(2), [0.125, 0.5])
+
+
+def test_zero_threshold_rule_fires_continuously_and_refuses_to_simulate() -> None:
+    """The literal static rule (h = 0 in (16)) is never below its threshold, so it cannot run."""
+    rule = ZeroThresholdTrigger(bhat_norm=37.79)
+    e_sq = np.array([0.0, 1e-30, 2.5])  # including the value right after a reset
+    assert np.all(rule.trigger_function(e_sq) >= 0.0)
+    with pytest.raises(TriggerNotSimulableError, match="continuously"):
+        rule.check_simulable()
+
+
+@pytest.mark.parametrize("period", [0.0, -1e-3, float("nan"), [0.1, 0.0]])
+def test_periodic_sampler_rejects_bad_periods(period: object) -> None:
+    with pytest.raises(ValueError, match="period"):
+        PeriodicSampler(period)  # type: ignore[arg-type]
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@given(
+    t=st.floats(0.0, 50.0),
+    pi=st.floats(0.1, 5.0),
+    beta=st.floats(0.05, 3.0),
+    nu=st.floats(0.01, 0.99),
+)
+def test_h_lower_bound_is_eq18_decay(t: float, pi: float, beta: float, nu: float) -> None:
+    """(18): the lower bound of h_i is h_i(0) exp(-(beta_i + nu pi_i) t), positive for all t."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnstatedConditionWarning)
+        rule = DynamicTrigger(1.0, pi=pi, beta=beta, nu=nu, h0=2.0)
+    lb = rule.h_lower_bound(t, 3)
+    assert lb.shape == (3,)
+    np.testing.assert_allclose(lb, 2.0 * math.exp(-(beta + nu * pi) * t), rtol=1e-14)
+    # (17): on the boundary ||Bhat|| ||e||^2 = pi h the rate is exactly -(beta + nu pi) h
+    c = rule.coefficients(3)
+    h = np.array([1.0, 0.3, 2.0])
+    np.testing.assert_allclose(c.h_rate(pi * h, h), -(beta + nu * pi) * h, rtol=1e-13)
+
+
+# ---------------------------------------------------------------------------
+# B-hat, Lyapunov function, W_0 and sigma*
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 5),
+    q=st.integers(1, 3),
+    mu=st.floats(0.01, 2.0),
+)
+def test_bhat_norm_equals_gain_norm_over_mu(seed: int, n: int, q: int, mu: float) -> None:
+    """||Bhat|| = ||P B B^T P|| = ||K||^2 / mu^2 for K = mu B^T P (Theorem 1, eq. (16))."""
+    rng = np.random.default_rng(seed)
+    P = _random_spd(rng, n)
+    B = rng.standard_normal((n, q))
+    K = mu * B.T @ P
+    direct = float(np.linalg.norm(P @ B @ B.T @ P, 2))
+    # both are 2-norms of the same matrix family: agreement to 1e-10 relative
+    # covers the SVD round-off (~1e-15 * cond) of these small matrices
+    assert bhat_norm(P, B) == pytest.approx(direct, rel=1e-10)
+    assert bhat_norm_from_gain(K, mu) == pytest.approx(direct, rel=1e-10)
+
+
+def test_bhat_norm_of_auv_gain() -> None:
+    """||Bhat|| = ||K||^2/mu^2 = (0.21^2 + 0.491^2)/mu^2 for the diagonal AUV gain K = [k1 I, k2 I]."""
+    by_hand = (0.21**2 + 0.491**2) / MU_AUV**2  # K K^T = (k1^2 + k2^2) I
+    assert bhat_norm_from_gain(K_AUV, MU_AUV) == pytest.approx(by_hand, rel=1e-12)
+    assert bhat_norm(P_AUV, B_AUV) == pytest.approx(bhat_norm_from_gain(K_AUV, MU_AUV), rel=1e-12)
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@settings(max_examples=max(5, settings().max_examples // 2))
+@given(adj=digraphs(2, 6, "strongly_connected", weighted=True), seed=st.integers(0, 2**32 - 1))
+def test_lyapunov_value_and_W0_bound_s(adj: np.ndarray, seed: int) -> None:
+    """(46): ||s||^2 <= V_s / (zeta_m lambda_min(P)) <= W / (zeta_m lambda_min(P)) = W_0^2."""
+    rng = np.random.default_rng(seed)
+    N, p = adj.shape[0], 3
+    L = laplacian(adj)
+    zeta = left_null_vector(L, "l2")
+    P, G = _random_spd(rng, p), _random_spd(rng, p)
+    x, xh = rng.standard_normal((N, p)), rng.standard_normal((N, p))
+    h = rng.uniform(0.1, 2.0, N)
+    W = lyapunov_value(x, xh, h, adj, P, G, zeta)
+    # the Kronecker form of W, assembled independently
+    xt = (x - xh).ravel()
+    s = -np.kron(L, np.eye(p)) @ xh.ravel()
+    W_kron = xt @ np.kron(np.eye(N), G) @ xt + s @ np.kron(np.diag(zeta), P) @ s + h.sum()
+    assert W == pytest.approx(W_kron, rel=1e-10)  # same sums in another order
+    W0 = zeno_W0(W, zeta, P)
+    assert float(np.linalg.norm(s)) <= W0 * (1 + 1e-12)
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@given(adj=digraphs(2, 6, "rooted", weighted=True), seed=st.integers(0, 2**32 - 1))
+def test_disagreement_gain_bounds_pairwise_differences(adj: np.ndarray, seed: int) -> None:
+    """Corrected Theorem 3: ||xhat_j - xhat_i|| <= 2 ||s|| / sigma* (graphs with a spanning tree)."""
+    rng = np.random.default_rng(seed)
+    N, p = adj.shape[0], 2
+    sig = disagreement_gain(adj)
+    xh = rng.standard_normal((N, p))
+    s = -(laplacian(adj) @ xh)
+    worst = max(np.linalg.norm(xh[i] - xh[j]) for i in range(N) for j in range(N))
+    assert worst <= 2 * np.linalg.norm(s) / sig * (1 + 1e-10)
+
+
+def test_disagreement_gain_rejects_graph_without_spanning_tree() -> None:
+    two_islands = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1], [0, 0, 1, 0]], dtype=float)
+    with pytest.raises(ValueError, match="spanning tree"):
+        disagreement_gain(two_islands)
+
+
+# ---------------------------------------------------------------------------
+# The Zeno bound (46)-(49)
+# ---------------------------------------------------------------------------
+
+
+def _auv_rule() -> DynamicTrigger:
+    return DynamicTrigger(bhat_norm(P_AUV, B_AUV), pi=1.0, beta=0.6, nu=0.5, h0=1.0)
+
+
+def _zeno_kwargs(**over: object) -> dict[str, object]:
+    kw: dict[str, object] = dict(
+        W_initial=10.0,
+        zeta=left_null_vector(laplacian(A_STAR), "l2"),
+        P=P_AUV,
+        Gamma=np.eye(6),
+        A=A_AUV,
+        B=B_AUV,
+        C=C_AUV,
+        K=K_AUV,
+        L_ob=LOB_AUV,
+        adjacency=A_STAR,
+        U=0.4,
+        H=B_AUV,
+    )
+    kw.update(over)
+    return kw
+
+
+def test_zeno_bound_rejects_bad_input() -> None:
+    rule = _auv_rule()
+    with pytest.raises(ValueError, match="DynamicTrigger"):
+        zeno_bound(StaticTrigger(1.0, 1.0, 1.0), **_zeno_kwargs())  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="form"):
+        zeno_bound(rule, form="printed", **_zeno_kwargs())  # type: ignore[arg-type]
+    rooted = A_STAR.copy()
+    rooted[2, 3] = 0.0  # a34 = 0: agent 3 hears nobody, the graph is only rooted (notes, b)
+    with pytest.raises(ValueError, match="strongly connected"):
+        zeno_bound(rule, **_zeno_kwargs(adjacency=rooted))
+    with pytest.raises(ValueError, match="left null vector"):
+        zeno_bound(rule, **_zeno_kwargs(zeta=np.ones(6)))
+    with pytest.raises(ValueError, match="positive"):
+        zeno_bound(rule, **_zeno_kwargs(zeta=-left_null_vector(laplacian(A_STAR), "l2")))
+    with pytest.raises(ValueError, match="bhat_norm"):
+        zeno_bound(DynamicTrigger(1.0, 1.0, 0.6, 0.5, 1.0), **_zeno_kwargs())
+    with pytest.raises(ValueError, match="positive definite"):
+        zeno_bound(rule, **_zeno_kwargs(Gamma=-np.eye(6)))
+    with pytest.raises(ValueError, match="W_initial"):
+        zeno_bound(rule, **_zeno_kwargs(W_initial=float("nan")))
+    with pytest.raises(ValueError, match="K"):
+        zeno_bound(rule, **_zeno_kwargs(K=np.ones((2, 6))))
+
+
+def test_zeno_bound_constants_follow_eq_46_to_49() -> None:
+    """(46)-(49): W_0, X_0, the per-agent What_0 (paper and corrected) and the (49) amplitude."""
+    rule = _auv_rule()
+    zeta = left_null_vector(laplacian(A_STAR), "l2")
+    Gamma = np.diag([2.0, 2.0, 2.0, 3.0, 3.0, 3.0])
+    kw = _zeno_kwargs(Gamma=Gamma, zeta=zeta)
+    zc = zeno_bound(rule, form="corrected", **kw)
+    zp = zeno_bound(rule, form="paper", **kw)
+    lam_P = float(np.linalg.eigvalsh(P_AUV)[0])
+    W0 = math.sqrt(10.0 / (zeta.min() * lam_P))
+    X0 = math.sqrt(10.0 / 2.0)
+    assert zc.W0 == pytest.approx(W0, rel=1e-12) and zp.W0 == zc.W0
+    assert zc.X0 == pytest.approx(X0, rel=1e-12)
+    d = A_STAR.sum(axis=1)
+    nBK = np.linalg.norm(B_AUV @ K_AUV, 2)
+    nLC = np.linalg.norm(LOB_AUV @ C_AUV, 2)
+    nL = np.linalg.norm(laplacian(A_STAR), 2)
+    paper = W0 * (1.0 + nBK * d + nLC * nL * math.sqrt(6) / math.sqrt(2.0) + 0.4)  # ||A|| = 1
+    sig = disagreement_gain(A_STAR)
+    corrected = W0 + 2 * d * nBK * W0 + 2 * d * nLC * X0 + 2 * d * 0.4 * W0 / sig
+    np.testing.assert_allclose(zp.What0, paper, rtol=1e-12)
+    np.testing.assert_allclose(zc.What0, corrected, rtol=1e-12)
+    amp = math.sqrt(1.0 * 1.0 / rule.bhat_norm) / corrected
+    np.testing.assert_allclose(zc.amplitude, amp, rtol=1e-12)
+    np.testing.assert_allclose(zc.rate, (0.6 + 0.5 * 1.0) / 2.0)
+    np.testing.assert_allclose(zc(2.0), amp * math.exp(-0.55 * 2.0), rtol=1e-12)
+
+
+def test_zeno_ratios_on_a_hand_made_event_sequence() -> None:
+    """ratios() divides each inter-event time by the (49) bound at the interval's end."""
+    zb = ZenoBound(
+        form="corrected",
+        W0=1.0,
+        X0=1.0,
+        What0=np.ones(2),
+        amplitude=np.array([0.1, 0.2]),
+        rate=np.array([0.5, 0.0]),
+    )
+    times = [np.array([0.0, 0.5, 2.0]), np.array([0.0, 0.1])]
+    r = zb.ratios(times)
+    np.testing.assert_allclose(r[0], [0.5 / (0.1 * math.exp(-0.25)), 1.5 / (0.1 * math.exp(-1.0))])
+    np.testing.assert_allclose(r[1], [0.1 / 0.2])
+    assert zb.min_ratio(times) == pytest.approx(0.5)
+    masked = zb.ratios(times, exclude=[np.array([False, False, True]), np.array([False, True])])
+    assert masked[0].size == 1 and masked[1].size == 0
+    with pytest.raises(ValueError, match="non-decreasing"):
+        zb.ratios([np.array([0.0, 1.0, 0.5]), np.array([0.0])])
+    with pytest.raises(ValueError, match="agents"):
+        zb.ratios([np.array([0.0])])
+    with pytest.raises(ValueError, match="shape"):
+        zb.ratios(times, exclude=[np.array([False]), np.array([False, True])])
+
+
+def _cubic_drag(X: np.ndarray) -> np.ndarray:
+    return -0.15 * X[..., 3:6] ** 3
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@settings(max_examples=_SIM_EXAMPLES)
+@given(adj=digraphs(2, 6, "strongly_connected"), seed=st.integers(0, 2**32 - 1))
+def test_corrected_What0_bounds_the_rate_of_s(adj: np.ndarray, seed: int) -> None:
+    """Corrected (47): ||s_i'|| <= What_0,i whenever ||s||, ||s(t_k)|| <= W_0, ||x~|| <= X_0, U holds."""
+    rng = np.random.default_rng(seed)
+    N, p = adj.shape[0], 6
+    L = laplacian(adj)
+    zeta = left_null_vector(L, "l2")
+    Gamma = _random_spd(rng, p)
+    rule = _auv_rule()
+    x = rng.uniform(-1, 1, (N, p))
+    xh = rng.uniform(-1, 1, (N, p))
+    xh_old = rng.uniform(-1, 1, (N, p))  # observer states at the agents' last events
+    h = rng.uniform(0.1, 1.0, N)
+    S_held = -(L @ xh_old)
+    # W_initial: an upper bound of W at both the current and the sampled states
+    W = max(
+        lyapunov_value(x, xh, h, adj, P_AUV, Gamma, zeta),
+        lyapunov_value(x - xh + xh_old, xh_old, h, adj, P_AUV, Gamma, zeta),
+    )
+    vmax = float(np.abs(xh[:, 3:6]).max())
+    U = 3 * 0.15 * vmax**2  # slope bound of -k v^3 on |v| <= vmax (Assumption 3)
+    zb = zeno_bound(
+        rule,
+        form="corrected",
+        **_zeno_kwargs(W_initial=W, zeta=zeta, Gamma=Gamma, adjacency=adj, U=U),
+    )
+    # s_i' from the closed loop (10)-(11), term by term as in Theorem 3
+    u = S_held @ K_AUV.T
+    xt = x - xh
+    xh_dot = xh @ A_AUV.T + _cubic_drag(xh) @ B_AUV.T + u @ B_AUV.T + (xt @ C_AUV.T) @ LOB_AUV.T
+    s_dot = -(L @ xh_dot)
+    rate = np.linalg.norm(s_dot, axis=1)
+    assert np.all(rate <= zb.What0 * (1 + 1e-12))
