@@ -1,0 +1,326 @@
+"""Tests of consensus_verify.closed_loop: the augmented event maps of Fan et al. (10)-(11), (14)-(15).
+
+Every model is checked against an *independent* direct recursion of the sampled,
+delayed, zero-order-held loop, written here from the timing alone (which packet
+arrives when, what the actuator holds after a loss) using only
+:func:`consensus_verify.sampled.discretize_delayed`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from consensus_verify.closed_loop import (
+    case_a_coordinate_map,
+    case_a_modes,
+    case_b_modes,
+    case_b_paper_psi1,
+    closed_loop_modes,
+    delay_case_of_range,
+    discretize_subsystem,
+    iterate_modes,
+    paper_state_from_history,
+    subsystem_input_matrix,
+    uncertain_closed_loop,
+)
+from consensus_verify.sampled import discretize_delayed
+from consensus_verify.testing.strategies import plants
+from consensus_verify.uncertainty import delay_uncertainty
+
+T = 0.1
+
+# Round-off tolerance of the comparisons below: a few dozen products of matrices of
+# norm ~1-3 (the plants' eigenvalues are <= 3 in modulus, T = 0.1, gains ~1), so the
+# accumulated relative error is ~1e-14; 1e-10 (relative to the trajectory size) leaves
+# a wide margin and still catches any modelling error (those are O(1)).
+RTOL = 1e-10
+
+
+def _gain(rng: np.random.Generator, p: int, n: int, scale: float = 0.5) -> np.ndarray:
+    return scale * rng.standard_normal((p, n))
+
+
+def _direct_recursion(
+    A: np.ndarray,
+    Bl: np.ndarray,
+    K: np.ndarray,
+    z0: np.ndarray,
+    taus: list[float],
+    events: list[int],
+    h0: np.ndarray,
+    register0: list[np.ndarray],
+) -> np.ndarray:
+    """The loop written from the timing: packet u(j) = K z(j) sent at jT arrives at jT + tau_j.
+
+    For a delay in case m the packet arriving in [kT, (k+1)T) is u(k-(m-1)); on reception
+    the actuator switches to it at kT + tau' (B0 weight), else keeps holding h.
+    """
+    z = z0.copy()
+    h = h0.copy()
+    sent: dict[int, np.ndarray] = {}
+    m = discretize_delayed(A, Bl, T, taus[0]).m
+    for j, r in enumerate(register0):  # register0[j] = u(-1-j)
+        sent[-1 - j] = r
+    out = [z.copy()]
+    for k, (tau, s) in enumerate(zip(taus, events, strict=True)):
+        d = discretize_delayed(A, Bl, T, tau)
+        sent[k] = K @ z
+        arriving = sent[k - (m - 1)]
+        if s == 1:
+            z = d.Ad @ z + d.B0 @ arriving + d.B1 @ h
+            h = arriving
+        else:
+            z = d.Ad @ z + d.BT @ h
+        out.append(z.copy())
+    return np.asarray(out)
+
+
+def _random_setting(data: st.DataObject, m: int) -> tuple:
+    A, B, _ = data.draw(plants(min_states=1, max_states=3, max_inputs=2, stability="any"))
+    lam = data.draw(st.sampled_from([1.0, 2.0, 5.0]))
+    seed = data.draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    n, p = B.shape
+    K = _gain(rng, p, n)
+    steps = 8
+    lo, hi = (0.0, T) if m == 1 else ((m - 1) * T, m * T)
+    taus = list(rng.uniform(lo, hi, steps)) if m == 1 else list(rng.uniform(lo + 1e-6, hi, steps))
+    events = list(rng.choice([1, 2], size=steps, p=[0.6, 0.4]))
+    z0 = rng.standard_normal(n)
+    return A, B, lam, K, taus, events, z0, rng
+
+
+# ---------------------------------------------------------------------------------------------
+# case A
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(5, settings().max_examples // 2))
+@given(data=st.data())
+def test_case_a_minimal_model_is_the_sampled_loop(data: st.DataObject) -> None:
+    """Case A minimal model [z; h] reproduces the delayed, held sampled loop (eqs. (8)-(11))."""
+    A, B, lam, K, taus, events, z0, rng = _random_setting(data, 1)
+    Bl = subsystem_input_matrix(B, lam)
+    h0 = rng.standard_normal(B.shape[1])
+    ref = _direct_recursion(A, Bl, K, z0, taus, events, h0, [])
+    modes = [case_a_modes(discretize_delayed(A, Bl, T, t), K) for t in taus]
+    traj = iterate_modes(modes, events, np.concatenate([z0, h0]))
+    scale = max(1.0, float(np.abs(ref).max()))
+    assert np.abs(traj[:, : A.shape[0]] - ref).max() <= RTOL * scale
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(5, settings().max_examples // 2))
+@given(data=st.data())
+def test_paper_and_minimal_coordinates_agree_via_map(data: st.DataObject) -> None:
+    """Fan et al. (10), (11) in [z; zbar] map exactly to the minimal [z; K zbar] model."""
+    A, B, lam, K, taus, events, z0, rng = _random_setting(data, 1)
+    d = discretize_subsystem(A, B, lam, T, taus[0], G=np.eye(A.shape[0]))
+    C = np.eye(A.shape[0])
+    mn = case_a_modes(d, K, C)
+    pp = case_a_modes(d, K, C, coords="paper")
+    M = case_a_coordinate_map(K)
+    scale = max(1.0, float(np.abs(mn.psi1).max()))
+    for s in (1, 2):
+        assert np.abs(mn.psi(s) @ M - M @ pp.psi(s)).max() <= RTOL * scale
+    assert mn.Gtil is not None and pp.Gtil is not None and mn.Ctil is not None and pp.Ctil is not None
+    assert np.abs(mn.Gtil - M @ pp.Gtil).max() == 0.0
+    assert np.abs(mn.Ctil @ M - pp.Ctil).max() == 0.0
+    # along a random event sequence: M Z(k) = zeta(k) with zeta(0) = M Z(0)
+    zbar0 = rng.standard_normal(A.shape[0])
+    Z0 = np.concatenate([z0, zbar0])
+    mds_p = [case_a_modes(discretize_subsystem(A, B, lam, T, t), K, coords="paper") for t in taus]
+    mds_m = [case_a_modes(discretize_subsystem(A, B, lam, T, t), K) for t in taus]
+    Zp = iterate_modes(mds_p, events, Z0)
+    Zm = iterate_modes(mds_m, events, M @ Z0)
+    sc = max(1.0, float(np.abs(Zm).max()))
+    assert np.abs(Zp @ M.T - Zm).max() <= RTOL * sc
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(5, settings().max_examples // 2))
+@given(data=st.data())
+def test_literal_s2_reading_is_not_a_hold(data: st.DataObject) -> None:
+    """The literal eq. (11) reading (second row [I, 0]) agrees after one loss but not after two."""
+    A, B, lam, K, taus, _, z0, rng = _random_setting(data, 1)
+    n = A.shape[0]
+    Bl = subsystem_input_matrix(B, lam)
+    d = discretize_delayed(A, Bl, T, taus[0])
+    lit = case_a_modes(d, K, coords="paper_literal")
+    hold = case_a_modes(d, K, coords="paper")
+    # state after a reception: Z = [z(k); z(k-1)] for both; then two consecutive losses
+    Z0 = np.concatenate([z0, rng.standard_normal(n)])
+    Z1 = hold.psi1 @ Z0
+    one_l, one_h = lit.psi2 @ Z1, hold.psi2 @ Z1
+    two_l, two_h = lit.psi2 @ one_l, hold.psi2 @ one_h
+    ref = _direct_recursion(A, Bl, K, z0, [taus[0]] * 3, [1, 2, 2], K @ Z0[n:], [])
+    sc = max(1.0, float(np.abs(ref).max()))
+    # the hold reading is the loop; the literal one agrees on z after the first loss ...
+    assert np.abs(two_h[:n] - ref[3]).max() <= RTOL * sc
+    assert np.abs(one_l[:n] - ref[2]).max() <= RTOL * sc
+    # ... but after the second loss it applies K z(k) (never transmitted) instead of holding
+    expected_gap = d.BT @ K @ (Z1[:n] - Z0[:n])
+    assert np.allclose(two_l[:n] - two_h[:n], expected_gap, rtol=1e-9, atol=RTOL * sc)
+    M = case_a_coordinate_map(K)
+    mn = case_a_modes(d, K)
+    gap = np.abs(mn.psi2 @ M - M @ lit.psi2).max()
+    assert gap == pytest.approx(np.abs(K).max(), rel=1e-12)  # the (2,1) block K != 0
+
+
+# ---------------------------------------------------------------------------------------------
+# case B
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(5, settings().max_examples // 2))
+@given(data=st.data(), m=st.sampled_from([2, 3]))
+def test_case_b_register_model_is_the_sampled_loop(data: st.DataObject, m: int) -> None:
+    """Case B register model [z; u(k-1..k-m+1); h] reproduces the long-delay loop with losses (eq. (12))."""
+    A, B, lam, K, taus, events, z0, rng = _random_setting(data, m)
+    Bl = subsystem_input_matrix(B, lam)
+    p = B.shape[1]
+    h0 = rng.standard_normal(p)
+    reg0 = [rng.standard_normal(p) for _ in range(m - 1)]  # u(-1), ..., u(-(m-1))
+    ref = _direct_recursion(A, Bl, K, z0, taus, events, h0, reg0)
+    modes = [case_b_modes(discretize_delayed(A, Bl, T, t), K) for t in taus]
+    traj = iterate_modes(modes, events, np.concatenate([z0, *reg0, h0]))
+    sc = max(1.0, float(np.abs(ref).max()))
+    assert np.abs(traj[:, : A.shape[0]] - ref).max() <= RTOL * sc
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(5, settings().max_examples // 2))
+@given(data=st.data(), m=st.sampled_from([2, 3]))
+def test_case_b_paper_coordinates_agree_exactly_without_loss(data: st.DataObject, m: int) -> None:
+    """Eq. (14) equals the register model, and Z = [z; u(k-1); ...; u(k-m)] is its state iff no loss."""
+    A, B, lam, K, taus, _, z0, rng = _random_setting(data, m)
+    Bl = subsystem_input_matrix(B, lam)
+    n, p = B.shape
+    d = discretize_delayed(A, Bl, T, taus[0])
+    assert np.array_equal(case_b_paper_psi1(d, K), case_b_modes(d, K).psi1)
+    hist = [rng.standard_normal(p) for _ in range(m)]  # u(-1), ..., u(-m)
+    zeta = paper_state_from_history(z0, hist)  # h(0) = u(-m): consistent with no past loss
+    z = z0.copy()
+    for k in range(6):
+        md = case_b_modes(discretize_delayed(A, Bl, T, taus[k]), K)
+        zeta = md.psi1 @ zeta
+        u_k = K @ z
+        z = zeta[:n]
+        hist = [u_k] + hist[:-1]
+        paper = paper_state_from_history(z, hist)
+        assert np.abs(zeta - paper).max() <= RTOL * max(1.0, float(np.abs(paper).max()))
+    # one loss: the held input is no longer u(k-m) (generically), the paper's state mis-models it
+    md = case_b_modes(discretize_delayed(A, Bl, T, taus[0]), K)
+    lost = md.psi2 @ zeta
+    u_k = K @ zeta[:n]
+    hist2 = [u_k] + hist[:-1]
+    held_true = lost[-p:]
+    assert np.array_equal(held_true, zeta[-p:])  # hold: unchanged
+    # with generic data the true hold differs from the paper's last slot u(k-m)
+    if np.abs(hist2[-1] - held_true).max() > 1e-8:
+        assert not np.allclose(paper_state_from_history(lost[:n], hist2), lost)
+
+
+# ---------------------------------------------------------------------------------------------
+# uncertain form (Petersen's input)
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(5, settings().max_examples // 2))
+@given(data=st.data(), m=st.sampled_from([1, 2, 3]), form=st.sampled_from(["generic", "real_jordan"]))
+def test_uncertain_form_reproduces_the_event_maps(data: st.DataObject, m: int, form: str) -> None:
+    """Psi_1 = H + Dbar F(tau') Ebar(K) + Bbar K S and Psi_2 = H2 + B2bar K S reproduce the exact maps (eq. (14))."""
+    A, B, lam, K, taus, _, _, rng = _random_setting(data, m)
+    Bl = subsystem_input_matrix(B, lam)
+    G = np.eye(A.shape[0])
+    try:
+        unc = delay_uncertainty(A, Bl, T, (0.0, T), form=form)  # type: ignore[arg-type]
+    except ValueError:  # a defective A has no real Jordan form decomposition
+        assert form == "real_jordan"
+        unc = delay_uncertainty(A, Bl, T, (0.0, T), form="generic")
+    ucl = uncertain_closed_loop(unc, m, G=G, C=np.eye(A.shape[0]))
+    for t in [0.0, float(rng.uniform(0, T)), T]:
+        total = t if m == 1 else (m - 1) * T + max(t, 1e-9)
+        md = closed_loop_modes(discretize_delayed(A, Bl, T, total, G), K)
+        frac = discretize_delayed(A, Bl, T, total).tau_frac
+        sc = max(1.0, float(np.abs(md.psi1).max()))
+        # the decomposition reconstructs B0 to its documented RECONSTRUCTION_TOL = 1e-9 (relative)
+        assert np.abs(ucl.psi1_at(K, frac) - md.psi1).max() <= 1e-8 * sc
+        assert np.abs(ucl.psi2(K) - md.psi2).max() <= RTOL * sc
+        assert ucl.Gtil is not None and md.Gtil is not None
+        assert np.abs(ucl.Gtil - md.Gtil).max() <= RTOL
+
+
+# ---------------------------------------------------------------------------------------------
+# bad input
+# ---------------------------------------------------------------------------------------------
+
+
+def _disc(tau: float = 0.05) -> object:
+    return discretize_delayed([[0.0, 1.0], [0.0, -1.0]], [[0.0], [1.0]], T, tau)
+
+
+def test_case_a_refuses_a_long_delay() -> None:
+    with pytest.raises(ValueError, match="case A needs 0 <= tau <= T"):
+        case_a_modes(discretize_delayed([[0.0]], [[1.0]], T, 1.5 * T), [[1.0]])
+
+
+def test_case_b_refuses_a_short_delay() -> None:
+    with pytest.raises(ValueError, match="case B needs"):
+        case_b_modes(discretize_delayed([[0.0]], [[1.0]], T, 0.5 * T), [[1.0]])
+
+
+def test_paper_coordinates_only_for_case_a() -> None:
+    with pytest.raises(ValueError, match="exists only for case A"):
+        closed_loop_modes(discretize_delayed([[0.0]], [[1.0]], T, 1.5 * T), [[1.0]], coords="paper")
+
+
+@pytest.mark.parametrize(
+    "K, match",
+    [([[1.0, 2.0, 3.0]], "K must have 2 columns"), ([[np.nan, 1.0]], "K contains NaN"), ([1.0, 1.0], "2-D")],
+)
+def test_bad_gain(K: object, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        case_a_modes(_disc(), K)  # type: ignore[arg-type]
+
+
+def test_unknown_coordinates() -> None:
+    with pytest.raises(ValueError, match="coords must be one of"):
+        case_a_modes(_disc(), [[1.0, 0.0]], coords="polar")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("lam", [0.0, -1.0, float("nan"), 1 + 2j])
+def test_bad_eigenvalue(lam: object) -> None:
+    with pytest.raises(ValueError, match="lam"):
+        subsystem_input_matrix([[1.0]], lam)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    "rng_, match",
+    [((0.05, 0.15), "spans two delay cases"), ((0.05, 0.05), "tau_min < tau_max"), ((-0.1, 0.05), "tau_min")],
+)
+def test_delay_range_outside_one_case(rng_: tuple[float, float], match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        delay_case_of_range(rng_, T)
+
+
+def test_iterate_modes_checks_lengths() -> None:
+    md = case_a_modes(_disc(), [[1.0, 0.0]])
+    with pytest.raises(ValueError, match="same length"):
+        iterate_modes([md], [1, 2], np.zeros(3))
+    with pytest.raises(ValueError, match="zeta0 must have length 3"):
+        iterate_modes([md], [1], np.zeros(2))
+    with pytest.raises(ValueError, match="event must be 1"):
+        iterate_modes([md], [3], np.zeros(3))
