@@ -354,6 +354,10 @@ class _PropertyRecorder:
         with collector.with_value(note):
             return (yield)
 
+    def pytest_runtest_logstart(self, nodeid: str, location: Any) -> None:
+        if nodeid in self.items:
+            self.progress(f"property {nodeid}: running")
+
     def pytest_runtest_logreport(self, report: Any) -> None:
         entry = self.items.get(report.nodeid)
         if entry is None:
