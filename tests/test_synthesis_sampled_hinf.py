@@ -1,0 +1,429 @@
+"""Tests of consensus_verify.synthesis.sampled_hinf (Fan et al., Theorems 1/2 as reconstructed).
+
+* the matrix-inequality equivalences behind the LMIs (Schur complement,
+  congruence, dilation, Petersen's lemma) on random data, by eigenvalues;
+* the paper's structure: the Gap-2 obstruction for random ``P = Q`` and the
+  (17R)/(18R) solve on the robot-like example;
+* the sound synthesis: certificates re-checked without the solver, a perturbed
+  gain failing them, re-solve = rebuild, bad input.
+
+The robot-like plant below is example data (``fan_reconstruction.md`` section G,
+placeholder parameters), not library content.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from consensus_verify.closed_loop import case_a_modes
+from consensus_verify.synthesis.certificate import InfeasibleError, SynthesisError
+from consensus_verify.synthesis.sampled_hinf import (
+    SampledConsensusProblem,
+    SampledHinfSynthesis,
+    certify,
+    check_stabilisable,
+    dilated_inequality,
+    max_certifiable_alpha1,
+    ms_pform_inequality,
+    paper_structure_obstruction,
+    paper_theorem_lmi,
+    petersen_pform,
+    pform_inequality,
+    synthesize,
+    synthesize_case_a,
+    synthesize_case_b,
+    xform_inequality,
+)
+from consensus_verify.testing.strategies import plants
+
+# ---------------------------------------------------------------------------------------------
+# the robot-like example (placeholders of the notes, section G)
+# ---------------------------------------------------------------------------------------------
+
+_a, _b, _bv, _bw = 1.6, 16 / 15, 1.667, 4.444
+ROBOT_A = np.array([[-_a, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -_b]])
+ROBOT_B = np.array([[_bv, _bv], [0.0, 0.0], [-_bw, _bw]])
+ROBOT_C = np.eye(3)
+ROBOT_G = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+ROBOT_T, ROBOT_LAM, ROBOT_ETA = 0.01, 5.0, 0.9
+
+
+def _robot(case: str) -> SampledConsensusProblem:
+    rng = (0.0, ROBOT_T) if case == "A" else (ROBOT_T, 2 * ROBOT_T)
+    return SampledConsensusProblem.create(
+        ROBOT_A, ROBOT_B, ROBOT_C, ROBOT_G, ROBOT_LAM, ROBOT_T, rng, ROBOT_ETA, case=case  # type: ignore[arg-type]
+    )
+
+
+@pytest.fixture(scope="module")
+def robot_a() -> tuple[SampledHinfSynthesis, object]:
+    bld = SampledHinfSynthesis(_robot("A"))
+    return bld, bld.solve(1.012, 0.97)
+
+
+# ---------------------------------------------------------------------------------------------
+# random data for the equivalences
+# ---------------------------------------------------------------------------------------------
+
+
+def _spd(rng: np.random.Generator, n: int, cond: float = 10.0) -> np.ndarray:
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    return Q @ np.diag(np.geomspace(1.0, cond, n)) @ Q.T
+
+
+def _data(seed: int) -> tuple:
+    rng = np.random.default_rng(seed)
+    N = int(rng.integers(1, 5))
+    q, r = int(rng.integers(1, 3)), int(rng.integers(1, 3))
+    Q, _ = np.linalg.qr(rng.standard_normal((N, N)))
+    psi = rng.uniform(0.5, 1.2) * Q @ np.diag(rng.uniform(0.7, 1.0, N))
+    Gt = 0.3 * rng.standard_normal((N, q))
+    Ct = 0.3 * rng.standard_normal((r, N))
+    P = _spd(rng, N)
+    a = float(rng.uniform(0.5, 2.5))
+    gamma = float(rng.uniform(0.5, 5.0))
+    s = float(rng.uniform(0.1, 1.0))
+    return rng, psi, Gt, Ct, P, a, gamma, s
+
+
+def _lmax(M: np.ndarray) -> float:
+    return float(np.linalg.eigvalsh(M)[-1])
+
+
+def _lmin(M: np.ndarray) -> float:
+    return float(np.linalg.eigvalsh(M)[0])
+
+
+# Sign comparisons skip examples within 1e-9 of singular: there round-off (~1e-15 of
+# entries of size ~10) could flip a sign that the equivalence does not constrain.
+SING = 1e-9
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@given(seed=st.integers(0, 2**32 - 1))
+def test_pform_and_xform_agree_in_sign(seed: int) -> None:
+    """Schur complement + congruence: (E.1) < 0 iff its X-form (E.2) < 0, X = P^-1 (the (17)/(18) pattern)."""
+    _, psi, Gt, Ct, P, a, gamma, s = _data(seed)
+    lp = _lmax(pform_inequality(psi, Gt, Ct, P, a, gamma, s))
+    lx = _lmax(xform_inequality(psi, Gt, Ct, np.linalg.inv(P), a, gamma, s))
+    assume(abs(lp) > SING and abs(lx) > SING)
+    assert (lp < 0) == (lx < 0)
+
+
+def test_pform_and_xform_both_outcomes_occur() -> None:
+    """The random data of the sign test produce both signs (so the sign test is not vacuous)."""
+    signs = {_lmax(pform_inequality(*_data(seed)[1:])) < 0 for seed in range(60)}
+    assert signs == {True, False}
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@given(seed=st.integers(0, 2**32 - 1), spread=st.floats(0.0, 0.5))
+def test_dilated_form_implies_pform(seed: int, spread: float) -> None:
+    """Dilation (notes E1, T1R): [[a(G+G^T-X), ...]] > 0 implies (E.1) < 0 with P = X^-1, for any G."""
+    rng, psi, Gt, Ct, P, a, gamma, s = _data(seed)
+    psi, a, gamma = 0.7 * psi / max(1.0, float(np.abs(np.linalg.eigvals(psi)).max())), 1.5 + a, 3.0 + gamma
+    X = np.linalg.inv(P)
+    Gs = X + spread * rng.standard_normal(X.shape) * float(np.linalg.norm(X, 2))
+    dil = dilated_inequality(psi, Gt, Ct, X, Gs, a, gamma, s)
+    assume(_lmin(dil) > SING)
+    assert _lmax(pform_inequality(psi, Gt, Ct, P, a, gamma, s)) < 0
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@given(seed=st.integers(0, 2**32 - 1))
+def test_dilated_form_with_g_equal_x_is_the_xform(seed: int) -> None:
+    """With G = X the dilated LMI is congruent to -(E.2): same eigenvalues (classical change of variables)."""
+    _, psi, Gt, Ct, P, a, gamma, s = _data(seed)
+    X = np.linalg.inv(P)
+    e1 = np.linalg.eigvalsh(dilated_inequality(psi, Gt, Ct, X, X, a, gamma, s))
+    e2 = np.linalg.eigvalsh(-xform_inequality(psi, Gt, Ct, X, a, gamma, s))
+    assert np.allclose(e1, e2, atol=1e-12 * max(1.0, float(np.abs(e1).max())))
+
+
+def _unit_ball_F(rng: np.random.Generator, q: int, r: int) -> np.ndarray:
+    U, _ = np.linalg.qr(rng.standard_normal((q, q)))
+    V, _ = np.linalg.qr(rng.standard_normal((r, r)))
+    S = np.zeros((q, r))
+    k = min(q, r)
+    S[:k, :k] = np.diag(rng.uniform(-1.0, 1.0, k))
+    return U @ S @ V.T
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@given(seed=st.integers(0, 2**32 - 1), delta=st.sampled_from([0.02, 0.05, 0.1]))
+def test_petersen_form_implies_inequality_for_every_F(seed: int, delta: float) -> None:
+    """Lemma 1 (Petersen): the eps-form < 0 implies (E.1) < 0 for random F^T F <= I and at the vertices."""
+    rng = np.random.default_rng(seed)
+    N, q, r = int(rng.integers(1, 4)), int(rng.integers(1, 3)), int(rng.integers(1, 3))
+    Q, _ = np.linalg.qr(rng.standard_normal((N, N)))
+    psi = 0.6 * Q
+    Gt, Ct = 0.2 * rng.standard_normal((N, 1)), 0.2 * rng.standard_normal((1, N))
+    P = _spd(rng, N, 3.0)
+    a, gamma, s = 1.2, 3.0, 0.5
+    Db, Eb = delta * rng.standard_normal((N, q)), delta * rng.standard_normal((r, N))
+    best = min(
+        (_lmax(petersen_pform(psi, Db, Eb, Gt, Ct, P, a, gamma, s, e)), e) for e in np.geomspace(1e-3, 1e3, 61)
+    )
+    assume(best[0] < -SING)
+    for _ in range(20):
+        F = _unit_ball_F(rng, q, r)
+        assert _lmax(pform_inequality(psi + Db @ F @ Eb, Gt, Ct, P, a, gamma, s)) < 0
+    if q == r:
+        for signs in np.array(np.meshgrid(*[[-1.0, 1.0]] * q)).reshape(q, -1).T:
+            F = np.diag(signs)
+            assert _lmax(pform_inequality(psi + Db @ F @ Eb, Gt, Ct, P, a, gamma, s)) < 0
+
+
+@pytest.mark.properties
+@given(seed=st.integers(0, 2**32 - 1), eta=st.floats(0.05, 0.95))
+def test_ms_inequality_is_the_weighted_sum(seed: int, eta: float) -> None:
+    """The mean-square inequality is eta Phi_1 + (1 - eta) Phi_2 with a common a (notes E1, MS variant)."""
+    rng, psi, Gt, Ct, P, a, gamma, s = _data(seed)
+    psi2 = psi + 0.1 * rng.standard_normal(psi.shape)
+    lhs = ms_pform_inequality(psi, psi2, eta, Gt, Ct, P, a, gamma, s)
+    rhs = eta * pform_inequality(psi, Gt, Ct, P, a, gamma, s) + (1 - eta) * pform_inequality(
+        psi2, Gt, Ct, P, a, gamma, s
+    )
+    assert np.allclose(lhs, rhs, atol=1e-12 * max(1.0, float(np.abs(lhs).max())))
+
+
+# ---------------------------------------------------------------------------------------------
+# the paper's structure
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(5, settings().max_examples // 2))
+@given(
+    plant=plants(min_states=1, max_states=3, max_inputs=2),
+    seed=st.integers(0, 2**32 - 1),
+    lam=st.sampled_from([1.0, 3.0, 5.0]),
+)
+def test_paper_structure_obstruction_holds_for_random_P(plant: object, seed: int, lam: float) -> None:
+    """Gap 2: with P = Q, S1 forces alpha_1 <= 1 and S2 alpha_2 <= 1, so eq. (16) fails, for any P and K."""
+    A, B, C = plant  # type: ignore[misc]
+    n, p = B.shape
+    rng = np.random.default_rng(seed)
+    T = 0.1
+    prob = SampledConsensusProblem.create(A, B, np.eye(n), np.eye(n), lam, T, (0.0, T), 0.9)
+    P = _spd(rng, n, 100.0)
+    K = rng.standard_normal((p, n))
+    ob = paper_structure_obstruction(P, K, prob)
+    assert ob.holds and ob.rate_bound <= 1.0
+    assert ob.ratio_1 >= 1.0 and ob.min_ratio_1 >= 1.0 and ob.ratio_2 >= 1.0
+    assert max(ob.best_alphas) <= 1.0 + 1e-12
+    # independent re-evaluation of the witnesses with the paper-coordinate maps
+    Pt = np.block([[P, np.zeros((n, n))], [np.zeros((n, n)), P]])
+    md = case_a_modes(prob.discretization(0.5 * T), K, coords="paper")
+    for _ in range(5):  # V(Psi1 [z; 0]) >= V([z; 0]) for EVERY z, not only the witness
+        w = np.concatenate([rng.standard_normal(n), np.zeros(n)])
+        assert (md.psi1 @ w) @ Pt @ (md.psi1 @ w) >= w @ Pt @ w * (1 - 1e-12)
+    w2 = ob.witness_2
+    assert (md.psi2 @ w2) @ Pt @ (md.psi2 @ w2) == pytest.approx(ob.ratio_2 * (w2 @ Pt @ w2), rel=1e-9)
+    if p < n:  # z_bar in null(K) is a fixed point of Psi_2: ratio 1 for every Lyapunov matrix
+        assert ob.witness_2_null is not None and ob.ratio_2_null == pytest.approx(1.0, abs=1e-9)
+        assert np.allclose(md.psi2 @ ob.witness_2_null, ob.witness_2_null, atol=1e-12)
+
+
+@pytest.mark.paper("fan")
+def test_paper_theorem_structure_infeasible_when_eq16_holds() -> None:
+    """(17R)/(18R) (one block X for z and zbar) have no strictly feasible point at a rate pair satisfying (16)."""
+    res = paper_theorem_lmi(_robot("A"), 1.01, 0.98)
+    assert res.rate > 1.0
+    assert not res.feasible and res.status != "optimal"
+    # maximum margin of -(17R), -(18R) (always-feasible solve): no positive margin exists;
+    # the supremum 0 is approached as X -> 0, the solver stops within its 1e-8 tolerances
+    assert res.max_margin <= 1e-7
+
+
+@pytest.mark.paper("fan")
+def test_paper_theorem_structure_feasible_only_below_rate_one() -> None:
+    """(17R)/(18R) are solvable for alpha_1, alpha_2 < 1 -- but then (16) fails: no certificate of stability."""
+    res = paper_theorem_lmi(_robot("A"), 0.6, 0.9)
+    assert res.status == "optimal" and res.certificate is not None
+    matrix_ok = all(c.passed for c in res.certificate.checks)
+    assert matrix_ok  # the point solves the per-event inequalities ...
+    assert not res.feasible  # ... but alpha_1^eta alpha_2^(1-eta) = res.rate < 1
+    assert res.rate < 1.0
+    assert res.certificate.failures() == [f for f in res.certificate.failures() if "alpha_1^eta" in f]
+
+
+# ---------------------------------------------------------------------------------------------
+# the sound synthesis
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.paper("fan")
+def test_robot_case_a_gain_is_certified(robot_a: tuple) -> None:
+    """Case A (T1R): the returned gain passes the solver-free certificate on 101 delays + Petersen."""
+    bld, sol = robot_a
+    cert = bld.certify(sol)
+    assert cert.valid, cert.failures()
+    names = [c.name for c in cert.checks]
+    assert sum("S1 dissipation" in nm for nm in names) == 101
+    assert any("Petersen" in nm for nm in names) and any(nm == "S2 dissipation (E.1)" for nm in names)
+    assert sol.gamma >= sol.gamma_min > 0 and sol.alpha_1**0.9 * sol.alpha_2**0.1 > 1
+
+
+@pytest.mark.paper("fan")
+def test_perturbed_robot_gain_fails_the_certificate(robot_a: tuple) -> None:
+    """The certificate can fail: the same (P, gamma, alphas) with a gain perturbed beyond the margin."""
+    bld, sol = robot_a
+    rng = np.random.default_rng(7)
+    dK = rng.standard_normal(sol.K.shape)
+    bad = certify(bld.problem, sol.K + 0.5 * np.linalg.norm(sol.K) * dK / np.linalg.norm(dK), sol.P,
+                  sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=11)
+    assert not bad.valid and bad.failures()
+    tiny = certify(bld.problem, sol.K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=11)
+    assert tiny.valid  # the unperturbed gain on the coarse grid: the failure is the perturbation's
+
+
+@pytest.mark.paper("fan")
+def test_robot_gain_is_mean_square_stable(robot_a: tuple) -> None:
+    """Exact mean-square test of the certified gain: rho(eta E[Psi1 (x) Psi1] + (1-eta) Psi2 (x) Psi2) < 1."""
+    from consensus_verify.ads import ms_spectral_radius
+
+    bld, sol = robot_a
+    prob = bld.problem
+    mds = [prob.modes(sol.K, t) for t in prob.tau_grid(11)]
+    assert ms_spectral_radius([m.psi1 for m in mds], mds[0].psi2, prob.eta) < 1.0
+
+
+@pytest.mark.paper("fan")
+def test_robot_case_b_gain_is_certified() -> None:
+    """Case B (T2R, m = 2, K in both events): a certified gain for T < tau < 2T."""
+    prob = _robot("B")
+    res = synthesize(prob, alphas=(1.008, 0.95), n_grid=51)
+    assert res.certificate.valid, res.certificate.failures()
+    assert res.m == 2 and res.P.shape == (7, 7)
+
+
+def test_resolve_equals_rebuild(robot_a: tuple) -> None:
+    """Re-solving the parameterised problem gives what a freshly built one gives (DPP parameters)."""
+    bld, sol = robot_a
+    bld.solve(1.005, 0.99)  # move the parameters away and back
+    again = bld.solve(1.012, 0.97)
+    fresh = SampledHinfSynthesis(bld.problem).solve(1.012, 0.97)
+    # both are Clarabel optima of the same problem data (tolerance 1e-8): gamma agrees to 1e-5
+    assert again.gamma_min == pytest.approx(fresh.gamma_min, rel=1e-5)
+    assert again.gamma_min == pytest.approx(sol.gamma_min, rel=1e-5)
+
+
+def test_mean_square_mode_is_certified() -> None:
+    """mode='MS': one LMI with both events weighted sqrt(eta), sqrt(1-eta); certified mean-square rate."""
+    bld = SampledHinfSynthesis(_robot("A"), mode="MS")
+    sol = bld.solve(1.005)
+    cert = bld.certify(sol, n_grid=21)
+    assert cert.valid, cert.failures()
+    assert sol.alpha_2 is None
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(3, settings().max_examples // 10))
+@given(
+    plant=st.one_of(
+        plants(min_states=1, max_states=2, max_inputs=1, stability="stable", eigenvalues="real", controllable=True),
+        plants(min_states=1, max_states=2, max_inputs=1, stability="critical", eigenvalues="real", controllable=True),
+    ),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_random_plant_gain_certified_and_perturbation_fails(plant: object, seed: int) -> None:
+    """Synthesis regression: where the sound LMI is feasible, the gain is certified; a perturbed one is not."""
+    A, B, _ = plant  # type: ignore[misc]
+    n = A.shape[0]
+    T = 0.1
+    try:
+        prob = SampledConsensusProblem.create(A, B, np.eye(n), np.eye(n)[:, :1], 1.0, T, (0.0, T), 0.9)
+        bld = SampledHinfSynthesis(prob, mode="MS")
+    except ValueError:  # e.g. a nearly defective A refused by the centred decomposition
+        assume(False)
+        raise
+    a_max = max_certifiable_alpha1(bld, rtol=1e-2)
+    assume(np.isfinite(a_max) and a_max > 1.0 + 1e-3)
+    sol = bld.solve(math.sqrt(a_max))
+    cert = bld.certify(sol, n_grid=21)
+    assert cert.valid, cert.failures()
+    rng = np.random.default_rng(seed)
+    dK = rng.standard_normal(sol.K.shape)
+    K_bad = sol.K + 10.0 * (1.0 + np.linalg.norm(sol.K)) * dK / np.linalg.norm(dK)
+    bad = certify(prob, K_bad, sol.P, sol.gamma, sol.alpha_1, mode="MS", n_grid=21)
+    assert not bad.valid
+
+
+# ---------------------------------------------------------------------------------------------
+# bad input
+# ---------------------------------------------------------------------------------------------
+
+
+def test_case_a_refuses_a_long_delay_range() -> None:
+    with pytest.raises(ValueError, match="case A needs 0 <= tau <= T"):
+        synthesize_case_a(ROBOT_A, ROBOT_B, ROBOT_C, ROBOT_G, 5.0, 0.01, (0.01, 0.02), 0.9)
+
+
+def test_case_b_refuses_a_short_delay_range() -> None:
+    with pytest.raises(ValueError, match="case B needs"):
+        synthesize_case_b(ROBOT_A, ROBOT_B, ROBOT_C, ROBOT_G, 5.0, 0.01, (0.0, 0.01), 0.9)
+
+
+def test_delay_range_across_cases() -> None:
+    with pytest.raises(ValueError, match="spans two delay cases"):
+        synthesize_case_a(ROBOT_A, ROBOT_B, ROBOT_C, ROBOT_G, 5.0, 0.01, (0.005, 0.015), 0.9)
+
+
+@pytest.mark.parametrize("eta", [0.0, 1.0, 1.5, float("nan")])
+def test_rate_outside_unit_interval(eta: float) -> None:
+    with pytest.raises(ValueError, match="eta"):
+        synthesize_case_a(ROBOT_A, ROBOT_B, ROBOT_C, ROBOT_G, 5.0, 0.01, (0.0, 0.01), eta)
+
+
+@pytest.mark.parametrize(
+    "A, B, match",
+    [
+        (np.full((3, 3), np.nan), ROBOT_B, "A contains NaN"),
+        (ROBOT_A, ROBOT_B[:2], "B must have 3 rows"),
+        (ROBOT_A[:2], ROBOT_B, "A must be square"),
+    ],
+)
+def test_bad_matrices(A: np.ndarray, B: np.ndarray, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        synthesize_case_a(A, B, ROBOT_C, ROBOT_G, 5.0, 0.01, (0.0, 0.01), 0.9)
+
+
+def test_unstabilisable_plant_is_refused_before_solving() -> None:
+    A = np.diag([1.0, -1.0])  # the unstable mode x1 is not reached by the input
+    B = np.array([[0.0], [1.0]])
+    with pytest.raises(ValueError, match="not stabilisable"):
+        check_stabilisable(A, B)
+    with pytest.raises(ValueError, match="not stabilisable"):
+        synthesize_case_a(A, B, np.eye(2), np.eye(2), 1.0, 0.1, (0.0, 0.1), 0.9, alphas=(1.01, 0.9))
+
+
+def test_infeasible_rates_raise(robot_a: tuple) -> None:
+    bld, _ = robot_a
+    with pytest.raises(InfeasibleError):
+        bld.solve(2.0, 0.97)  # a per-step decay factor of 2 is far beyond any gain's reach
+    with pytest.raises(InfeasibleError, match="violates eq. \\(16\\)"):
+        synthesize(bld.problem, alphas=(1.0, 0.97), builder=bld)
+
+
+def test_certify_needs_alpha_2_in_ads_mode(robot_a: tuple) -> None:
+    bld, sol = robot_a
+    with pytest.raises(ValueError, match="alpha_2 is required"):
+        certify(bld.problem, sol.K, sol.P, sol.gamma, sol.alpha_1)
+    with pytest.raises(ValueError, match="P must be 5x5"):
+        certify(bld.problem, sol.K, np.eye(4), sol.gamma, sol.alpha_1, sol.alpha_2)
+
+
+def test_synthesis_error_is_not_accepted_silently() -> None:
+    assert issubclass(InfeasibleError, SynthesisError)
