@@ -1,0 +1,398 @@
+"""Tests of consensus_verify.ads: Lemma 2 (rates of events), the Corollary, exact MS stability.
+
+The modes used by the property tests are the case-A closed loop of Fan et al. in
+minimal coordinates ``[z; held input]`` (notes, section C), built here from
+random plants of :func:`consensus_verify.testing.strategies.plants`, the exact
+discretisation of :mod:`consensus_verify.sampled` and a random gain:
+
+    Psi_1(tau) = [[Ad + B0(tau) K, B1(tau)], [K, 0]]     (packet received, delay tau)
+    Psi_2      = [[Ad, B_T], [0, I]]                      (packet lost, input held)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from consensus_verify.ads import (
+    as_mode_family,
+    best_alphas,
+    certified_rate,
+    check_rates,
+    corollary_loss_bound,
+    corollary_loss_bound_alpha,
+    empirical_rate,
+    lemma2_certificate,
+    lemma2_holds,
+    lemma2_log_bound_along,
+    lemma2_rate,
+    lyapunov_along,
+    ms_loss_threshold,
+    ms_operator,
+    ms_spectral_radius,
+    propagate,
+    sample_events,
+    spectral_radius,
+)
+from consensus_verify.sampled import discretize_delayed
+from consensus_verify.testing.strategies import delay_ranges, loss_rates, plants
+
+
+def _closed_loop_modes(
+    A: np.ndarray, B: np.ndarray, K: np.ndarray, T: float, taus: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    n, m = B.shape
+    fam = []
+    for tau in taus:
+        d = discretize_delayed(A, B, T, float(tau))
+        top = np.hstack([d.Ad + d.B0 @ K, d.B1])
+        bot = np.hstack([K, np.zeros((m, m))])
+        fam.append(np.vstack([top, bot]))
+    d0 = discretize_delayed(A, B, T, 0.0)
+    psi2 = np.block([[d0.Ad, d0.BT], [np.zeros((m, n)), np.eye(m)]])
+    return np.array(fam), psi2
+
+
+def _random_spd(rng: np.random.Generator, n: int) -> np.ndarray:
+    M = rng.normal(size=(n, n))
+    return M @ M.T + 0.1 * np.eye(n)
+
+
+@st.composite
+def _ads_case(draw: st.DrawFn):  # type: ignore[no-untyped-def]
+    A, B, _ = draw(plants(max_states=3, max_inputs=2, stability="any", eigenvalues="any"))
+    T = draw(st.sampled_from([0.1, 0.5]))
+    lo, hi = draw(delay_ranges(0.0, T))
+    seed = draw(st.integers(0, 2**32 - 1))
+    eta = draw(loss_rates())
+    rng = np.random.default_rng(seed)
+    K = 0.5 * rng.normal(size=(B.shape[1], A.shape[0]))
+    fam, psi2 = _closed_loop_modes(A, B, K, T, np.linspace(lo, hi, 4))
+    P = _random_spd(rng, fam.shape[1])
+    return fam, psi2, P, eta, seed
+
+
+# ---------------------------------------------------------------------------------------------
+# best alphas
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(10, settings().max_examples // 2))
+@given(case=_ads_case())
+def test_best_alphas_is_the_generalised_eigenvalue(case) -> None:  # type: ignore[no-untyped-def]
+    """Fan et al., Lemma 2 with V = x^T P x: alpha_s^-2 = lambda_max(Psi^T P Psi, P), the worst over the delay grid."""
+    fam, psi2, P, _eta, _seed = case
+    alphas = best_alphas([fam, psi2], P)
+    for s, mode in enumerate([fam, psi2[None]]):
+        gen = max(float(scipy.linalg.eigh(M.T @ P @ M, P, eigvals_only=True)[-1]) for M in mode)
+        # two different algorithms (Cholesky + SVD vs generalised symmetric eigensolver): they
+        # agree to ~1e-12 relative for cond(P) <~ 1e3 (P = M M^T + 0.1 I with M 3..5 x 3..5)
+        assert alphas[s] ** -2 == pytest.approx(gen, rel=1e-8, abs=1e-12)
+        # the inequality holds with alpha_s and is tight: lambda_max(Psi^T P Psi - alpha^-2 P) ~ 0
+        worst = max(float(np.linalg.eigvalsh(M.T @ P @ M - alphas[s] ** -2 * P)[-1]) for M in mode)
+        scale = float(np.linalg.eigvalsh(P)[-1]) * max(1.0, alphas[s] ** -2)
+        assert -1e-8 * scale <= worst <= 1e-9 * scale
+
+
+# ---------------------------------------------------------------------------------------------
+# Lemma 2 along event sequences
+# ---------------------------------------------------------------------------------------------
+
+#: round-off allowance for ln V along a sequence: each step adds a few ulps to the logs
+#: (renormalised propagation), relative to the O(1..10) per-step log increments
+LOG_TOL_PER_STEP = 1e-10
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(10, settings().max_examples // 2))
+@given(case=_ads_case(), n_steps=st.integers(1, 300))
+def test_lemma2_per_sequence_bound_is_exact(case, n_steps: int) -> None:  # type: ignore[no-untyped-def]
+    """Fan et al., Lemma 2 proof: V(k) <= prod_{j<k} alpha_{s(j)}^-2 V(0) for EVERY event sequence and delay choice."""
+    fam, psi2, P, eta, seed = case
+    modes = [fam, psi2]
+    alphas = best_alphas(modes, P)
+    rng = np.random.default_rng(seed + 1)
+    events = sample_events([eta, 1 - eta], n_steps, rng)
+    members = np.where(events == 0, rng.integers(0, fam.shape[0], size=n_steps), 0)
+    x0 = rng.normal(size=fam.shape[1])
+    logV = lyapunov_along(modes, P, x0, events, members, log=True)
+    bound = lemma2_log_bound_along(alphas, events)
+    k = np.arange(n_steps + 1)
+    assert np.all(logV - logV[0] <= bound + LOG_TOL_PER_STEP * (k + 1) * (1 + np.abs(bound)))
+    # the same statement through the observed frequencies: V(N) <= empirical_rate^{-2N} V(0)
+    emp = empirical_rate(alphas, events)
+    tol_n = LOG_TOL_PER_STEP * (n_steps + 1) * (1 + abs(bound[-1]))
+    assert logV[-1] - logV[0] <= -2 * n_steps * np.log(emp) + tol_n
+    # ... and it is the best such bound: one step of mode s from the worst direction (top
+    # generalised eigenvector of the worst member) attains alpha_s^-2 (to round-off)
+    for s, mode in enumerate([fam, psi2[None]]):
+        tops = [scipy.linalg.eigh(M.T @ P @ M, P) for M in mode]
+        j = int(np.argmax([w[-1] for w, _ in tops]))
+        xw = tops[j][1][:, -1]
+        ev1 = np.array([s])
+        lv = lyapunov_along(modes, P, xw, ev1, np.array([j if s == 0 else 0]), log=True)
+        assert lv[1] - lv[0] == pytest.approx(lemma2_log_bound_along(alphas, ev1)[1], abs=1e-7)
+    # the propagated state agrees with the log-domain computation
+    if n_steps <= 30:
+        xs = propagate(modes, x0, events, members)
+        V = np.einsum("ki,ij,kj->k", xs, P, xs)
+        assert np.allclose(np.log(V), logV, rtol=1e-9, atol=1e-9)
+
+
+def _two_mode_decaying_example() -> tuple[list[np.ndarray], np.ndarray, float]:
+    """A 2-state ADS with a contracting 'received' mode and an expanding 'lost' mode."""
+    psi1 = np.array([[0.6, 0.3], [-0.2, 0.5]])
+    psi2 = np.array([[1.05, 0.1], [0.0, 1.02]])
+    P = scipy.linalg.solve_discrete_lyapunov(psi1.T, np.eye(2))  # psi1^T P psi1 - P = -I
+    return [psi1, psi2], P, 0.8
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_lemma2_rate_holds_with_observed_frequencies(seed: int) -> None:
+    """Fan et al., Lemma 2 / eq. (16): i.i.d. events at rates (eta, 1-eta) decay at the certified rate, up to the binomial fluctuation."""
+    modes, P, eta = _two_mode_decaying_example()
+    cr = certified_rate(modes, P, [eta, 1 - eta])
+    assert cr.holds and cr.rate > 1.0
+    N = 2000
+    events = sample_events([eta, 1 - eta], N, seed)
+    logV = lyapunov_along(modes, P, np.array([1.0, -1.0]), events, log=True)
+    # Hoeffding: P(|N_1/N - eta| > eps) <= 2 exp(-2 N eps^2); delta = 1e-6 per run gives
+    # eps = sqrt(ln(2/delta) / (2N)) = 0.0852 at N = 2000.  Since
+    # ln(empirical rate) = ln(rate) + (N_1/N - eta)(ln alpha_1 - ln alpha_2),
+    # V(N)/V(0) <= exp(-2N [ln rate - eps |ln alpha_1 - ln alpha_2|]) with probability 1 - 1e-6.
+    eps = np.sqrt(np.log(2 / 1e-6) / (2 * N))
+    la = np.log(cr.alphas)
+    freq1 = float(np.mean(events == 0))
+    assert abs(freq1 - eta) <= eps
+    allowed = -2 * N * (np.log(cr.rate) - eps * abs(la[0] - la[1]))
+    assert logV[-1] - logV[0] <= allowed
+    # and exactly with the observed frequencies (no statistics involved)
+    assert logV[-1] - logV[0] <= -2 * N * np.log(empirical_rate(cr.alphas, events)) + 1e-7
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+def test_lemma2_check_fails_for_a_violated_mode_inequality() -> None:
+    """Fan et al., Lemma 2: a V that violates Psi_s^T P Psi_s <= alpha_s^-2 P is rejected, and the bound then really fails."""
+    modes, P, eta = _two_mode_decaying_example()
+    good = best_alphas(modes, P) * (1 - 1e-4)  # strictly inside: margin ~ 2e-4 alpha^-2
+    cert = lemma2_certificate(modes, P, good, [eta, 1 - eta])
+    assert cert.valid, cert.failures()
+    # claim a faster rate for mode 1 than P supports
+    bad = good.copy()
+    bad[0] = good[0] * 1.05
+    cert_bad = lemma2_certificate(modes, P, bad, [eta, 1 - eta])
+    assert not cert_bad.valid
+    assert any("mode 1" in f for f in cert_bad.failures())
+    assert not any("mode 2" in f for f in cert_bad.failures())
+    # with the violated inequality the per-sequence "bound" is exceeded: start at the top
+    # generalised eigenvector of (Psi_1^T P Psi_1, P) and apply event 1 once
+    w, V = scipy.linalg.eigh(modes[0].T @ P @ modes[0], P)
+    x0 = V[:, -1]
+    logV = lyapunov_along(modes, P, x0, np.array([0]), log=True)
+    assert logV[1] - logV[0] > lemma2_log_bound_along(bad, np.array([0]))[1]
+    # a rate product below 1 is rejected by the scalar condition even if every mode holds
+    cert_slow = lemma2_certificate(modes, P, good, [0.05, 0.95])
+    assert not cert_slow.valid and any("prod alpha" in f for f in cert_slow.failures())
+
+
+def test_lemma2_rate_and_eq16() -> None:
+    """Fan et al., eq. (16): alpha_1^eta alpha_2^(1-eta) > alpha > 1."""
+    assert lemma2_rate([1.2, 0.9], [0.5, 0.5]) == pytest.approx(np.sqrt(1.08), rel=1e-15)
+    assert lemma2_holds([1.02, 0.97], [0.9, 0.1])  # 1.0149 > 1
+    assert lemma2_holds([1.02, 0.97], [0.9, 0.1], alpha=1.01)
+    assert not lemma2_holds([1.02, 0.97], [0.9, 0.1], alpha=1.02)  # rate 1.0149 < 1.02
+    assert not lemma2_holds([1.02, 0.97], [0.9, 0.1], alpha=1.0)  # alpha must exceed 1
+    assert not lemma2_holds([1.02, 0.97], [0.5, 0.5])
+    # a zero mode (alpha = inf) used at a positive rate gives an infinite rate
+    assert best_alphas([np.zeros((2, 2))], np.eye(2))[0] == np.inf
+    assert lemma2_rate([np.inf, 0.5], [0.5, 0.5]) == np.inf
+    assert lemma2_rate([np.inf, 0.5], [0.0, 1.0]) == 0.5
+
+
+# ---------------------------------------------------------------------------------------------
+# exact mean-square stability
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+def test_ms_operator_matches_monte_carlo_second_moments() -> None:
+    """Exact MS test (notes E1): vec E[x x^T] evolves by eta E_tau[Psi1 (x) Psi1] + (1-eta) Psi2 (x) Psi2 (Monte Carlo check)."""
+    rng = np.random.default_rng(42)
+    fam = np.array([[[0.7, 0.4], [-0.3, 0.6]], [[0.5, 0.8], [-0.1, 0.4]], [[0.9, 0.0], [0.3, 0.2]]])
+    w = np.array([0.5, 0.3, 0.2])
+    psi2 = np.array([[1.02, 0.2], [0.0, 0.98]])
+    eta = 0.7
+    x0 = np.array([1.0, -0.5])
+    K, n_mc = 6, 40000
+    M = ms_operator(fam, psi2, eta, w)
+    X = np.outer(x0, x0).ravel()
+    for _ in range(K):
+        X = M @ X
+    exact = X.reshape(2, 2)
+    # Monte Carlo: n_mc independent runs, K steps each
+    x = np.tile(x0, (n_mc, 1))
+    for _ in range(K):
+        recv = rng.random(n_mc) < eta
+        member = rng.choice(3, size=n_mc, p=w)
+        mats = np.where(recv[:, None, None], fam[member], psi2[None])
+        x = np.einsum("kij,kj->ki", mats, x)
+    samples = np.einsum("ki,kj->kij", x, x)
+    mc = samples.mean(axis=0)
+    se = samples.std(axis=0, ddof=1) / np.sqrt(n_mc)
+    # 5 standard errors per entry: a false alarm has probability ~6e-7 per entry (CLT)
+    assert np.all(np.abs(mc - exact) <= 5 * se + 1e-15)
+    # and the operator really is second-moment propagation (a wrong eta weighting moves the
+    # prediction by many standard errors)
+    M_wrong = ms_operator(fam, psi2, 1 - eta, w)
+    Xw = np.outer(x0, x0).ravel()
+    for _ in range(K):
+        Xw = M_wrong @ Xw
+    assert np.any(np.abs(mc - Xw.reshape(2, 2)) > 10 * se)
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@given(
+    a=st.lists(st.floats(-1.5, 1.5), min_size=1, max_size=4),
+    b=st.floats(-2.0, 2.0),
+    eta=loss_rates(),
+    data=st.data(),
+)
+def test_ms_scalar_closed_form(a: list[float], b: float, eta: float, data: st.DataObject) -> None:
+    """Exact MS test for 1x1 modes: rho = eta sum w_j a_j^2 + (1-eta) b^2, and the threshold p* = (1 - m1)/(b^2 - m1)."""
+    raw = data.draw(st.lists(st.floats(0.1, 1.0), min_size=len(a), max_size=len(a)))
+    w = np.array(raw) / np.sum(raw)
+    fam = np.array(a).reshape(-1, 1, 1)
+    m1 = float(np.sum(w * np.array(a) ** 2))
+    rho = ms_spectral_radius(fam, [[b]], eta, w)
+    assert rho == pytest.approx(eta * m1 + (1 - eta) * b**2, rel=1e-12, abs=1e-15)
+    th = ms_loss_threshold(fam, [[b]], w, tol=1e-10)
+    if m1 >= 1:
+        assert th.p_star == 0.0
+    elif b**2 < 1:
+        assert th.p_star == 1.0
+    else:
+        # the radius (1-p) m1 + p b^2 is affine and increasing: one crossing, found to tol
+        assert th.monotone_on_scan and not th.restabilises
+        assert th.p_star == pytest.approx((1 - m1) / (b**2 - m1), abs=2e-10)
+
+
+def test_corollary_case_i_claim_vs_truth() -> None:
+    """Fan et al., Corollary (i) claims every p < 1 when the open loop is critically stable; a stable Psi_1 and a rotation Psi_2 refute it."""
+    psi1 = np.array([[0.5, 4.0], [0.0, 0.5]])  # rho = 0.5
+    psi2 = np.array([[0.0, -1.0], [1.0, 0.0]])  # rotation: rho = 1, critically stable
+    cb = corollary_loss_bound(psi1, psi2)
+    assert cb.case == "i" and cb.paper_p_max == 1.0 and cb.rho_2 == pytest.approx(1.0)
+    th = ms_loss_threshold(psi1, psi2)
+    assert th.p_star < 0.05  # MS-unstable for nearly every loss rate
+    # not only in mean square: the top Lyapunov exponent at p = 0.5 is positive (almost-sure
+    # divergence).  Estimated from 20 batches of 2000 steps; the test asks for the batch mean
+    # to exceed 0 by 5 standard errors of the batch means.
+    rates = []
+    for batch in range(20):
+        ev = sample_events([0.5, 0.5], 2000, seed=100 + batch)
+        lv = lyapunov_along([psi1, psi2], np.eye(2), [1.0, 1.0], ev, log=True)
+        rates.append((lv[-1] - lv[0]) / (2 * ev.size))
+    mean, se = float(np.mean(rates)), float(np.std(rates, ddof=1) / np.sqrt(len(rates)))
+    assert mean - 5 * se > 0
+    # hence no quadratic V can certify Lemma 2 at p = 0.5 although the Corollary admits it:
+    # e.g. P = I gives a rate far below 1
+    assert certified_rate([psi1, psi2], np.eye(2), [0.5, 0.5]).rate < 1
+
+
+def test_corollary_case_ii_formula() -> None:
+    """Fan et al., Corollary (ii): p < ln rho_1 / (ln rho_1 - ln rho_2); the alpha form p < ln a1/(ln a1 - ln a2)."""
+    fam = np.array([np.diag([0.5, 0.2]), np.diag([0.4, 0.45])])  # rho_1 = max over tau = 0.5
+    psi2 = np.diag([2.0, 0.3])
+    cb = corollary_loss_bound(fam, psi2)
+    assert cb.case == "ii"
+    assert cb.rho_1 == pytest.approx(0.5) and cb.rho_2 == pytest.approx(2.0)
+    expected = np.log(0.5) / (np.log(0.5) - np.log(2.0))
+    assert cb.paper_p_max == pytest.approx(expected, rel=1e-14)
+    assert cb.necessary_interval == pytest.approx((0.0, expected))
+    # the alpha form at the limiting alpha_s = 1/rho_s gives the same number
+    assert corollary_loss_bound_alpha(2.0, 0.5) == pytest.approx(expected, rel=1e-14)
+    assert corollary_loss_bound_alpha(1.02, 1.1) == 1.0
+    # for these commuting diagonal modes the MS threshold can be checked against the bound:
+    # the necessary condition of the Corollary is weaker than MS stability here
+    th = ms_loss_threshold(fam, psi2)
+    assert 0 < th.p_star < 1
+    # an unstable Psi_1 (rho_1 > 1) and a stable Psi_2: the necessary interval is p > ...
+    cb2 = corollary_loss_bound(np.diag([1.5]), np.diag([0.5]))
+    assert cb2.case == "i" and cb2.necessary_interval is not None
+    assert cb2.necessary_interval[0] == pytest.approx(np.log(1.5) / (np.log(1.5) - np.log(0.5)))
+    assert corollary_loss_bound(np.diag([1.5]), np.diag([1.5])).necessary_interval is None
+
+
+def test_sample_events_seeded_and_frequencies() -> None:
+    """The event sampler is reproducible from its seed and its frequencies match the rates (Hoeffding, delta = 1e-6)."""
+    a = sample_events([0.2, 0.5, 0.3], 5000, seed=9)
+    b = sample_events([0.2, 0.5, 0.3], 5000, seed=9)
+    assert np.array_equal(a, b)
+    eps = np.sqrt(np.log(2 * 3 / 1e-6) / (2 * 5000))  # union bound over the 3 events
+    freq = np.bincount(a, minlength=3) / a.size
+    assert np.all(np.abs(freq - [0.2, 0.5, 0.3]) <= eps)
+    assert sample_events([1.0], 0, seed=1).size == 0
+
+
+# ---------------------------------------------------------------------------------------------
+# bad input
+# ---------------------------------------------------------------------------------------------
+
+
+def test_bad_input() -> None:
+    I2 = np.eye(2)
+    with pytest.raises(ValueError, match="must sum to 1"):
+        lemma2_rate([1.1, 0.9], [0.5, 0.6])
+    with pytest.raises(ValueError, match="non-negative"):
+        check_rates([1.5, -0.5])
+    with pytest.raises(ValueError, match="one entry per mode"):
+        lemma2_rate([1.1, 0.9, 1.0], [0.5, 0.5])
+    with pytest.raises(ValueError, match="alphas must be > 0"):
+        lemma2_rate([0.0, 1.0], [0.5, 0.5])
+    with pytest.raises(ValueError, match="alphas contains NaN"):
+        lemma2_rate([np.nan, 1.0], [0.5, 0.5])
+    for eta in (0.0, 1.0, 1.5, -0.1):
+        with pytest.raises(ValueError, match="eta must lie in the open interval"):
+            ms_spectral_radius(I2, I2, eta)
+    with pytest.raises(ValueError, match="must be square"):
+        best_alphas([np.ones((2, 3))], I2)
+    with pytest.raises(ValueError, match=r"modes\[1\] must be 2x2"):
+        best_alphas([I2, np.eye(3)], I2)
+    with pytest.raises(ValueError, match="positive definite"):
+        best_alphas([I2], np.diag([1.0, -1.0]))
+    with pytest.raises(ValueError, match="symmetric"):
+        best_alphas([I2], np.array([[1.0, 0.5], [0.0, 1.0]]))
+    with pytest.raises(ValueError, match="P must be 2x2"):
+        best_alphas([I2], np.eye(3))
+    with pytest.raises(ValueError, match="contains NaN"):
+        as_mode_family([[np.nan]])
+    with pytest.raises(ValueError, match="single matrix"):
+        ms_spectral_radius(I2, np.array([I2, I2]), 0.5)
+    with pytest.raises(ValueError, match="weights must sum to 1"):
+        ms_spectral_radius(np.array([I2, I2]), I2, 0.5, weights=[0.5, 0.6])
+    with pytest.raises(ValueError, match="events must lie in"):
+        propagate([I2], [1.0, 0.0], np.array([0, 1]))
+    with pytest.raises(ValueError, match="members"):
+        propagate([np.array([I2, I2])], [1.0, 0.0], np.array([0, 0]), members=np.array([0, 2]))
+    with pytest.raises(ValueError, match="x0 must have length 2"):
+        propagate([I2], [1.0], np.array([0]))
+    with pytest.raises(ValueError, match="alpha_1 form needs alpha_1 > 1|needs alpha_1 > 1"):
+        corollary_loss_bound_alpha(0.99, 0.5)
+    with pytest.raises(ValueError, match="n_steps"):
+        sample_events([0.5, 0.5], -1, seed=0)
+    with pytest.raises(ValueError, match="x0 must be nonzero"):
+        lyapunov_along([I2], I2, [0.0, 0.0], np.array([0]))
+    with pytest.raises(ValueError, match="sequence of modes"):
+        best_alphas(I2, I2)  # type: ignore[arg-type]
+    assert spectral_radius(np.array([[0.0, 2.0], [-2.0, 0.0]])) == pytest.approx(2.0)
