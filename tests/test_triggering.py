@@ -286,8 +286,6 @@ def test_zeno_bound_rejects_bad_input() -> None:
         zeno_bound(rule, **_zeno_kwargs(zeta=np.ones(6)))
     with pytest.raises(ValueError, match="positive"):
         zeno_bound(rule, **_zeno_kwargs(zeta=-left_null_vector(laplacian(A_STAR), "l2")))
-    with pytest.raises(ValueError, match="bhat_norm"):
-        zeno_bound(DynamicTrigger(1.0, 1.0, 0.6, 0.5, 1.0), **_zeno_kwargs())
     with pytest.raises(ValueError, match="positive definite"):
         zeno_bound(rule, **_zeno_kwargs(Gamma=-np.eye(6)))
     with pytest.raises(ValueError, match="W_initial"):

@@ -606,7 +606,11 @@ def zeno_bound(
     Parameters
     ----------
     rule:
-        The :class:`DynamicTrigger` (its ``bhat_norm`` must equal ``||P B B^T P||``).
+        The :class:`DynamicTrigger`.  Its ``bhat_norm`` is the one in the threshold
+        argument (48); Theorem 1 (hence ``W(t) <= W(0)``) assumes it equals
+        ``||P B B^T P||`` (:func:`bhat_norm`), which is not checked here so that a
+        ``P`` rebuilt from rounded published gains can be used with a measured
+        ``W_initial``.
     W_initial:
         ``W(0)`` (:func:`lyapunov_value`) or an upper bound of ``W`` on the horizon.
     zeta:
@@ -638,15 +642,6 @@ def zeno_bound(
             "the graph is not strongly connected (Assumption 2 of Arsal et al. (2024))"
         )
     z = _check_zeta(zeta, L)
-    bh = bhat_norm(Pm, Bm)
-    # Both norms are computed from the same matrices; 1e-9 relative covers
-    # the round-off of two 2-norm evaluations (~1e-15) with a wide margin while
-    # rejecting a rule built for another P (a genuinely different B-hat).
-    if abs(bh - rule.bhat_norm) > 1e-9 * bh:
-        raise ValueError(
-            f"rule.bhat_norm = {rule.bhat_norm} differs from ||P B B^T P|| = {bh}: "
-            "(47)-(49) need the B-hat of the trigger"
-        )
     c = rule.coefficients(N)
     W0 = zeno_W0(W_initial, z, Pm)
     X0 = math.sqrt(float(W_initial) / lamG)
