@@ -24,6 +24,7 @@ from consensus_verify.sampled import (
     discretize_delayed,
     zoh_integral,
 )
+from consensus_verify.testing.strategies import delays, plants
 
 # ---------------------------------------------------------------------------------------------
 # fixed example plants: real, zero, repeated (Jordan), complex and unstable eigenvalues
@@ -167,6 +168,29 @@ def test_random_plant_matches_solve_ivp_one_and_several_periods(
         rec = _recursion(d, x0, u_of, periods)
         scale = max(1.0, float(np.max(np.abs(ref))))
         assert np.max(np.abs(rec - ref)) <= IVP_RTOL * scale
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(5, settings().max_examples // 2))
+@given(
+    plant=plants(max_states=4, max_inputs=2, stability="any", eigenvalues="any"),
+    repeated=plants(min_states=2, max_states=4, eigenvalues="repeated", stability="critical"),
+    tau_over_T=delays(0.0, 2.5),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_strategy_plants_match_solve_ivp(plant, repeated, tau_over_T: float, seed: int) -> None:  # type: ignore[no-untyped-def]
+    """Fan et al. eqs. (8)-(9), (12) on plants with real, zero, repeated (Jordan) and complex eigenvalues: recursion = solve_ivp."""
+    rng = np.random.default_rng(seed)
+    T = 0.3
+    for A, B, _ in (plant, repeated):
+        u_of = _random_inputs(rng, B.shape[1], -5, 5)
+        x0 = rng.normal(size=A.shape[0])
+        d = discretize_delayed(A, B, T, tau_over_T * T)
+        ref = _simulate_ivp(A, B, T, tau_over_T * T, x0, u_of, 3)
+        scale = max(1.0, float(np.max(np.abs(ref))))
+        assert np.max(np.abs(_recursion(d, x0, u_of, 3) - ref)) <= IVP_RTOL * scale
+        assert np.max(np.abs(d.B0 + d.B1 - d.BT)) <= 1e-13 * max(1.0, float(np.max(np.abs(d.BT))))
 
 
 @pytest.mark.properties
