@@ -479,7 +479,8 @@ def generic_delta_bound(
     of the two linear bounds peaks at ``(L + R + Delta M_k)/2`` (and
     ``|L - R| <= Delta M_k`` covers the case where the peak is at an end).
     ``delta`` is the max of that over the cells, plus ``1e-12`` times the size
-    of ``B0`` to cover the floating-point error of the exponentials.  The
+    of ``B0`` to cover the floating-point error of the exponentials, plus
+    ``2 ulp(T)`` times the slope bound for the rounding of ``h = T - tau``.  The
     over-estimate is ``O(1/n_grid)`` relative to the true maximum.
     """
     Am = as_square_matrix(A, "A")
@@ -496,7 +497,10 @@ def generic_delta_bound(
         w = hi - lo
         Phi_lo, _ = _zoh(Am, Bm, TT - hi)
         M0 = float(np.exp(np.linalg.norm(Am, 2) * w) * np.linalg.norm(Phi_lo @ Bm, 2))
-        return 0.5 * w * M0 + allowance, 0.0
+        # the floating-point midpoint need not halve the range, and every evaluation of
+        # B0 at h = T - tau rounds h by up to ulp(T)/2: both enter as extra delay distance
+        reach = max(tc - lo, hi - tc) + 2.0 * float(np.spacing(TT))
+        return reach * M0 + allowance, 0.0
     # B0 on the uniform grid h_j = (T - hi) + j*Delta (j = 0..n_grid-1, i.e. tau from hi down to
     # lo) by the exact semigroup recurrence Phi(h + Delta) = Phi(h) Phi(Delta),
     # Gam(h + Delta) = Gam(h) + Phi(h) Gam(Delta), re-anchored with a fresh expm every
@@ -520,7 +524,9 @@ def generic_delta_bound(
     # cell j = [h_j, h_{j+1}] (tau from tau_{j+1} to tau_j): its smallest h is h_j
     M = growth * slope[:-1]
     cell = 0.5 * (dist[:-1] + dist[1:] + width * M)
-    delta = float(np.max(cell)) + 1e-12 * max(size, np.finfo(float).tiny)
+    # rounding of h = T - tau in each evaluation (<= ulp(T)/2, twice) times the slope bound
+    rounding = 2.0 * float(np.spacing(TT)) * float(np.max(M))
+    delta = float(np.max(cell)) + rounding + 1e-12 * max(size, np.finfo(float).tiny)
     return delta, float(np.max(dist))
 
 
