@@ -201,6 +201,7 @@ class SampledConsensusProblem:
     m: int
     frac_range: tuple[float, float]
     form: str = "centred"
+    form_options: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
     def create(
@@ -216,8 +217,14 @@ class SampledConsensusProblem:
         *,
         form: str = "centred",
         case: Literal["A", "B"] | None = None,
+        form_options: dict[str, Any] | None = None,
     ) -> SampledConsensusProblem:
-        """Validate and build; ``case="A"``/``"B"`` additionally checks the delay case."""
+        """Validate and build; ``case="A"``/``"B"`` additionally checks the delay case.
+
+        ``form_options`` are passed to :func:`consensus_verify.uncertainty.delay_uncertainty`
+        (e.g. ``{"zero_eigenvalues": "centred"}`` for the paper's form on a plant with an
+        integrator, or ``{"a": ...}``).
+        """
         Am = as_square_matrix(A, "A")
         n = Am.shape[0]
         Bm = as_matrix(B, "B", rows=n)
@@ -237,7 +244,10 @@ class SampledConsensusProblem:
             raise ValueError(
                 f"case B needs (m-1)T < tau < mT with m >= 2; tau_range = ({lo}, {hi}) lies in [0, T = {TT}]"
             )
-        return cls(Am, Bm, Cm, Gm, lv, TT, (lo, hi), et, m, frac, form)
+        opts = dict(form_options or {})
+        # build the decomposition once now, so that a form that does not apply fails early
+        delay_uncertainty(Am, -lv * Bm, TT, frac, form=form, **opts)  # type: ignore[arg-type]
+        return cls(Am, Bm, Cm, Gm, lv, TT, (lo, hi), et, m, frac, form, opts)
 
     @property
     def n_states(self) -> int:
@@ -281,7 +291,9 @@ class SampledConsensusProblem:
         Bl = self.B_lambda
         if input_scale is not None:
             Bl = Bl / input_scale[None, :]
-        unc = delay_uncertainty(self.A, Bl, self.T, self.frac_range, form=self.form)  # type: ignore[arg-type]
+        # scaling the columns of B changes only E (and B0bar, B1bar), not D or F(tau)
+        opts = dict(self.form_options)
+        unc = delay_uncertainty(self.A, Bl, self.T, self.frac_range, form=self.form, **opts)  # type: ignore[arg-type]
         return uncertain_closed_loop(unc, self.m, G=self.G, C=self.C)
 
     def tau_grid(self, n_grid: int) -> FloatArray:
@@ -1106,13 +1118,19 @@ def max_certifiable_alpha1(
     hi: float | None = None,
     rtol: float = 1e-3,
     max_doublings: int = 12,
+    certified: bool = False,
+    n_grid: int = 101,
 ) -> float:
     """Largest ``alpha_1`` (or ``alpha_ms``) at which the builder's LMIs are feasible, by bisection in ``log``.
 
     Starts from ``alpha_1 = 1`` (or the largest feasible below if ``alpha = 1``
     is infeasible, down to ``exp(-1)``) and doubles ``log alpha_1`` until
     infeasible.  Returns ``nan`` if even the lower end is infeasible.  Feasibility
-    is the solver's (with margin); certify the final point separately.
+    is the solver's (with margin).  With ``certified=True`` the returned rate is
+    also backed by a valid :func:`certify` certificate (``n_grid`` delays) of the
+    solution there: if the bisection's end point fails it, ``log alpha_1`` is
+    reduced by 1 %, 2 %, 4 %, ... (up to 64 %) until one passes (``nan`` if none).
+    (ADS mode: the certificate's eq. (16) condition is not required here.)
     """
     T = builder.problem.T
     lo_l = 0.0
@@ -1137,7 +1155,18 @@ def max_certifiable_alpha1(
             lo_l = mid
         else:
             hi_l = mid
-    return math.exp(lo_l)
+    if not certified:
+        return math.exp(lo_l)
+    for j in range(-1, 7):
+        cand = lo_l if j < 0 else lo_l * (1.0 - 0.01 * 2**j) if lo_l > 0 else lo_l * (1.0 + 0.01 * 2**j)
+        try:
+            sol = builder.solve(math.exp(cand), alpha_2)
+        except SynthesisError:
+            continue
+        cert = builder.certify(sol, n_grid=n_grid)
+        if all(c.passed for c in cert.checks):
+            return math.exp(cand)
+    return float("nan")
 
 
 def synthesize(
@@ -1300,6 +1329,7 @@ def synthesize_case_a(
     eta: float,
     *,
     form: str = "centred",
+    form_options: dict[str, Any] | None = None,
     alphas: Any = None,
     mode: Mode = "ADS",
     **kw: Any,
@@ -1310,7 +1340,9 @@ def synthesize_case_a(
     ``ValueError`` if ``tau_range`` is not inside ``[0, T]``, ``eta`` not in
     ``(0, 1)``, matrices mis-shaped/non-finite, or the plant not stabilisable.
     """
-    prob = SampledConsensusProblem.create(A, B, C, G, lam, T, tau_range, eta, form=form, case="A")
+    prob = SampledConsensusProblem.create(
+        A, B, C, G, lam, T, tau_range, eta, form=form, case="A", form_options=form_options
+    )
     return synthesize(prob, alphas=alphas, mode=mode, **kw)
 
 
@@ -1325,12 +1357,15 @@ def synthesize_case_b(
     eta: float,
     *,
     form: str = "centred",
+    form_options: dict[str, Any] | None = None,
     alphas: Any = None,
     mode: Mode = "ADS",
     **kw: Any,
 ) -> SynthesisResult:
     """Case B (long delay ``(m-1)T < tau < mT``, ``m >= 2``): certified gain (notes E2 T2R; Theorem 2 corrected)."""
-    prob = SampledConsensusProblem.create(A, B, C, G, lam, T, tau_range, eta, form=form, case="B")
+    prob = SampledConsensusProblem.create(
+        A, B, C, G, lam, T, tau_range, eta, form=form, case="B", form_options=form_options
+    )
     return synthesize(prob, alphas=alphas, mode=mode, **kw)
 
 
@@ -1399,7 +1434,10 @@ def paper_theorem_lmi(
     a2v = check_positive(alpha_2, "alpha_2")
     s = problem.T if supply_scale is None else check_positive(supply_scale, "supply_scale")
     n, p = problem.n_states, problem.n_inputs
-    unc = delay_uncertainty(problem.A, problem.B_lambda, problem.T, problem.frac_range, form=problem.form)  # type: ignore[arg-type]
+    unc = delay_uncertainty(
+        problem.A, problem.B_lambda, problem.T, problem.frac_range, form=problem.form,  # type: ignore[arg-type]
+        **problem.form_options,
+    )
     d0 = discretize_delayed(problem.A, problem.B_lambda, problem.T, 0.0, problem.G)
     Ad, BT, Gd = d0.Ad, d0.BT, d0.Gd
     assert Gd is not None
