@@ -20,35 +20,39 @@ Links may fail on given time intervals (:class:`LinkFailure`).
 Two simulators return the same :class:`EventTriggeredResult`:
 
 :func:`simulate` (the fast path)
-    A fixed-step classical Runge--Kutta method of order 4, vectorised over the
-    agents (one dense ``2Np x 2Np`` matrix-vector product per stage), with the
-    cubic Hermite interpolant of each step as dense output.  After every step
-    the trigger functions of all agents *on the interpolant* are degree-6
+    A fixed-step classical Runge--Kutta method of order 4 on ``(x, xhat)``,
+    vectorised over the agents (one dense matrix-vector product per stage), with
+    the cubic Hermite interpolant of each step as dense output.  After every
+    step the trigger functions of all agents *on the interpolant* are degree-6
     polynomials in the step fraction; their Bernstein coefficients bound them
     (convex-hull property), so a step in which no coefficient is ``>= 0``
     provably contains no event of the interpolant -- also none that starts and
     ends inside the step (a double crossing that a sign test at the step ends
     misses).  Otherwise the earliest root is isolated by de Casteljau
-    subdivision and located by ``scipy.optimize.brentq`` to ``xtol`` seconds; the
-    step is then recomputed from its start to the event time (so the event state
-    carries the RK4 local error, not the interpolation error), the agent's ``s_i``
-    is sampled and the integration restarts there.  Events are never quantised
-    to the step.  State-independent times (link switches, periodic samples,
-    the final time) truncate the step so the integrator lands on them exactly.
+    subdivision and located by safeguarded Newton iteration to ``xtol``
+    seconds.  The state at the event comes from a quartic interpolant (one
+    extra right-hand side, local error ``O(dt^5)`` like the RK4 step itself),
+    the agent samples ``s_i`` and the integration restarts there: events are
+    never quantised to the step.  The internal variables ``h_i`` are advanced
+    by exact variation of constants over the interpolated ``||e_i||^2``.
+    State-independent times (link switches, periodic samples, the final time)
+    shorten the step so that the integrator lands on them exactly.
 
 :func:`simulate_reference` (the SLOW reference for tests and benchmarks)
     ``scipy.integrate.solve_ivp`` (DOP853 by default) with one terminal event
     function per agent, restarted at every event and at every switch.  It is
     written independently of the fast path (per-agent matrix products instead of
-    Kronecker matrices) and exists to check it.
+    Kronecker matrices, ``h`` as an ODE state) and exists to check it.
 
-Accuracy of the fast path.  The event time of the interpolant is located to
-``xtol``; it differs from the true event time by the interpolation error of
-``g`` divided by its slope, ``O(dt^4)``.  With the default ``dt = 2e-3`` s on the
-AUV example of the notes the event times agree with the reference
-(``rtol = atol = 1e-12``) to about ``1e-9`` s (see the tests, which compare them
-at a stated tolerance on random graphs).  Choose ``dt`` well below the smallest
-time constant of the closed loop (RK4 is explicit: ``dt |lambda| < 2.78``).
+Accuracy of the fast path.  ``xtol`` is the tolerance of the root on the
+interpolant; the event times carry in addition the integration error, which
+is ``O(dt^4)``.  On the AUV example of the project notes (20 s, ~3000 events)
+the event times agree with the reference (DOP853, ``rtol = atol = 1e-12``,
+itself accurate to ~1e-11 s) to 5e-9 s at ``dt = 2 ms``, 2e-8 s at the default
+``dt = 5 ms`` and 1e-6 s at ``dt = 10 ms``; over 2 s on random weighted
+digraphs to ~3e-10 s at ``dt = 2 ms`` (see the tests).  Choose ``dt`` well below
+the smallest time constant of the closed loop (RK4 is explicit and stable for
+``dt |lambda| < 2.78``).
 
 Index convention: agents and links are 0-based; ``(i, j)`` is the link on
 which agent ``i`` receives from agent ``j`` (``a_ij``).
@@ -549,6 +553,9 @@ for _k in range(7):
         _BERN_TO_POW[_m, _k] = comb(6, _k) * comb(6 - _k, _m - _k) * (-1) ** (_m - _k)
 
 
+_BERN_TO_POW_LIST: list[list[float]] = _BERN_TO_POW.tolist()
+
+
 def _horner(x: float, c: list[float]) -> float:
     v = 0.0
     for a in reversed(c):
@@ -611,13 +618,17 @@ _HERMITE_AT_C = np.array(
 )
 
 
+_QUARTIC_VINV_LIST: list[list[float]] = _QUARTIC_VINV.tolist()
+
+
 def _quartic_weights(theta: float) -> tuple[list[float], list[float]]:
     """Weights of ``[y0, y1, h y0', h y1', h y'(c)]`` in the quartic and its theta-derivative."""
     t2 = theta * theta
-    rows = np.array(
-        [[1.0, theta, t2, t2 * theta, t2 * t2], [0.0, 1.0, 2 * theta, 3 * t2, 4 * t2 * theta]]
-    )
-    q, dq = (rows @ _QUARTIC_VINV).tolist()
+    pw = (1.0, theta, t2, t2 * theta, t2 * t2)
+    dpw = (0.0, 1.0, 2.0 * theta, 3.0 * t2, 4.0 * t2 * theta)
+    V = _QUARTIC_VINV_LIST
+    q = [sum(pw[k] * V[k][j] for k in range(5)) for j in range(5)]
+    dq = [sum(dpw[k] * V[k][j] for k in range(1, 5)) for j in range(5)]
     return q, dq
 
 
@@ -699,7 +710,7 @@ def _earliest_root(bern: list[float], tol: float) -> float | None:
     that cannot be excluded is reported as a root at its left end (a tangency
     within ``tol``).
     """
-    power = (_BERN_TO_POW @ np.asarray(bern)).tolist()
+    power = [sum(row[k] * bern[k] for k in range(7)) for row in _BERN_TO_POW_LIST]
     stack: list[tuple[list[float], float, float]] = [(bern, 0.0, 1.0)]
     while stack:
         b, lo, hi = stack.pop()
@@ -729,7 +740,7 @@ def simulate(
     xhat0: ArrayLike,
     t_final: float,
     *,
-    dt: float = 2e-3,
+    dt: float = 5e-3,
     xtol: float = 1e-10,
     event_state: str = "quartic",
     t_eval: ArrayLike | None = None,
@@ -860,7 +871,8 @@ def simulate(
     S_held, S0, dS0, S1, dS1 = Sb
     S_held2 = S_held.reshape(N, p)
     S_ends = Sb[3:5]
-    Hs = np.zeros((4, N))  # eta0, eta0', eta1, eta1'
+    Hq = np.zeros((5, N))  # eta0, eta0', eta1, eta1', and eta'(c) for the event quartic
+    Hs = Hq[:4]  # the Hermite data of eta on a step
     eta0, etad0, eta1, etad1 = Hs
     E = np.zeros((N, p))
     E_flat = E.reshape(-1)
@@ -957,8 +969,15 @@ def simulate(
             )
             out_next = j
 
-    Hq = np.zeros((5, N))  # eta0, eta0', eta1, eta1', eta'(c) for the quartic
-    f_ev = np.empty(nw)
+    etad_c = Hq[4]
+    W2 = np.empty((2, nw))  # quartic state and derivative at the event
+    f_ev = W2[1]
+    hc0, hc1, hc2, hc3 = _HERMITE_AT_C.tolist()
+    hc7 = np.zeros(7)  # cubic Hermite at c as weights of the rows of Rk
+    hc4 = np.zeros(4)  # ... of the rows of Hs
+    wq = np.zeros((2, 7))  # quartic value / derivative weights of the rows of Rk
+    weta = np.zeros(5)  # quartic value weights of the rows of Hq
+    hc_for = [-1.0]  # the step length hc7, hc4 were built for
 
     def event_state_quartic(theta: float, hs: float) -> None:
         """(w0, eta0) <- state at theta, f_ev <- f there (old inputs), from the quartic.
@@ -969,24 +988,24 @@ def simulate(
         (error O(dt^4)) replaces a right-hand side at the event: as the first
         RK4 stage of the next step it contributes O(dt^5) to the local error.
         """
-        hc = _HERMITE_AT_C * np.array([1.0, hs, 1.0, hs])
-        a_w[:] = hc @ Rk[hermite_rows]
+        if hc_for[0] != hs:
+            hc7[0], hc7[1], hc7[5], hc7[6] = hc0, hs * hc1, hc2, hs * hc3
+            hc4[:] = (hc0, hs * hc1, hc2, hs * hc3)
+            hc_for[0] = hs
+        np.dot(hc7, Rk, out=a_w)
         rhs(k2)  # f at theta = c, old inputs
         q, dq = _quartic_weights(theta)
-        wts = np.array(
-            [
-                [q[0], hs * q[2], hs * q[4], 0.0, 0.0, q[1], hs * q[3]],
-                [dq[0] / hs, dq[2], dq[4], 0.0, 0.0, dq[1] / hs, dq[3]],
-            ]
-        )
+        wq[0] = (q[0], hs * q[2], hs * q[4], 0.0, 0.0, q[1], hs * q[3])
+        wq[1] = (dq[0] / hs, dq[2], dq[4], 0.0, 0.0, dq[1] / hs, dq[3])
         if dynamic:
             # eta'(c) from the Hermite eta and e at c; rows of Hq: eta0, eta0', eta1, eta1', eta'(c)
-            Hq[:4] = Hs
-            np.subtract(negbeta * (hc @ Hs), rate * esq_of(a_w @ LselT), out=Hq[4])
-            eta0[:] = np.array([q[0], hs * q[2], q[1], hs * q[3], hs * q[4]]) @ Hq
-        W2 = wts @ Rk
+            np.subtract(negbeta * (hc4 @ Hs), rate * esq_of(a_w @ LselT), out=etad_c)
+            weta[:] = (q[0], hs * q[2], q[1], hs * q[3], hs * q[4])
+            eta_new = weta @ Hq
+        np.dot(wq, Rk, out=W2)
         w0[:] = W2[0]
-        f_ev[:] = W2[1]
+        if dynamic:
+            eta0[:] = eta_new
 
     consts_dt = _StepConstants(dt, beta, rate, dynamic)
     T = setup.t_final
@@ -1066,7 +1085,7 @@ def simulate(
                     event_state_quartic(theta_ev, hs)
                     n_rhs += 1
             elif not restep:
-                f_ev[:] = f0
+                f_ev[:] = f0  # event at the step's start: f there is known
             np.dot(w0, LselT, out=S0)
             esq_ev = esq_of(S0)
             gev = bn * (esq_ev - eta0)
