@@ -56,7 +56,8 @@ def reproduce(session: nox.Session) -> None:
 def lint(session: nox.Session) -> None:
     """ruff check over the sources, tests, reproductions, benchmarks and this file."""
     session.install("ruff>=0.5")
-    session.run("ruff", "check", *LINT_PATHS, *session.posargs)
+    paths = [p for p in LINT_PATHS if Path(p).exists()]  # benchmarks/ may not exist yet
+    session.run("ruff", "check", *paths, *session.posargs)
 
 
 @nox.session
