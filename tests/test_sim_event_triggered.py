@@ -563,6 +563,10 @@ def test_link_failure_object_round_trip_and_cubic_drag_from_nonlinear() -> None:
         A_AUV, B_AUV, C_AUV, K_AUV, LOB_AUV, A_STAR, H=H_AUV, phi=drag, link_failures=[f]
     )
     assert net.link_failures == (f,)
+    import scipy.sparse as sp
+
+    sparse_net = EventTriggeredNetwork(A_AUV, B_AUV, C_AUV, K_AUV, LOB_AUV, sp.csr_array(A_STAR))
+    np.testing.assert_array_equal(sparse_net.adjacency, A_STAR)
     assert net.adjacency_at(0.3)[1, 0] == 0.0 and net.adjacency_at(0.4)[1, 0] == 1.0
     x0, xh0 = _auv_initial()
     a = simulate(net, _rule(), x0, xh0, 0.6)

@@ -383,7 +383,8 @@ def _graph(adjacency: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """Validated dense adjacency and its Laplacian ``L = D - A`` (consensus_verify.graphs)."""
     from consensus_verify.graphs import laplacian, validate_adjacency
 
-    adj = np.asarray(validate_adjacency(adjacency), dtype=float)
+    checked = validate_adjacency(adjacency)
+    adj = np.asarray(checked.toarray() if hasattr(checked, "toarray") else checked, dtype=float)
     return adj, np.asarray(laplacian(adj), dtype=float)
 
 

@@ -208,10 +208,10 @@ class EventTriggeredNetwork:
         self.C = as_matrix(C, "C", cols=p)
         self.K = as_matrix(K, "K", rows=self.B.shape[1], cols=p)
         self.L_ob = as_matrix(L_ob, "L_ob", rows=p, cols=self.C.shape[0])
-        adj = np.asarray(validate_adjacency(adjacency), dtype=float)
-        if hasattr(adj, "toarray"):  # sparse in -> dense here (small networks)
-            adj = np.asarray(adj.toarray(), dtype=float)  # pragma: no cover
-        self.adjacency = as_square_matrix(adj, "adjacency")
+        checked = validate_adjacency(adjacency)
+        # sparse in -> dense here: the simulator's matrices are dense (small networks)
+        dense = checked.toarray() if hasattr(checked, "toarray") else checked
+        self.adjacency = as_square_matrix(dense, "adjacency")
         N = self.adjacency.shape[0]
         if N < 1:
             raise ValueError("the network needs at least one agent")
