@@ -17,8 +17,18 @@ nox.options.reuse_existing_virtualenvs = True
 
 LINT_PATHS = ["src", "tests", "reproductions", "noxfile.py", "benchmarks"]
 
+# The suite does many small dense linear-algebra operations (5x5 expm, 20x20 eigh); on a
+# 2-core machine a multi-threaded BLAS makes them ~3x slower (thread start-up per call, and
+# oversubscription with pytest/joblib workers).  One BLAS thread per process.
+SINGLE_THREAD_BLAS = {
+    "OPENBLAS_NUM_THREADS": "1",
+    "OMP_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "MPLBACKEND": "Agg",
+}
 
-@nox.session
+
+@nox.session(env=SINGLE_THREAD_BLAS)
 def tests(session: nox.Session) -> None:
     """The whole test suite (without benchmarks/) under the hypothesis 'ci' profile."""
     session.install("-e", ".[test]")
@@ -31,7 +41,7 @@ def tests(session: nox.Session) -> None:
     )
 
 
-@nox.session
+@nox.session(env=SINGLE_THREAD_BLAS)
 def properties(session: nox.Session) -> None:
     """Only the property tests (-m properties), 10x the examples (hypothesis 'thorough' profile)."""
     session.install("-e", ".[test]")
@@ -45,14 +55,14 @@ def properties(session: nox.Session) -> None:
     )
 
 
-@nox.session
+@nox.session(env=SINGLE_THREAD_BLAS)
 def reproduce(session: nox.Session) -> None:
     """Reproduce every paper and write the HTML reports to reports/ (open reports/index.html)."""
     session.install("-e", ".")
     session.run("consensus-verify", "reproduce", "--out", "reports", *session.posargs)
 
 
-@nox.session
+@nox.session(env=SINGLE_THREAD_BLAS)
 def lint(session: nox.Session) -> None:
     """ruff check over the sources, tests, reproductions, benchmarks and this file."""
     session.install("ruff>=0.5")
@@ -60,14 +70,14 @@ def lint(session: nox.Session) -> None:
     session.run("ruff", "check", *paths, *session.posargs)
 
 
-@nox.session
+@nox.session(env=SINGLE_THREAD_BLAS)
 def typecheck(session: nox.Session) -> None:
     """mypy over src/ (configuration in pyproject.toml)."""
     session.install("-e", ".", "mypy>=1.10")
     session.run("mypy", "src", *session.posargs)
 
 
-@nox.session
+@nox.session(env=SINGLE_THREAD_BLAS)
 def bench(session: nox.Session) -> None:
     """pytest-benchmark over benchmarks/, JSON to reports/benchmarks.json, then performance.html."""
     session.install("-e", ".[test]")

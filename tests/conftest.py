@@ -12,7 +12,14 @@ speed is measured in benchmarks, never in tests.
 
 from __future__ import annotations
 
-from hypothesis import HealthCheck, settings
+import os
+
+# One BLAS thread: the suite's many tiny matrix operations run ~3x slower with a threaded
+# BLAS on a 2-core machine.  Must happen before numpy is first imported.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from hypothesis import HealthCheck, settings  # noqa: E402
 
 _COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=False)
 
