@@ -7,6 +7,7 @@ session tests what a user would install, not the developer's site-packages.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import nox
@@ -26,9 +27,11 @@ SINGLE_THREAD_BLAS = {
     "MKL_NUM_THREADS": "1",
     "MPLBACKEND": "Agg",
 }
+for _name, _value in SINGLE_THREAD_BLAS.items():
+    os.environ.setdefault(_name, _value)  # inherited by every session's commands
 
 
-@nox.session(env=SINGLE_THREAD_BLAS)
+@nox.session
 def tests(session: nox.Session) -> None:
     """The whole test suite (without benchmarks/) under the hypothesis 'ci' profile."""
     session.install("-e", ".[test]")
@@ -41,7 +44,7 @@ def tests(session: nox.Session) -> None:
     )
 
 
-@nox.session(env=SINGLE_THREAD_BLAS)
+@nox.session
 def properties(session: nox.Session) -> None:
     """Only the property tests (-m properties), 10x the examples (hypothesis 'thorough' profile)."""
     session.install("-e", ".[test]")
@@ -55,14 +58,14 @@ def properties(session: nox.Session) -> None:
     )
 
 
-@nox.session(env=SINGLE_THREAD_BLAS)
+@nox.session
 def reproduce(session: nox.Session) -> None:
     """Reproduce every paper and write the HTML reports to reports/ (open reports/index.html)."""
     session.install("-e", ".")
     session.run("consensus-verify", "reproduce", "--out", "reports", *session.posargs)
 
 
-@nox.session(env=SINGLE_THREAD_BLAS)
+@nox.session
 def lint(session: nox.Session) -> None:
     """ruff check over the sources, tests, reproductions, benchmarks and this file."""
     session.install("ruff>=0.5")
@@ -70,14 +73,14 @@ def lint(session: nox.Session) -> None:
     session.run("ruff", "check", *paths, *session.posargs)
 
 
-@nox.session(env=SINGLE_THREAD_BLAS)
+@nox.session
 def typecheck(session: nox.Session) -> None:
     """mypy over src/ (configuration in pyproject.toml)."""
     session.install("-e", ".", "mypy>=1.10")
     session.run("mypy", "src", *session.posargs)
 
 
-@nox.session(env=SINGLE_THREAD_BLAS)
+@nox.session
 def bench(session: nox.Session) -> None:
     """pytest-benchmark over benchmarks/, JSON to reports/benchmarks.json, then performance.html."""
     session.install("-e", ".[test]")
