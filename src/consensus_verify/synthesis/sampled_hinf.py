@@ -558,6 +558,8 @@ def certify(
         if alpha_2 is None:
             raise ValueError("alpha_2 is required for mode='ADS'")
         a2 = check_positive(alpha_2, "alpha_2")
+    elif alpha_2 is not None:
+        raise ValueError("mode='MS' has one rate (alpha_1 = alpha_ms); pass alpha_2=None")
     su, Wc = input_normalisation(problem)
     Wi = np.diag(1.0 / np.diag(Wc))
     cert = Certificate()
