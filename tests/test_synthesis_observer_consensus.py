@@ -6,6 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 from hypothesis import HealthCheck, find, given, settings
 from hypothesis import strategies as st
 from scipy.signal import place_poles
@@ -15,6 +16,7 @@ from consensus_verify.synthesis.certificate import InfeasibleError, SynthesisErr
 from consensus_verify.synthesis.observer_consensus import (
     ControllerLMIData,
     analyze_observer_gain,
+    bounded_real_certificate,
     certify_observer_gain,
     check_condition14,
     check_condition15,
@@ -225,17 +227,33 @@ def _observable_H(draw: st.DrawFn, n: int) -> np.ndarray:
     return _matrix(draw, n, m, 0.5)
 
 
+def _kalman_gain(A: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """A well-conditioned stabilising observer gain (dual LQR / Kalman, unit weights)."""
+    X = sla.solve_continuous_are(A.T, C.T, np.eye(A.shape[0]), np.eye(C.shape[0]))
+    return X @ C.T
+
+
+def _placed_gain(A: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """A pole-placement observer gain (poles -1, -1.7, ...): often large and badly conditioned.
+
+    place_poles refuses some multi-output placements (its rank conditions); then a
+    high-gain (10x) Kalman gain stands in, also a stabilising but large gain.
+    """
+    try:
+        return place_poles(A.T, C.T, -1.0 - np.arange(A.shape[0]) * 0.7).gain_matrix.T
+    except ValueError:
+        return 10.0 * _kalman_gain(A, C)
+
+
 @st.composite
-def observer_problems(draw: st.DrawFn) -> tuple:
-    """Observable (A, C), an H, and a U below what a pole-placement L_ob certifies."""
+def observer_problems(draw: st.DrawFn, gain: str = "kalman") -> tuple:
+    """Observable (A, C), an H, a stabilising L0 and U = frac * U_sup(L0) (so (44) is feasible)."""
     A, _, C = draw(plants(min_states=1, max_states=4, max_outputs=2, observable=True))
     H = _observable_H(draw, A.shape[0])
-    n = A.shape[0]
-    poles = -1.0 - np.arange(n) * 0.7
-    L0 = place_poles(A.T, C.T, poles).gain_matrix.T
+    L0 = _kalman_gain(A, C) if gain == "kalman" else _placed_gain(A, C)
     an = analyze_observer_gain(A, C, H, L0)
-    frac = draw(st.floats(0.1, 0.9))
-    return A, C, H, frac * an.U_sup
+    frac = draw(st.floats(0.05, 0.999 if gain == "placed" else 0.9))
+    return A, C, H, L0, an, frac * an.U_sup
 
 
 @pytest.mark.properties
@@ -244,7 +262,7 @@ def observer_problems(draw: st.DrawFn) -> tuple:
 @given(observer_problems())
 def test_observer_synthesis_certified(case: tuple) -> None:
     """(44) synthesis on random observable plants gives L_ob passing (14) with Q > I; perturbed, it fails."""
-    A, C, H, U = case
+    A, C, H, _, _, U = case
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         design = synthesize_observer(A, C, H, U)
@@ -308,8 +326,10 @@ def test_hinf_norm_vs_frequency_sweep(sys: tuple) -> None:
     ws = np.concatenate([[0.0], np.logspace(-3, 3, 600)])
     n = A.shape[0]
     sweep = max(np.linalg.svd(C @ np.linalg.solve(1j * x * np.eye(n) - A, B), compute_uv=False)[0] for x in ws)
-    # the sweep is a lower bound; the returned value is within 2e-10 relative of the norm
-    assert sweep <= g * (1 + 1e-8)
+    # the sweep is a lower bound; the returned value is within 2e-10 relative of the norm.
+    # Absolute slack 1e-12 ||B|| ||C||: a G that vanishes identically evaluates to
+    # round-off (~1e-16), which is not ordered (the plants' similarity cond <= 8.4).
+    assert sweep <= g * (1 + 1e-8) + 1e-12 * max(1.0, np.linalg.norm(B) * np.linalg.norm(C))
     at_peak = np.linalg.svd(C @ np.linalg.solve(1j * w * np.eye(n) - A, B), compute_uv=False)[0]
     assert at_peak == pytest.approx(g, rel=1e-12)
 
@@ -324,14 +344,16 @@ def test_hinf_norm_vs_python_control(sys: tuple) -> None:
     k = max(B.shape[1], C.shape[0])
     Bp = np.hstack([B, np.zeros((A.shape[0], k - B.shape[1]))])
     Cp = np.vstack([C, np.zeros((k - C.shape[0], A.shape[0]))])
-    if not np.any(B) or not np.any(C):
-        assert hinf_norm(A, B, C) == 0.0
+    mine = hinf_norm(A, B, C)
+    if mine == 0.0:  # G == 0: python-control's bisection divides by its lower bound 0
+        markov = [C @ np.linalg.matrix_power(A, j) @ B for j in range(A.shape[0])]
+        assert all(np.allclose(Mj, 0.0, atol=1e-12) for Mj in markov)  # round-off only
         return
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ref = control.norm(control.ss(A, Bp, Cp, np.zeros((k, k))), p="inf", tol=1e-10)
     # python-control bisects to relative 1e-10 with isclose-based axis detection
-    assert hinf_norm(A, B, C) == pytest.approx(ref, rel=1e-6)
+    assert mine == pytest.approx(ref, rel=1e-6)
 
 
 @pytest.mark.properties
@@ -340,10 +362,7 @@ def test_hinf_norm_vs_python_control(sys: tuple) -> None:
 @given(observer_problems())
 def test_condition14_feasible_iff_U_below_hinf_bound(case: tuple) -> None:
     """(14) with L_ob fixed is feasible iff U ||(sI - A_c)^-1 H||_inf < 1: LMI bisection on U agrees."""
-    A, C, H, _ = case
-    n = A.shape[0]
-    L0 = place_poles(A.T, C.T, -1.0 - np.arange(n) * 0.7).gain_matrix.T
-    an = analyze_observer_gain(A, C, H, L0)
+    A, C, H, L0, an, _ = case
 
     def feasible(U: float) -> bool:
         try:
@@ -355,14 +374,70 @@ def test_condition14_feasible_iff_U_below_hinf_bound(case: tuple) -> None:
             return False
 
     lo, hi = 0.0, 2.0 * an.U_sup
-    assert feasible(0.5 * an.U_sup) and not feasible(1.5 * an.U_sup)
     for _ in range(12):
         mid = (lo + hi) / 2
         lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
-    # the LMI is posed with margin 1e-6 and Q >= 1.001 I, so the numerical boundary
-    # sits slightly inside; 12 halvings of [0, 2 U_sup] resolve 5e-4 U_sup, and
-    # near U_sup Gamma grows like 1/(1 - U gamma): 2 % is the accuracy we claim.
-    assert lo == pytest.approx(an.U_sup, rel=2e-2)
+    # 12 halvings of [0, 2 U_sup] resolve 2^-11 U_sup = 4.9e-4 U_sup; the LMI margin
+    # (1e-6 with Q >= 1.001 I) moves the numerical boundary by far less for these
+    # well-conditioned (Kalman) gains, so the bracket must contain U_sup to 1e-3.
+    assert lo <= an.U_sup * (1 + 1e-6) and hi >= an.U_sup * (1 - 1e-3)
+    assert hi - lo <= 2.0 * an.U_sup / 2**12 * (1 + 1e-9)
+
+
+@pytest.mark.paper("arsal2024")
+def test_condition14_bisection_auv_published() -> None:
+    """Published L_ob: LMI bisection on U for (14) stops at 1/||(sI-A_c)^-1 H||_inf = 0.5939."""
+    lo, hi = 0.3, 0.9
+    for _ in range(12):
+        mid = (lo + hi) / 2
+        try:
+            certify_observer_gain(AUV_A, AUV_C, AUV_H, PUBLISHED_LOB, mid, precheck=False)
+            lo = mid
+        except SynthesisError:
+            hi = mid
+    # bracket width 0.6 / 2^12 = 1.5e-4
+    assert lo == pytest.approx(0.59391, abs=2e-4) and hi == pytest.approx(0.59391, abs=2e-4)
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@given(observer_problems(gain="placed"))
+def test_bounded_real_riccati_certificate(case: tuple) -> None:
+    """If U ||(sI - A_c)^-1 H||_inf < 1, the Riccati construction gives (Gamma, Q > I, eps) satisfying (14), solver-free."""
+    A, C, H, L0, an, U = case
+    d = bounded_real_certificate(A, C, H, L0, U)
+    assert d.certificate.valid
+    assert any("Q - I" in c.name for c in d.certificate.checks)
+
+
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@given(observer_problems(), st.floats(1.0 + 1e-9, 3.0), st.integers(0, 2**16))
+def test_condition14_infeasible_above_hinf_bound(case: tuple, over: float, seed: int) -> None:
+    """If U ||(sI - A_c)^-1 H||_inf >= 1, (14) fails for EVERY Gamma, Q, eps > 0 (KYP frequency-domain witness)."""
+    A, C, H, L0, an, _ = case
+    U = over * an.U_sup
+    rng = np.random.default_rng(seed)
+    n = A.shape[0]
+    X, Y = rng.standard_normal((n, n)), rng.standard_normal((n, n))
+    Gamma, Q, eps = X @ X.T + 0.01 * np.eye(n), Y @ Y.T + 0.01 * np.eye(n), rng.uniform(0.01, 5)
+    M = condition14_matrix(A, C, H, L0, Gamma, Q, eps, U)
+    # z = [(j w* I - A_c)^-1 H v; v], v the top right singular vector of G(j w*)
+    Ac = A - L0 @ C
+    Gw = np.linalg.solve(1j * an.peak_frequency * np.eye(n) - Ac, H)
+    _, sv, Vh = np.linalg.svd(Gw)
+    v = Vh[0].conj()
+    z = np.concatenate([Gw @ v, v])
+    quad = float(np.real(z.conj() @ M @ z))
+    # z^* M z = eps (U^2 ||x||^2 - ||v||^2) + x^* Q x >= eps (U^2 gamma^2 - 1) >= 0
+    x = Gw @ v
+    expected = eps * (U**2 * float(np.real(x.conj() @ x)) - 1.0) + float(np.real(x.conj() @ Q @ x))
+    assert quad == pytest.approx(expected, rel=1e-7, abs=1e-9 * max(1.0, np.abs(M).max()))
+    assert sv[0] == pytest.approx(an.hinf, rel=1e-9)
+    assert quad >= -1e-9 * max(1.0, np.abs(M).max())
+    assert not check_condition14(A, C, H, L0, Gamma, Q, eps, U).checks[0].passed
+    with pytest.raises(InfeasibleError, match="bounded-real"):
+        bounded_real_certificate(A, C, H, L0, U)
 
 
 def test_certify_observer_gain_precheck_reasons() -> None:

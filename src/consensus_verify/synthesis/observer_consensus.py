@@ -78,6 +78,7 @@ __all__ = [
     "ObserverDesign",
     "synthesize_observer",
     "certify_observer_gain",
+    "bounded_real_certificate",
     "ObserverGainAnalysis",
     "analyze_observer_gain",
     "ControllerDesign",
@@ -186,8 +187,9 @@ def hinf_norm_peak(
     imaginary eigenvalues with ``numpy.isclose``'s absolute tolerance; this routine
     is cross-checked against it on square systems and against frequency sweeps.)
 
-    Raises ``ValueError`` if ``A`` is not Hurwitz (the norm is then infinite or the
-    system unstable) or on shape mismatch.
+    Returns ``(0, 0)`` when ``G`` vanishes identically (all Markov parameters
+    ``C A^j B`` below 1e-14 relative).  Raises ``ValueError`` if ``A`` is not Hurwitz
+    (the norm is then infinite or the system unstable) or on shape mismatch.
     """
     A_ = as_square_matrix(A, "A")
     n = A_.shape[0]
@@ -200,10 +202,26 @@ def hinf_norm_peak(
         )
     if not np.any(B_) or not np.any(C_):
         return 0.0, 0.0
+    # G == 0 iff all Markov parameters C A^j B (j < n) vanish (no mode both controllable
+    # and observable); relative to ||C|| ||A||^j ||B|| a value below 1e-14 is round-off.
+    scale = max(1.0, float(np.linalg.norm(A_, 2)))
+    Mk, markov = B_.copy(), 0.0
+    for j in range(n):
+        markov = max(markov, float(np.linalg.norm(C_ @ Mk, 2)) / scale**j)
+        Mk = A_ @ Mk
+    if markov <= 1e-14 * float(np.linalg.norm(B_, 2) * np.linalg.norm(C_, 2)):
+        return 0.0, 0.0
     cands = [0.0] + sorted({float(abs(p)) for p in poles})
     vals = [_sigma_max(A_, B_, C_, w) for w in cands]
     k = int(np.argmax(vals))
     gam_lb, w_peak = vals[k], cands[k]
+    if gam_lb <= 1e-300:
+        # G != 0 but vanishes at the candidate frequencies by coincidence: a frequency
+        # grid gives a positive lower bound.
+        grid = np.logspace(-4, 4, 81) * scale
+        vals_g = [_sigma_max(A_, B_, C_, float(w)) for w in grid]
+        k = int(np.argmax(vals_g))
+        gam_lb, w_peak = vals_g[k], float(grid[k])
     BBt, CtC = B_ @ B_.T, C_.T @ C_
     for _ in range(200):
         gam = (1.0 + 2.0 * rtol) * gam_lb
@@ -807,6 +825,82 @@ def analyze_observer_gain(
     return ObserverGainAnalysis(ev, True, absc, g, w, np.inf if g == 0 else 1.0 / g)
 
 
+def bounded_real_certificate(
+    A: ArrayLike,
+    C: ArrayLike,
+    H: ArrayLike,
+    L_ob: ArrayLike,
+    U: float,
+    *,
+    q_lower: float = 1.001,
+    tol: float = DEFAULT_MARGIN,
+) -> ObserverDesign:
+    """Solver-free ``(Gamma, Q, eps)`` for a given ``L_ob`` in (14), from a Riccati equation.
+
+    Constructive half of the bounded-real lemma behind :func:`analyze_observer_gain`:
+    if ``A_c = A - L_ob C`` is Hurwitz and ``U gamma < 1`` (``gamma = ||(sI - A_c)^-1 H||_inf``),
+    put ``delta = (1/gamma^2 - U^2) / 2`` and let ``X > 0`` be the stabilising solution of
+
+        A_c^T X + X A_c + X H H^T X + (U^2 + delta) I = 0
+
+    (``scipy.linalg.solve_continuous_are`` with ``R = -I``; it exists because
+    ``sqrt(U^2 + delta) gamma < 1``).  Then ``Gamma = X``, ``eps = 1``, ``Q = delta/2 I``
+    make the Schur complement of (14) equal ``-delta/2 I``; scaling all three by
+    ``c >= 2 q_lower / delta`` gives ``Q >= q_lower I`` (so ``Q > I``), and ``c`` is
+    raised further if needed for an eigenvalue margin of at least 1e-3.  The result is
+    re-checked by :func:`check_condition14`.
+
+    Raises :class:`InfeasibleError` (with the numbers) if ``A_c`` is not Hurwitz or
+    ``U gamma >= 1`` -- then (14) is infeasible, see :func:`analyze_observer_gain` --
+    and :class:`SynthesisError` if the Riccati solution fails its certificate
+    (``U gamma`` too close to 1 for double precision).
+    """
+    A_, H_, C_, _ = _plant_AHC(A, H, C)
+    assert C_ is not None
+    n, m = A_.shape[0], H_.shape[1]
+    Lob = as_matrix(L_ob, "L_ob", rows=n, cols=C_.shape[0])
+    u = check_positive(U, "U", allow_zero=True)
+    q_lower = check_positive(q_lower, "q_lower")
+    an = analyze_observer_gain(A_, C_, H_, Lob)
+    if not an.hurwitz:
+        raise InfeasibleError(
+            "(14) is infeasible for this L_ob",
+            reason=f"A - L_ob C is not Hurwitz (max Re eig = {an.spectral_abscissa:.6g})",
+        )
+    if u * an.hinf >= 1.0:
+        raise InfeasibleError(
+            "(14) is infeasible for this L_ob",
+            reason=(
+                f"U ||(sI - A_c)^-1 H||_inf = {u * an.hinf:.6g} >= 1 (bounded-real lemma; "
+                f"U must be < {an.U_sup:.6g})"
+            ),
+        )
+    Ac = A_ - Lob @ C_
+    delta = (1.0 / an.hinf**2 - u**2) / 2.0 if an.hinf > 0 else 1.0
+    try:
+        X = sla.solve_continuous_are(Ac, H_, (u**2 + delta) * np.eye(n), -np.eye(m))
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise SynthesisError(f"bounded-real Riccati equation not solvable: {exc}") from exc
+    X = _sym(X)
+    M1 = condition14_matrix(A_, C_, H_, Lob, X, delta / 2.0 * np.eye(n), 1.0, u)
+    lam1 = float(np.linalg.eigvalsh(M1)[-1])
+    if not lam1 < 0:
+        raise SynthesisError(
+            f"bounded-real Riccati solution does not satisfy (14) (lambda_max = {lam1:.3e}); "
+            f"U gamma = {u * an.hinf:.12g} is too close to 1 for double precision"
+        )
+    # (14) is homogeneous in (Gamma, Q, eps): scale so that Q >= q_lower I and the
+    # eigenvalue margin is >= 1e-3 (an absolute margin, like the certificate's tol).
+    c = max(2.0 * q_lower / delta, 1e-3 / -lam1)
+    G, Qv, eps = c * X, c * delta / 2.0 * np.eye(n), c
+    cert = check_condition14(
+        A_, C_, H_, Lob, G, Qv, eps, u, require_q_above_identity=q_lower > 1.0, tol=tol
+    )
+    if not cert.valid:
+        raise SynthesisError(f"Riccati certificate for (14) fails its check: {cert.failures()}")
+    return ObserverDesign(Lob, G, G @ Lob, Qv, eps, u, cert, None)
+
+
 def certify_observer_gain(
     A: ArrayLike,
     C: ArrayLike,
@@ -1095,7 +1189,8 @@ def synthesize_controller(
     try:
         rep = solve_checked(prob, solver=solver, what=f"controller LMI (45, {form} form)")
     except InfeasibleError as exc:
-        raise InfeasibleError(str(exc), reason=obs.reason) from exc
+        why = obs.reason if obs.obstructed else f"no analytic reason found ({obs.reason})"
+        raise InfeasibleError(str(exc), reason=why) from exc
     Sv = _sym(np.asarray(S.value))
     tbv = float(np.asarray(tb.value))
     cert = Certificate()
