@@ -571,4 +571,7 @@ def test_link_failure_object_round_trip_and_cubic_drag_from_nonlinear() -> None:
     x0, xh0 = _auv_initial()
     a = simulate(net, _rule(), x0, xh0, 0.6)
     b = simulate(_network(A_STAR, link_failures=[(0.2, 0.4, [(1, 0)])]), _rule(), x0, xh0, 0.6)
-    np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-13)  # same model, other phi code
+    # same model; the two phi codes (v**3 vs v*v*v) differ by an ulp, which the
+    # event sequence amplifies (an event moves by ~ulp / |g'|): compare at the
+    # fast-vs-reference state tolerance
+    np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-8)

@@ -545,7 +545,6 @@ for _i in range(4):
     for _j in range(4):
         _GRAM_TO_BERN[_i + _j, 4 * _i + _j] = comb(3, _i) * comb(3, _j) / comb(6, _i + _j)
         _ELEVATE_3_6[_i + _j, _i] = comb(3, _i) * comb(3, _j) / comb(6, _i + _j)
-_GRAM_TO_BERN_T = _GRAM_TO_BERN.T.copy()
 # Bernstein (degree 6) -> power basis: B_k^6(t) = C(6,k) t^k (1-t)^(6-k).
 _BERN_TO_POW = np.zeros((7, 7))
 for _k in range(7):
@@ -553,14 +552,7 @@ for _k in range(7):
         _BERN_TO_POW[_m, _k] = comb(6, _k) * comb(6 - _k, _m - _k) * (-1) ** (_m - _k)
 
 
-_BERN_TO_POW_LIST: list[list[float]] = _BERN_TO_POW.tolist()
-
-
-def _horner(x: float, c: list[float]) -> float:
-    v = 0.0
-    for a in reversed(c):
-        v = v * x + a
-    return v
+_BERN_TO_POW_T = _BERN_TO_POW.T.copy()
 
 
 def _split(b: list[float]) -> tuple[list[float], list[float]]:
@@ -618,35 +610,49 @@ _HERMITE_AT_C = np.array(
 )
 
 
-_QUARTIC_VINV_LIST: list[list[float]] = _QUARTIC_VINV.tolist()
+def _quartic_row_maps(hs: float) -> tuple[FloatArray, FloatArray]:
+    """Maps from ``[1, theta, .., theta^4]`` (and its derivative) to weights of stored rows.
 
-
-def _quartic_weights(theta: float) -> tuple[list[float], list[float]]:
-    """Weights of ``[y0, y1, h y0', h y1', h y'(c)]`` in the quartic and its theta-derivative."""
-    t2 = theta * theta
-    pw = (1.0, theta, t2, t2 * theta, t2 * t2)
-    dpw = (0.0, 1.0, 2.0 * theta, 3.0 * t2, 4.0 * t2 * theta)
-    V = _QUARTIC_VINV_LIST
-    q = [sum(pw[k] * V[k][j] for k in range(5)) for j in range(5)]
-    dq = [sum(dpw[k] * V[k][j] for k in range(1, 5)) for j in range(5)]
-    return q, dq
+    ``VQ[0]``: value weights of the RK rows ``[w0, f0, f(c), k3, k4, w1, f1]``;
+    ``VQ[1]``: derivative weights divided by ``hs`` (the state derivative);
+    ``VE``: value weights of ``[eta0, eta0', eta1, eta1', eta'(c)]``.  The quartic's
+    data are ``[y0, y1, hs y0', hs y1', hs y'(c)]`` (see :data:`_QUARTIC_VINV`).
+    """
+    Mv = np.zeros((5, 7))
+    Mv[0, 0], Mv[2, 1], Mv[4, 2], Mv[1, 5], Mv[3, 6] = 1.0, hs, hs, 1.0, hs
+    Md = np.zeros((5, 7))
+    Md[0, 0], Md[2, 1], Md[4, 2], Md[1, 5], Md[3, 6] = 1.0 / hs, 1.0, 1.0, 1.0 / hs, 1.0
+    Me = np.zeros((5, 5))
+    Me[0, 0], Me[2, 1], Me[1, 2], Me[3, 3], Me[4, 4] = 1.0, hs, 1.0, hs, hs
+    VQ = np.stack([_QUARTIC_VINV @ Mv, _QUARTIC_VINV @ Md])
+    return VQ, _QUARTIC_VINV @ Me
 
 
 class _StepConstants:
-    """Matrices of one step length ``hs`` (cached for the regular step ``dt``)."""
+    """Matrices of one step length ``hs`` (cached for the regular step ``dt``).
 
-    __slots__ = ("hs", "Ce", "GhT", "Wq", "decay")
+    ``T`` maps the per-agent Gram matrix of the rows ``[S_held, S0, S0', S1, S1']``
+    (flattened, 25 entries) to the 7 Bernstein coefficients of ``||e_i(theta)||^2``
+    on the cubic Hermite interpolant; when all agents share ``beta`` and
+    ``nu pi`` an 8th column gives the exponential-quadrature term of ``eta``
+    directly (``uniform``), otherwise ``Wq`` (one row per agent) is used.
+    """
+
+    __slots__ = ("hs", "T", "GhT", "Wq", "decay", "uniform")
 
     def __init__(self, hs: float, beta: FloatArray, rate: FloatArray, dynamic: bool) -> None:
         c = hs / 3.0
         self.hs = hs
         # Bezier control points of e = S_held - S(theta) from [S_held, S0, S0', S1, S1']
-        self.Ce = np.array(
+        Ce = np.array(
             [[1, -1, 0, 0, 0], [1, -1, -c, 0, 0], [1, 0, 0, -1, c], [1, 0, 0, -1, 0]], dtype=float
         )
+        # ||e||^2 Bernstein = sum_ab G2B[k, ab] <P_a, P_b>, P_a = sum_r Ce[a, r] Sb_r
+        T = np.einsum("kab,ar,bs->rsk", _GRAM_TO_BERN.reshape(7, 4, 4), Ce, Ce).reshape(25, 7)
         # Bezier ordinates of eta(theta) from [eta0, eta0', eta1, eta1'], elevated to degree 6
         Hc = np.array([[1, 0, 0, 0], [1, c, 0, 0], [0, 0, 1, -c], [0, 0, 1, 0]], dtype=float)
         self.GhT = (_ELEVATE_3_6 @ Hc).T.copy()
+        self.uniform = bool(np.all(beta == beta[0]) and np.all(rate == rate[0]))
         if dynamic:
             a = beta * hs
             # Wq[i, k] = rate_i hs int_0^1 exp(-a_i (1 - theta)) B_k^6(theta) d theta
@@ -654,9 +660,12 @@ class _StepConstants:
                 (np.exp(-np.outer(a, 1.0 - _GL_X)) * _GL_W) @ _BERN_AT_GL
             )
             self.decay = np.exp(-a)
+            if self.uniform:
+                T = np.hstack([T, (T @ self.Wq[0])[:, None]])
         else:
             self.Wq = np.zeros((beta.size, 7))
             self.decay = np.ones(beta.size)
+        self.T = T
 
 
 def _hermite_basis(theta: FloatArray, hs: FloatArray | float) -> FloatArray:
@@ -672,17 +681,18 @@ def _hermite_basis(theta: FloatArray, hs: FloatArray | float) -> FloatArray:
     )
 
 
-def _polish(c: list[float], lo: float, hi: float, tol: float) -> float:
-    """The root in ``(lo, hi)`` of the polynomial ``c`` (power basis), ``c(lo) < 0 < c(hi)``.
+def _polish(rc: list[float], lo: float, hi: float, flo: float, fhi: float, tol: float) -> float:
+    """The root in ``(lo, hi)`` of a polynomial with ``p(lo) = flo < 0 < fhi = p(hi)``.
 
-    Safeguarded Newton iteration (bisection when a Newton step leaves the
-    bracket); returns once the step or the bracket is below ``tol``.
+    ``rc`` are the power-basis coefficients, highest degree first.  Safeguarded
+    Newton iteration from the regula-falsi point (bisection whenever a Newton
+    step leaves the bracket); returns once the step or the bracket is below ``tol``.
     """
-    x = 0.5 * (lo + hi)
+    x = lo - flo * (hi - lo) / (fhi - flo)
     for _ in range(200):
         f = 0.0
         d = 0.0
-        for a in reversed(c):
+        for a in rc:
             d = d * x + f
             f = f * x + a
         if f < 0.0:
@@ -698,10 +708,11 @@ def _polish(c: list[float], lo: float, hi: float, tol: float) -> float:
     return x  # pragma: no cover - the bracket halves at least every other iteration
 
 
-def _earliest_root(bern: list[float], tol: float) -> float | None:
+def _earliest_root(bern: list[float], tol: float, power: list[float] | None = None) -> float | None:
     """Earliest ``theta`` in ``(0, 1]`` where the polynomial reaches 0, or ``None``.
 
-    ``bern`` are the Bernstein coefficients on ``[0, 1]`` with ``bern[0] < 0``.
+    ``bern`` are the Bernstein coefficients on ``[0, 1]`` with ``bern[0] < 0``
+    (``power``, optional, the same polynomial in the power basis).
     Sub-intervals whose coefficients are all negative are discarded (the
     polynomial is below their maximum); an interval whose coefficients change
     sign once, from negative to positive, contains exactly one root (Descartes'
@@ -710,7 +721,9 @@ def _earliest_root(bern: list[float], tol: float) -> float | None:
     that cannot be excluded is reported as a root at its left end (a tangency
     within ``tol``).
     """
-    power = [sum(row[k] * bern[k] for k in range(7)) for row in _BERN_TO_POW_LIST]
+    if power is None:
+        power = (_BERN_TO_POW @ np.asarray(bern, dtype=float)).tolist()
+    rc = power[::-1]
     stack: list[tuple[list[float], float, float]] = [(bern, 0.0, 1.0)]
     while stack:
         b, lo, hi = stack.pop()
@@ -719,11 +732,23 @@ def _earliest_root(bern: list[float], tol: float) -> float | None:
         if b[0] >= 0.0:
             return lo
         if b[-1] > 0.0:
-            changes = sum(1 for k in range(len(b) - 1) if (b[k] >= 0.0) != (b[k + 1] >= 0.0))
-            # The power-basis values at the ends must agree in sign with the
-            # Bernstein end coefficients (they can differ by round-off near 0).
-            if changes == 1 and _horner(lo, power) < 0.0 < _horner(hi, power):
-                return _polish(power, lo, hi, tol)
+            changes = 0
+            prev = False  # b[0] < 0
+            for v in b:
+                cur = v >= 0.0
+                if cur != prev:
+                    changes += 1
+                    prev = cur
+            if changes == 1:
+                # The power-basis values at the ends must agree in sign with the
+                # Bernstein end coefficients (they can differ by round-off near 0).
+                flo = 0.0
+                fhi = 0.0
+                for a in rc:
+                    flo = flo * lo + a
+                    fhi = fhi * hi + a
+                if flo < 0.0 < fhi:
+                    return _polish(rc, lo, hi, flo, fhi, tol)
         if hi - lo <= tol:
             return lo
         left, right = _split(b)
@@ -871,6 +896,8 @@ def simulate(
     S_held, S0, dS0, S1, dS1 = Sb
     S_held2 = S_held.reshape(N, p)
     S_ends = Sb[3:5]
+    Sb3 = Sb.reshape(5, N, p).transpose(1, 0, 2)  # agent-major views for the Gram matrices
+    Sb3T = Sb3.transpose(0, 2, 1)
     Hq = np.zeros((5, N))  # eta0, eta0', eta1, eta1', and eta'(c) for the event quartic
     Hs = Hq[:4]  # the Hermite data of eta on a step
     eta0, etad0, eta1, etad1 = Hs
@@ -934,16 +961,19 @@ def simulate(
         if not state_rule:
             return None
         np.dot(ends, LselT, out=S_ends)
-        # Bezier points of e_i (agent-major, 4 x p each) and their Gram matrices
-        pts = (cst.Ce @ Sb).reshape(4, N, p).transpose(1, 0, 2)
-        ebern = np.matmul(pts, pts.transpose(0, 2, 1)).reshape(N, 16) @ _GRAM_TO_BERN_T
+        # per-agent Gram matrices of [S_held, S0, S0', S1, S1'] -> Bernstein of ||e_i||^2
+        ebern = np.matmul(Sb3, Sb3T).reshape(N, 25) @ cst.T
         if dynamic:
-            np.subtract(cst.decay * eta0, np.einsum("nk,nk->n", cst.Wq, ebern), out=eta1)
+            if cst.uniform:  # column 7: the quadrature term of eta
+                np.subtract(cst.decay * eta0, ebern[:, 7], out=eta1)
+            else:
+                np.subtract(cst.decay * eta0, np.einsum("nk,nk->n", cst.Wq, ebern), out=eta1)
             np.subtract(negbeta * eta1, rate * ebern[:, 6], out=etad1)
         else:
             eta1[:] = eta0
-        ebern -= Hs.T @ cst.GhT
-        return ebern
+        bern = ebern[:, :7]
+        bern -= Hs.T @ cst.GhT
+        return bern
 
     def advance() -> None:
         """Make the end of the step the new start."""
@@ -976,7 +1006,9 @@ def simulate(
     hc7 = np.zeros(7)  # cubic Hermite at c as weights of the rows of Rk
     hc4 = np.zeros(4)  # ... of the rows of Hs
     wq = np.zeros((2, 7))  # quartic value / derivative weights of the rows of Rk
-    weta = np.zeros(5)  # quartic value weights of the rows of Hq
+    wq3 = wq.reshape(2, 1, 7)
+    VQ = np.zeros((2, 5, 7))  # powers of theta -> those weights (for the step length hc_for)
+    VE = np.zeros((5, 5))  # powers of theta -> quartic weights of the rows of Hq
     hc_for = [-1.0]  # the step length hc7, hc4 were built for
 
     def event_state_quartic(theta: float, hs: float) -> None:
@@ -991,17 +1023,19 @@ def simulate(
         if hc_for[0] != hs:
             hc7[0], hc7[1], hc7[5], hc7[6] = hc0, hs * hc1, hc2, hs * hc3
             hc4[:] = (hc0, hs * hc1, hc2, hs * hc3)
+            VQ[:], VE[:] = _quartic_row_maps(hs)
             hc_for[0] = hs
         np.dot(hc7, Rk, out=a_w)
         rhs(k2)  # f at theta = c, old inputs
-        q, dq = _quartic_weights(theta)
-        wq[0] = (q[0], hs * q[2], hs * q[4], 0.0, 0.0, q[1], hs * q[3])
-        wq[1] = (dq[0] / hs, dq[2], dq[4], 0.0, 0.0, dq[1] / hs, dq[3])
+        t2 = theta * theta
+        PW = np.array(
+            [[1.0, theta, t2, t2 * theta, t2 * t2], [0.0, 1.0, 2 * theta, 3 * t2, 4 * t2 * theta]]
+        )
+        np.matmul(PW[:, None, :], VQ, out=wq3)  # value and derivative weights of Rk's rows
         if dynamic:
             # eta'(c) from the Hermite eta and e at c; rows of Hq: eta0, eta0', eta1, eta1', eta'(c)
             np.subtract(negbeta * (hc4 @ Hs), rate * esq_of(a_w @ LselT), out=etad_c)
-            weta[:] = (q[0], hs * q[2], q[1], hs * q[3], hs * q[4])
-            eta_new = weta @ Hq
+            eta_new = (PW[0] @ VE) @ Hq
         np.dot(wq, Rk, out=W2)
         w0[:] = W2[0]
         if dynamic:
@@ -1055,10 +1089,12 @@ def simulate(
                     n_cand += cand.size
                     tol_theta = xtol / hs
                     roots: dict[int, float] = {}
-                    for i in cand:
-                        r = _earliest_root(bern[i].tolist(), tol_theta)
+                    cb = bern[cand]
+                    cpow = (cb @ _BERN_TO_POW_T).tolist()
+                    for i, bl, pl in zip(cand.tolist(), cb.tolist(), cpow, strict=True):
+                        r = _earliest_root(bl, tol_theta, pl)
                         if r is not None:
-                            roots[int(i)] = r
+                            roots[i] = r
                     if roots:
                         theta_ev = min(roots.values())
                         agents = [i for i, r in roots.items() if r <= theta_ev + tol_theta]
