@@ -614,6 +614,52 @@ def test_auv_published_gain_infeasible_with_reason(auv_graph: np.ndarray) -> Non
     assert controller_lmi_obstruction(AUV_A, AUV_B, AUV_H, const2.lmi_data(0.3)).obstructed
 
 
+@pytest.mark.properties
+@pytest.mark.paper("arsal2024")
+@given(
+    adj=digraphs(min_nodes=2, max_nodes=6, kind="strongly_connected", weighted=True),
+    frac=st.floats(0.05, 0.95),
+    l1=st.floats(0.01, 3.0),
+    l2=st.floats(0.01, 3.0),
+    U=st.floats(0.0, 1.0),
+)
+def test_double_integrator_obstruction_is_kappa_vs_zeta_lambda(
+    adj: np.ndarray, frac: float, l1: float, l2: float, U: float
+) -> None:
+    """AUV-like plant, any graph: (45) needs kappa > zeta_M (Lambda + 1); the obstruction value is exactly that gap."""
+    L = graphs.laplacian(adj)
+    zeta = graphs.left_null_vector(L, normalization="l2")
+    mu = frac * graphs.mu_bound(L, zeta)
+    Lob = np.vstack([l1 * I3, l2 * I3])
+    c = theorem1_constants(L, mu, Lob, AUV_C)
+    ob = controller_lmi_obstruction(AUV_A, AUV_B, AUV_H, c.lmi_data(U))
+    gap = c.zeta_max * (c.Lambda + 1.0) - c.kappa
+    assert ob.value == pytest.approx(gap, rel=1e-9, abs=1e-12)
+    assert ob.obstructed == (gap >= 0)
+
+
+def test_double_integrator_feasible_with_small_observer_gain() -> None:
+    """The obstruction is not vacuous: K3, L_ob = [0.05 I; 0.000625 I], U = U_sup/2 -- all of Theorem 1 holds."""
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    zeta = graphs.left_null_vector(L, normalization="l2")
+    mu = 0.5 * graphs.mu_bound(L, zeta)  # kappa-optimal
+    Lob = np.vstack([0.05 * I3, 0.05**2 / 4 * I3])
+    an = analyze_observer_gain(AUV_A, AUV_C, AUV_H, Lob)
+    U = 0.5 * an.U_sup  # this slow observer tolerates only U ~ 3e-4 (v_max ~ 2.6 cm/s)
+    assert U < 5e-4
+    c = theorem1_constants(L, mu, Lob, AUV_C)
+    d = c.lmi_data(U)
+    assert not controller_lmi_obstruction(AUV_A, AUV_B, AUV_H, d).obstructed
+    des = synthesize_controller(AUV_A, AUV_B, AUV_H, d, mu)
+    assert des.certificate.valid and des.theorem1_holds
+    obs = bounded_real_certificate(AUV_A, AUV_C, AUV_H, Lob, U)
+    cert = check_theorem1(
+        AUV_A, AUV_B, AUV_C, AUV_H, laplacian=L, mu=mu, U=U, L_ob=Lob, Gamma=obs.Gamma,
+        Q=obs.Q, eps=obs.eps, P=des.P, theta=des.theta,
+    )  # fmt: skip
+    assert cert.valid, cert.failures()
+
+
 @pytest.mark.paper("arsal2024")
 def test_auv_published_K_factorisation(auv_graph: np.ndarray) -> None:
     """Published K = mu B^T P for a symmetric P > 0 (velocity block 5.650 I), P_11 (positions) free."""
@@ -690,7 +736,7 @@ def test_check_theorem1_full() -> None:
     cd = synthesize_controller(A, B, H, const.lmi_data(U), mu)
     cert = check_theorem1(
         A, B, C, H, laplacian=L, mu=mu, U=U, L_ob=od.L_ob, Gamma=od.Gamma, Q=od.Q, eps=od.eps,
-        P=cd.P, theta=cd.theta, tol=1e-9,
+        P=cd.P, theta=cd.theta,
     )  # fmt: skip
     assert cert.valid, cert.failures()
 
