@@ -215,7 +215,10 @@ def test_paper_structure_obstruction_holds_for_random_P(plant: object, seed: int
     n, p = B.shape
     rng = np.random.default_rng(seed)
     T = 0.1
-    prob = SampledConsensusProblem.create(A, B, np.eye(n), np.eye(n), lam, T, (0.0, T), 0.9)
+    try:  # any decomposition will do (the obstruction does not use it); real_jordan is cheap
+        prob = SampledConsensusProblem.create(A, B, np.eye(n), np.eye(n), lam, T, (0.0, T), 0.9, form="real_jordan")
+    except ValueError:  # defective A
+        prob = SampledConsensusProblem.create(A, B, np.eye(n), np.eye(n), lam, T, (0.0, T), 0.9, form="generic")
     P = _spd(rng, n, 100.0)
     K = rng.standard_normal((p, n))
     ob = paper_structure_obstruction(P, K, prob)
