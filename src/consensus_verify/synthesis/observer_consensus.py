@@ -692,6 +692,7 @@ def _observer_problem(
     gamma_lower: float | None,
     objective: str,
     margin: float,
+    y_bound: float | None = None,
 ) -> tuple[Any, dict[str, Any]]:
     import cvxpy as cp
 
@@ -711,6 +712,8 @@ def _observer_problem(
         G >> (margin if gamma_lower is None else gamma_lower) * In,
         e >= margin,
     ]
+    if y_bound is not None and Y is not None:
+        cons.append(cp.norm(Y, "fro") <= y_bound)
     if objective == "min_Y" and Y is not None:
         obj = cp.Minimize(cp.norm(Y, "fro"))
     elif objective == "feasibility" or Y is None:
@@ -729,6 +732,7 @@ def synthesize_observer(
     q_lower: float = 1.001,
     gamma_lower: float | None = 1.0,
     objective: Literal["min_Y", "feasibility"] = "min_Y",
+    backoff: float = 0.05,
     margin: float = LMI_MARGIN,
     tol: float = DEFAULT_MARGIN,
     solver: str = "CLARABEL",
@@ -739,8 +743,11 @@ def synthesize_observer(
     posed with margin ``margin``.  (44) is homogeneous in ``(Gamma, Y, Q, eps)``, so a
     normalisation is needed: ``Q >= q_lower I`` (the default 1.001 also meets the
     unstated ``Q > I``; pass e.g. ``1e-3`` to ask only ``Q > 0``) and optionally
-    ``Gamma >= gamma_lower I``.  ``objective="min_Y"`` minimises ``||Y||_F`` (a small,
-    well-scaled gain), ``"feasibility"`` takes any feasible point.
+    ``Gamma >= gamma_lower I``.  ``objective="min_Y"`` looks for a small, well-scaled
+    gain in two stages: the minimum ``f*`` of ``||Y||_F``, then a feasible point with
+    ``||Y||_F <= (1 + backoff) f*`` (the minimiser itself lies on the LMI's boundary,
+    where the solver's round-off decides the sign of the margin); ``"feasibility"``
+    takes any feasible point.
 
     ``L_ob = Gamma^-1 Y`` is then re-checked in the (14) form with plain numpy
     (:func:`check_condition14`), with the ``Q > I`` check if ``q_lower > 1``.
@@ -757,20 +764,40 @@ def synthesize_observer(
     q_lower = check_positive(q_lower, "q_lower")
     if gamma_lower is not None:
         gamma_lower = check_positive(gamma_lower, "gamma_lower")
+    if objective not in ("min_Y", "feasibility"):
+        raise ValueError(f"objective must be 'min_Y' or 'feasibility', got {objective!r}")
+    backoff = check_positive(backoff, "backoff")
+    reason = (
+        f"equivalently (bounded-real lemma) no L_ob gives A - L_ob C Hurwitz with "
+        f"||(sI - A + L_ob C)^-1 H||_inf < 1/U = {1 / u if u > 0 else np.inf:.6g}"
+    )
+    y_bound: float | None = None
+    if objective == "min_Y":
+        # stage 1: the smallest ||Y||_F.  Its optimum sits on the boundary of the LMI
+        # (margin exactly `margin`, up to solver accuracy), so it is not certified itself.
+        prob1, var1 = _observer_problem(
+            A_, C_, H_, u, L_ob=None, q_lower=q_lower, gamma_lower=gamma_lower,
+            objective="min_Y", margin=margin,
+        )  # fmt: skip
+        try:
+            rep1 = solve_checked(
+                prob1, solver=solver, what="observer LMI (44), min ||Y||", accept_inaccurate=True
+            )
+        except InfeasibleError as exc:
+            raise InfeasibleError(str(exc), reason=reason) from exc
+        f_star = float(rep1.value if rep1.value is not None else np.linalg.norm(var1["Y"].value))
+        y_bound = (1.0 + backoff) * f_star + backoff * margin
+    # stage 2 (or the only stage): a feasible point, with ||Y||_F <= (1 + backoff) f*
+    # after stage 1 -- the interior-point iterate of a feasibility problem stays
+    # inside the LMI, away from its boundary.
     prob, var = _observer_problem(
         A_, C_, H_, u, L_ob=None, q_lower=q_lower, gamma_lower=gamma_lower,
-        objective=objective, margin=margin,
+        objective="feasibility", margin=margin, y_bound=y_bound,
     )  # fmt: skip
     try:
         rep = solve_checked(prob, solver=solver, what="observer LMI (44)")
     except InfeasibleError as exc:
-        raise InfeasibleError(
-            str(exc),
-            reason=(
-                f"equivalently (bounded-real lemma) no L_ob gives A - L_ob C Hurwitz with "
-                f"||(sI - A + L_ob C)^-1 H||_inf < 1/U = {1 / u if u > 0 else np.inf:.6g}"
-            ),
-        ) from exc
+        raise InfeasibleError(str(exc), reason=reason) from exc
     G = _sym(np.asarray(var["Gamma"].value))
     Y = np.asarray(var["Y"].value)
     Qv = _sym(np.asarray(var["Q"].value))
@@ -1083,9 +1110,10 @@ def controller_lmi_obstruction(
         "kappa ||B^T w||^2": float(np.real(w.conj() @ kb @ w)),
     }
     obstructed = value >= 0.0
+    lam_txt = f"{lam.real:.4g}" if lam.imag == 0 else f"{lam:.4g}"
     if obstructed:
         reason = (
-            f"(45, {form} form) is infeasible for every S > 0: for A^T w = {lam:.4g} w "
+            f"(45, {form} form) is infeasible for every S > 0: for A^T w = {lam_txt} w "
             f"(||w|| = 1) the S-independent part w^* M0 w = {value:.6g} >= 0, i.e. "
             f"kappa ||B^T w||^2 = {terms['kappa ||B^T w||^2']:.6g} does not exceed "
             f"zeta_M Lambda + w^*({nl_name})w = "
@@ -1094,7 +1122,7 @@ def controller_lmi_obstruction(
     else:
         reason = (
             f"no obstruction: on every eigenspace of A^T with Re lam >= 0 the S-independent "
-            f"part is negative (worst {value:.6g} at lam = {lam:.4g})"
+            f"part is negative (worst {value:.6g} at lam = {lam_txt})"
         )
     return Obstruction(obstructed, form, value, lam, w, terms, reason)
 
