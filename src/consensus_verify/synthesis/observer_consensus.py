@@ -1161,6 +1161,7 @@ def synthesize_controller(
     *,
     form: Form = "congruence",
     objective: Literal["feasibility", "min_theta_bar"] = "feasibility",
+    backoff: float = 0.05,
     check_obstruction: bool = True,
     margin: float = LMI_MARGIN,
     tol: float = DEFAULT_MARGIN,
@@ -1173,6 +1174,9 @@ def synthesize_controller(
     :func:`controller_lmi_obstruction` runs first and, if it proves infeasibility,
     :class:`InfeasibleError` is raised with its reason (no solve).  A solver verdict
     "infeasible" is re-raised with the obstruction test's outcome as the reason.
+    ``objective="min_theta_bar"`` (largest ``theta``) solves in two stages, the minimum
+    ``tb*`` and then a feasible point with ``thetabar <= (1 + backoff) tb*``, so the
+    certified point is interior rather than on the LMI's boundary.
 
     The solution is certified without the solver: (45) in the solved form, ``S > 0``,
     and (15) at ``P = S^-1``, ``theta = 1/thetabar``.  A printed-form solution that
@@ -1185,6 +1189,7 @@ def synthesize_controller(
     A_, H_, _, B_ = _plant_AHC(A, H, None, B)
     assert B_ is not None
     mu_f = check_positive(mu, "mu")
+    backoff = check_positive(backoff, "backoff")
     n, m = A_.shape[0], H_.shape[1]
     obs = controller_lmi_obstruction(A_, B_, H_, data, form=form)
     if check_obstruction and obs.obstructed:
@@ -1210,12 +1215,19 @@ def synthesize_controller(
     )
     Ms = (M + M.T) / 2
     cons = [Ms << -margin * np.eye(3 * n + m), S >> margin * I, tb >= margin]
-    obj = cp.Minimize(tb) if objective == "min_theta_bar" else cp.Minimize(0)
     if objective not in ("feasibility", "min_theta_bar"):
         raise ValueError(f"objective must be 'feasibility' or 'min_theta_bar', got {objective!r}")
-    prob = cp.Problem(obj, cons)
+    what = f"controller LMI (45, {form} form)"
     try:
-        rep = solve_checked(prob, solver=solver, what=f"controller LMI (45, {form} form)")
+        if objective == "min_theta_bar":
+            # stage 1: the smallest thetabar (largest theta); its optimum lies on the LMI
+            # boundary, so stage 2 takes a feasible point with thetabar <= (1 + backoff) tb*
+            rep1 = solve_checked(
+                cp.Problem(cp.Minimize(tb), cons), solver=solver, what=what, accept_inaccurate=True
+            )
+            assert rep1.value is not None
+            cons = cons + [tb <= (1.0 + backoff) * rep1.value + backoff * margin]
+        rep = solve_checked(cp.Problem(cp.Minimize(0), cons), solver=solver, what=what)
     except InfeasibleError as exc:
         why = obs.reason if obs.obstructed else f"no analytic reason found ({obs.reason})"
         raise InfeasibleError(str(exc), reason=why) from exc
