@@ -82,14 +82,25 @@ def typecheck(session: nox.Session) -> None:
 
 @nox.session
 def bench(session: nox.Session) -> None:
-    """pytest-benchmark over benchmarks/, JSON to reports/benchmarks.json, then performance.html."""
+    """pytest-benchmark over benchmarks/, JSON to reports/benchmarks.json, then performance.html.
+
+    ``nox -s bench -- --suite`` also times the suite itself (benchmarks/suite_timing.py runs
+    ``nox -s tests`` and ``nox -s reproduce``: slow) into reports/benchmark-suite.json; the page
+    shows that file too whenever it exists.  Other arguments go to pytest, e.g.
+    ``nox -s bench -- --mc-runs 1000 --et-horizon 5`` for a smoke run.
+    """
     session.install("-e", ".[test]")
     Path("reports").mkdir(exist_ok=True)
     result = Path("reports/benchmarks.json")
+    suite_json = Path("reports/benchmark-suite.json")
     result.unlink(missing_ok=True)
+    args = [a for a in session.posargs if a != "--suite"]
     # exit code 5 = no benchmark collected yet: the page then says "no benchmark run yet"
-    session.run(
-        "pytest", "benchmarks", f"--benchmark-json={result}", *session.posargs, success_codes=[0, 5]
-    )
-    bench_args = ["--bench", str(result)] if result.is_file() else []
+    session.run("pytest", "benchmarks", f"--benchmark-json={result}", *args, success_codes=[0, 5])
+    if "--suite" in session.posargs:
+        # exit code 1: a session failed; its time is still recorded (with the exit code)
+        session.run(
+            "python", "benchmarks/suite_timing.py", "--out", str(suite_json), success_codes=[0, 1]
+        )
+    bench_args = [a for f in (result, suite_json) if f.is_file() for a in ("--bench", str(f))]
     session.run("consensus-verify", "performance", *bench_args, "--out", "reports")

@@ -12,8 +12,9 @@ reported, not failed.  Correctness checks (same events, same margins, a
 stabilising gain) *are* assertions -- a fast wrong answer is not a result.
 
 Example data (the agents of the two papers) are the project notes'
-reconstructions: ``/work/shared/notes/fan_reconstruction.md`` section G (robot:
-placeholder parameters chosen so that ``b = 16/15``; ``G`` is a guess) and
+reconstructions, built with :mod:`consensus_verify.plants`:
+``/work/shared/notes/fan_reconstruction.md`` section G (robot: placeholder
+parameters, the friction solved so that ``b = 16/15``; ``G`` is a guess) and
 ``arsal2024_reconstruction.md`` sections c, f, g (AUV; the trigger parameters
 and initial conditions are the notes' guesses, the paper gives none).
 
@@ -31,6 +32,11 @@ from typing import Any
 import numpy as np
 import pytest
 
+from consensus_verify.plants import (
+    auv_double_integrator,
+    differential_drive_robot,
+    friction_for_yaw_damping,
+)
 from consensus_verify.provenance import versions
 
 
@@ -63,13 +69,16 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 # example data
 # ---------------------------------------------------------------------------------------------
 
-_a, _b = 1.6, 16 / 15
+# the notes' placeholder parameters (section G); the friction c is solved from b = 16/15
+_PHYS = {"M": 5.0, "I_v": 0.5, "I_w": 0.005, "r": 0.1, "l": 0.25}
+_c = friction_for_yaw_damping(16 / 15, **_PHYS)
+_robot = differential_drive_robot(**_PHYS, k=1.0, c=_c, disturbance="acceleration")
 ROBOT: dict[str, Any] = {
     # x = [v, theta, omega], u = [u_l, u_r] (Fan et al., eqs. (32), (33); notes G)
-    "A": np.array([[-_a, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -_b]]),
-    "B": np.array([[1.667, 1.667], [0.0, 0.0], [-4.444, 4.444]]),
-    "C": np.eye(3),
-    "G": np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]]),  # noise/disturbance input: a guess (notes G)
+    "A": _robot.A,
+    "B": _robot.B,
+    "C": _robot.C,
+    "G": _robot.G,  # noise as disturbance accelerations of v and omega: a guess (notes G)
     "T": 0.01,
     "lam": 5.0,  # complete digraph of 5 robots: reduced Laplacian 5 I
     "eta": 0.9,  # loss 0.1 (Figs. 6 and 8)
@@ -81,13 +90,14 @@ ROBOT: dict[str, Any] = {
     "noise_intensity": 1e-5,  # the notes' check computation (section G, caveats)
 }
 
-_I3, _Z3 = np.eye(3), np.zeros((3, 3))
+_I3 = np.eye(3)
+_auv = auv_double_integrator(3)
 AUV: dict[str, Any] = {
     # x = [position; velocity] (Arsal et al. (2024), Sec. 4; notes c)
-    "A": np.block([[_Z3, _I3], [_Z3, _Z3]]),
-    "B": np.vstack([_Z3, _I3]),
-    "H": np.vstack([_Z3, _I3]),
-    "C": np.hstack([_I3, _Z3]),
+    "A": _auv.A,
+    "B": _auv.B,
+    "H": _auv.H,
+    "C": _auv.C,
     "K": np.hstack([0.21 * _I3, 0.491 * _I3]),
     "L_ob": np.vstack([0.9631 * _I3, 1.3280 * _I3]),
     "mu": 0.0869,
