@@ -69,7 +69,9 @@ def states_figure(
         ax.set_ylabel(f"{STATE_LABELS[c]} [{STATE_UNITS[c]}]")
         ax.set_xlim(float(t[0]), float(t[-1]))
         ax.set_title(f"({'abc'[c]}) {STATE_LABELS[c]}", fontsize=9)
-        ins = inset_axes(ax, width="45%", height="38%", loc="upper right", borderpad=0.8)
+        # the azimuth settles high in its panel, v and omega low: put the inset where the curves are not
+        loc = "lower right" if consensus[c] > 0.5 * (ax.get_ylim()[0] + ax.get_ylim()[1]) else "upper right"
+        ins = inset_axes(ax, width="45%", height="38%", loc=loc, borderpad=0.8)
         sel = (t >= zoom[0]) & (t <= zoom[1])
         for i in range(x.shape[1]):
             ins.plot(t[sel], x[sel, i, c], lw=0.7, color=AGENT_COLOURS[i % 5])
@@ -77,7 +79,8 @@ def states_figure(
         ins.set_ylim(consensus[c] - zoom_halfwidth[c], consensus[c] + zoom_halfwidth[c])
         ins.tick_params(labelsize=6)
         ins.yaxis.get_offset_text().set_fontsize(6)
-        mark_inset(ax, ins, loc1=3, loc2=4, fc="none", ec="0.6", lw=0.6)
+        corners = (1, 2) if loc == "lower right" else (3, 4)
+        mark_inset(ax, ins, loc1=corners[0], loc2=corners[1], fc="none", ec="0.6", lw=0.6)
     axes[0].legend(loc="lower right", fontsize=6, ncol=1)
     fig.suptitle(title, fontsize=10)
     fig.subplots_adjust(left=0.06, right=0.99, bottom=0.15, top=0.84, wspace=0.32)
@@ -94,7 +97,8 @@ def alpha_region_figure(
     alpha2_forms: float,
 ) -> Any:
     """The certified region in (alpha_2, alpha_1): largest certifiable alpha_1 per alpha_2 (case A)."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = plt.subplots(figsize=(9.6, 4.4))
+    fig.subplots_adjust(left=0.08, right=0.6, bottom=0.12, top=0.92)
     a2 = np.array([p[0] for p in region_a])
     a1 = np.array([p[1] for p in region_a])
     ax.fill_between(a2, 1.0 - 0.004, a1, color="#1f77b4", alpha=0.18, label="case A: certified (T1R LMIs feasible)")
@@ -106,9 +110,11 @@ def alpha_region_figure(
     ax.add_patch(plt.Rectangle((grid[0], 1.0 - 0.004), 1.0 - grid[0], 0.004, color="#d62728", alpha=0.25, lw=0))
     ax.text(grid[0] + 0.002, 1.0 - 0.0035, r"paper's (17)/(18) structure: only $\alpha_1, \alpha_2 \leq 1$ (Gap 2)",
             fontsize=7, color="#a00000")
-    ax.plot(*chosen_a, "*", ms=13, color="#1f77b4", mec="k", label=f"case A gain: ({chosen_a[0]:.4f}, {chosen_a[1]:.4f})")
+    ax.plot(*chosen_a, "*", ms=13, color="#1f77b4", mec="k",
+            label=rf"case A gain: $\alpha_1$ = {chosen_a[1]:.4f}, $\alpha_2$ = {chosen_a[0]:.4f}")
     ax.plot(*b_limit, "^", ms=8, color="#ff7f0e", mec="k", label=rf"case B: largest $\alpha_1$ at this $\alpha_2$ ({b_limit[1]:.4f})")
-    ax.plot(*chosen_b, "*", ms=13, color="#ff7f0e", mec="k", label=f"case B gain: ({chosen_b[0]:.4f}, {chosen_b[1]:.4f})")
+    ax.plot(*chosen_b, "*", ms=13, color="#ff7f0e", mec="k",
+            label=rf"case B gain: $\alpha_1$ = {chosen_b[1]:.4f}, $\alpha_2$ = {chosen_b[0]:.4f}")
     marks = {"paper": "s", "centred": "o", "real_jordan": "D", "generic": "v"}
     for form, val in forms.items():
         if np.isfinite(val):
@@ -118,9 +124,8 @@ def alpha_region_figure(
     ax.set_ylabel(r"$\alpha_1$ (received packet, S1)")
     ax.set_ylim(1.0 - 0.004, max(a1.max(), chosen_a[1]) + 0.006)
     ax.set_xlim(grid[0], 1.0)
-    ax.legend(fontsize=6.5, loc="upper left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     ax.set_title("Certified Lemma-2 rates (case A; case B at the chosen $\\alpha_2$)", fontsize=9)
-    fig.tight_layout()
     return fig
 
 
@@ -144,7 +149,7 @@ def ms_figure(curves: dict[str, tuple[np.ndarray, np.ndarray, float]], lemma2_p:
     ax.set_xlabel("packet-loss rate p = 1 - eta")
     ax.set_ylabel(r"$\rho(\eta E[\Psi_1\otimes\Psi_1] + (1-\eta)\Psi_2\otimes\Psi_2)$")
     ax.set_xlim(0, 1)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="center left")
     ax.set_title("mean-square stability of the designed loops", fontsize=9)
     for case, pts in lyap.items():
         ps = np.array([a for a, _ in pts])
@@ -178,7 +183,7 @@ def implied_gain_figure(curves: dict[str, tuple[np.ndarray, np.ndarray]], publis
     return fig
 
 
-def azimuth_figure(samples: dict[str, np.ndarray], exact: float) -> Any:
+def azimuth_figure(samples: dict[str, np.ndarray], exact: float, band: tuple[float, float], band_label: str) -> Any:
     """Consensus azimuth over Monte Carlo runs: common events, independent per-agent events, noise."""
     fig, ax = plt.subplots(figsize=(6.4, 3.2))
     allv = np.concatenate([v for v in samples.values()])
@@ -186,9 +191,10 @@ def azimuth_figure(samples: dict[str, np.ndarray], exact: float) -> Any:
     pad = max(0.01, 0.05 * (hi - lo))
     bins = np.linspace(lo - pad, hi + pad, 41)
     for (lab, v), col in zip(samples.items(), ("#1f77b4", "#d62728", "#2ca02c", "#9467bd"), strict=False):
-        ax.hist(v, bins=bins, alpha=0.55, color=col, label=lab)
+        ax.hist(v, bins=bins, alpha=0.55, color=col, label=lab, histtype="stepfilled")
+    ax.set_yscale("log")  # 384 identical common-event runs next to 64-run spreads
     ax.axvline(exact, color="k", lw=1.0, ls="--", label=rf"mean $\theta_0$ + mean $\omega_0$/b = {exact:.4f}")
-    ax.axvspan(2.25, 2.35, color="0.85", zorder=0, label="rounds to 2.3")
+    ax.axvspan(*band, color="0.85", zorder=0, label=band_label)
     ax.set_xlabel(r"consensus azimuth $\theta_\infty$ (mean over agents at the end)")
     ax.set_ylabel("runs")
     ax.legend(fontsize=7)

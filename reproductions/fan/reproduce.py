@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import os
 import sys
+import threading
 import time
 from collections.abc import Callable
 from functools import cached_property
@@ -200,8 +202,8 @@ class Shared:
 
     @property
     def rtol(self) -> float:
-        # relative tolerance on log(alpha_1) of the bisections: 1 % (3 % quick) of ~0.02
-        return 3e-2 if self.quick else 1e-2
+        # relative tolerance on log(alpha_1) of the bisections: 1 % (5 % quick) of ~0.02
+        return 5e-2 if self.quick else 1e-2
 
     def _back_off(self, a1max: float, a2: float, fraction: float) -> float:
         """alpha_1 whose Lemma-2 log-rate is ``fraction`` of the best one at this alpha_2."""
@@ -534,8 +536,12 @@ def claim_consensus_values(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     var_step = analysis.invariant_increment_variance(w, Wd, sh.x0.shape[0])
     from math import erf, sqrt
 
+    spec = ledger.spec.claim("consensus-values")
+    assert spec.published is not None
+    th_pub = float(spec.published.value[1])
+    half = 0.05  # the paper prints one decimal
     std_paper = sqrt(var_step * float(sh.inp["noise"]["paper_horizon"]) / sh.T)
-    p_round = erf(0.05 / (std_paper * sqrt(2.0)))
+    p_round = erf(half / (std_paper * sqrt(2.0)))
     inv_noisy = {c: noisy[c] @ w for c in ("A", "B")}
     b = rb.coefficients.b
     numbers = {
@@ -544,7 +550,7 @@ def claim_consensus_values(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         "w = (0, 1, 1/b), max |w^T A|": float(np.max(np.abs(w @ A))),
         "open_loop_limit(A, mean x0) (v, theta, omega)": _r(limit, 10),
         "theta_inf = mean theta0 + mean omega0 / b": _r(mean0[1] + mean0[2] / b, 10),
-        "b range for which the formula rounds to 2.3": _r([(mean0[2]) / (2.35 - mean0[1]), mean0[2] / (2.25 - mean0[1])], 4),
+        "b range for which the formula rounds to the published theta": _r([mean0[2] / (th_pub + half - mean0[1]), mean0[2] / (th_pub - half - mean0[1])], 4),
         **per_cfg,
         "common events, max |theta_inf - formula| over all runs (omega not yet exactly 0 at the end)": float(np.max(np.abs(allc[:, 1] - limit[1]))),
         "common events, max |w^T xbar(end) - w^T xbar(0)| (the invariant; round-off)": float(np.max(np.abs(allc @ w - w @ mean0))),
@@ -554,7 +560,7 @@ def claim_consensus_values(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         "with noise (q), case A: std over runs of w^T xbar at the end": _r(float(np.std(inv_noisy["A"], ddof=1)), 4),
         "with noise, predicted std sqrt(k w^T Wd w / N) at the end of case A": _r(sqrt(var_step * sh.horizon("A") / sh.T), 4),
         "with noise, predicted std at the paper's horizon (300 s)": _r(std_paper, 4),
-        "with noise, probability that theta_inf rounds to 2.3 at 300 s": _r(p_round, 4),
+        "with noise, probability that theta_inf rounds to the published value at 300 s": _r(p_round, 4),
     }
     ledger.add_figure(
         "consensus-azimuth",
@@ -565,7 +571,7 @@ def claim_consensus_values(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                 f"independent per-agent events, case B ({sh.runs} runs)": indep["B"],
                 f"common events, noise q = {sh.q:g}, case B, {sh.horizon('B'):g} s": noisy["B"][:, 1],
             },
-            float(limit[1]),
+            float(limit[1]), (th_pub - half, th_pub + half), f"rounds to {th_pub:g}",
         )),
         "Consensus azimuth over Monte Carlo runs. With one delay/loss event per sample for the whole "
         "network (the paper's model) the mean follows the open loop and theta_inf equals "
@@ -621,6 +627,10 @@ def claim_convergence_times(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "v time bound: open-loop decay a of our plant [1/s]": _r(a, 4),
             "largest a consistent with the published v time, ln(1/0.02)/t_v [1/s]": _r(math.log(1 / sf) / pub[0], 4),
         }
+        syn = sh.synth_a if case == "A" else sh.synth_b
+        rate_here = syn.alpha_1**eta * float(syn.alpha_2) ** (1 - eta)
+        numbers["our Lemma-2 certificate covers this loss rate (alpha_1^eta alpha_2^(1-eta) > 1)"] = (
+            f"{rate_here > 1} (rate {rate_here:.6f}; MS radius {sh.ms[case].scan_rho[np.argmin(np.abs(sh.ms[case].scan_p - (1 - eta)))]:.4f} at p ~ {1 - eta:.2g})")
         if fig == "fig6":
             mc = sh.implied_mc
             numbers["Monte Carlo check at s K (8 runs, no noise): median [s]"] = "skipped (--quick)" if mc is None else _r(mc, 4)
@@ -1188,10 +1198,78 @@ CLAIMS: list[Callable[[Ledger, Context, Shared], None]] = [
 ]
 
 
+class _BackgroundSweep:
+    """The ``delay-loss`` sweep of ``sweeps.py`` (another helper's module), run while the claims compute.
+
+    ``sweeps.add_sweeps`` runs the sweep and then draws its figure; here the sweep
+    (two joblib worker processes, no matplotlib) runs in a thread from the start and the
+    figure is drawn in the main thread at the end (matplotlib is not thread-safe), with
+    the same points, seed, CSV and caption as ``add_sweeps``.  A failure is reported in
+    the notes, never fatal for the claims.
+    """
+
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+        self.result: Any = None
+        self.error: str | None = None
+        self.seconds = 0.0
+        try:
+            self.mod: ModuleType | None = _load("sweeps")
+        except Exception as exc:  # noqa: BLE001 - another helper's module; report, do not fail
+            self.mod, self.error = None, f"{type(exc).__name__}: {exc}"
+        self._thread: threading.Thread | None = None
+        if self.mod is not None:
+            self.points = self.mod.QUICK_POINTS if ctx.quick else self.mod.DEFAULT_POINTS
+            self.seed = ctx.seed("sweep-delay-loss")
+            self.mod._picklable_by_value()
+            self._env = os.environ.get("OPENBLAS_NUM_THREADS")
+            os.environ["OPENBLAS_NUM_THREADS"] = "1"  # inherited by the worker processes (see blas.py)
+            ctx.progress(f"sweep delay-loss: {len(self.points)} points in the background")
+            self._thread = threading.Thread(target=self._run, name="fan-sweep", daemon=True)
+            self._thread.start()
+
+    def _run(self) -> None:
+        t0 = time.perf_counter()
+        try:
+            assert self.mod is not None
+            self.result = self.mod.run_sweep(self.mod.delay_loss_point, self.points, seed=self.seed,
+                                             n_jobs=2, progress=False)
+        except Exception as exc:  # noqa: BLE001
+            self.error = f"{type(exc).__name__}: {exc}"
+        self.seconds = time.perf_counter() - t0
+
+    def finish(self, ledger: Ledger) -> None:
+        if self._thread is not None:
+            self._thread.join()
+            if self._env is None:
+                os.environ.pop("OPENBLAS_NUM_THREADS", None)
+            else:
+                os.environ["OPENBLAS_NUM_THREADS"] = self._env
+        if self.result is None or self.mod is None:
+            ledger.notes.append(f"sweep delay-loss did not run: {self.error}")
+            return
+        mod, res = self.mod, self.result
+        Path(self.ctx.out_dir).mkdir(parents=True, exist_ok=True)
+        res.to_csv(Path(self.ctx.out_dir) / "sweep-delay-loss.csv")
+        best = mod.largest_certifiable_delay(res)
+        text = ", ".join(
+            f"p = {p:g}: {'none' if math.isnan(d) else f'{1e3 * d:g} ms'}" for p, d in sorted(best.items())
+        )
+        ledger.add_figure(
+            "sweep-delay-loss",
+            mod.delay_loss_figure(res),
+            "Sweep over (delay range, loss rate) (reproductions/fan/sweeps.py): circles are points where the "
+            "corrected LMIs with Lemma 2's rate condition gave a certificate (re-checked without the solver); "
+            "the black line is the loss rate beyond which the notes' fixed gain is not mean-square stable "
+            f"(exact test). Largest certifiable delay on the grid: {text}. Table: sweep-delay-loss.csv.",
+        )
+
+
 def reproduce(ledger: Ledger, ctx: Context) -> None:
     """Record every claim of ``published.toml`` (the runner then calls ``ledger.finalize()``)."""
     t_start = time.perf_counter()
     with blas.single_thread_blas() as n_blas:
+        sweep = _BackgroundSweep(ctx)
         sh = Shared(ctx)
         sh.ctx_spec = ledger.spec
         for claim in CLAIMS:
@@ -1201,6 +1279,10 @@ def reproduce(ledger: Ledger, ctx: Context) -> None:
         t0 = time.perf_counter()
         _states_figures(ledger, sh)
         sh.claim_times["_states_figures"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        sweep.finish(ledger)
+        sh.claim_times["sweep delay-loss: waiting at the end"] = time.perf_counter() - t0
+        sh.timings["sweep delay-loss (background, 2 processes)"] = sweep.seconds
     total = time.perf_counter() - t_start
     lines = [f"{k}: {v:.1f} s" for k, v in sorted(sh.timings.items())]
     lines += ["", "per claim (including what it triggered first, and its figures):"]
