@@ -909,7 +909,8 @@ def integer_direction(
     ``|c w_i - zeta_i| <= tol`` (an interval intersection, so the test is exact).
     Candidates are ``w = round(q zeta / min(zeta))``. ``tol`` defaults to half a
     unit of the last published decimal (``0.5e-4`` for 4 decimals, inferred from
-    the shortest ``repr`` of the entries), at least ``4 eps max|zeta|``.
+    the shortest ``repr`` of the entries), at least ``4 eps max|zeta|``; integer-valued
+    input (e.g. ``[7, 3, 3, 6, 5, 4]``) is taken as exact.
 
     >>> integer_direction([0.5833, 0.25, 0.25, 0.5, 0.4167, 0.3333]).weights
     (7, 3, 3, 6, 5, 4)
@@ -919,7 +920,9 @@ def integer_direction(
         raise ValueError("zeta must be strictly positive")
     if tol is None:
         d = max(_decimals(x) for x in z)
-        tol = max(0.5 * 10.0 ** (-d), 4 * np.finfo(float).eps * float(z.max()))
+        exact = 4 * np.finfo(float).eps * float(z.max())
+        # integer-valued input is an exact direction, not a vector "rounded to 0 decimals"
+        tol = exact if d == 0 else max(0.5 * 10.0 ** (-d), exact)
     h = check_positive(tol, "tol", allow_zero=True)
     ratios = z / z.min()
     for q in range(1, max_weight + 1):
