@@ -8,6 +8,7 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.axes_grid1.inset_locator import inset_axes, mark_inset
 
 
@@ -78,6 +79,8 @@ def states_figure(
         ins.set_xlim(*zoom)
         ins.set_ylim(consensus[c] - zoom_halfwidth[c], consensus[c] + zoom_halfwidth[c])
         ins.tick_params(labelsize=6)
+        ins.xaxis.set_major_locator(MaxNLocator(3))
+        ins.yaxis.set_major_locator(MaxNLocator(4))
         ins.yaxis.get_offset_text().set_fontsize(6)
         corners = (1, 2) if loc == "lower right" else (3, 4)
         mark_inset(ax, ins, loc1=corners[0], loc2=corners[1], fc="none", ec="0.6", lw=0.6)

@@ -646,8 +646,10 @@ def claim_convergence_times(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "exact expected-trajectory model: scaling our gain by s = "
             f"{s:.3g} reproduces the published azimuth time ({imp[case].times[1]:.0f} s at eta 0.9), i.e. the "
             "paper's loop behaves like a gain ~"
-            f"{1 / s:.0f}x smaller (a slower, far-from-optimal design: its certified rate alpha is the only "
-            "speed the theorems guarantee). One scale cannot explain all three numbers: at s K the v time is "
+            f"{1 / s:.0f}x smaller (nothing in Theorems 1-2 asks for speed: they certify a rate alpha > 1 only; "
+            f"the published azimuth time corresponds to a decay of ln(50)/{pub[1]:g} s = {math.log(1 / sf) / pub[1]:.3f} 1/s, "
+            f"alpha ~ {math.exp(math.log(1 / sf) / pub[1] * sh.T):.5f} per step). "
+            "One scale cannot explain all three numbers: at s K the v time is "
             f"{at_s[0]:.1f} s (published {pub[0]:g} s) -- v decays at least at the open-loop rate a = {a:.2f} 1/s of "
             f"our guessed plant, while the published {pub[0]:g} s needs a <= {math.log(1 / sf) / pub[0]:.2f} 1/s -- "
             f"and omega takes {at_s[2]:.0f} s (published {pub[2]:g} s). So the paper's robot parameters "
@@ -958,7 +960,6 @@ def claim_theorem_1_corrected(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     nums = _synthesis_numbers(res, sh, "A")
     nums["region: (alpha_2, largest certifiable alpha_1)"] = _r(sh.region_a, 6)
     nums["chosen: largest-rate grid point, log-rate backed off to"] = float(sh.inp["synthesis"]["rate_fraction"])
-    nums["timings [s]"] = {k: round(v, 2) for k, v in sh.timings.items()}
     ok = bool(res.certificate.valid and res.alpha > 1)
     _region_figure(ledger, sh)
     ledger.record(
@@ -1110,6 +1111,8 @@ def claim_paper_F_form(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     a2 = float(sh.synth_a.alpha_2)
     rows["resulting best rate alpha_1^eta alpha_2^(1-eta) per form"] = _r(
         {f: (v**sh.eta * a2 ** (1 - sh.eta) if math.isfinite(v) else float("nan")) for f, v in forms.items()}, 6)
+    lr = {f: math.log(v**sh.eta * a2 ** (1 - sh.eta)) for f, v in forms.items() if math.isfinite(v)}
+    log_ratio = lr.get("generic", float("nan")) / lr.get("paper", float("nan"))
     ledger.record(
         "paper-F-form",
         method=delay_uncertainty,
@@ -1125,7 +1128,8 @@ def claim_paper_F_form(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "and the certifiable alpha_1 drops (numbers). The centred form (midpoint and half-range of each "
             "eigen-channel) is valid at lambda = 0; the generic full-block form (D = delta I, F = (B0(tau) - "
             "B0(tau_c))/delta) has an envelope equal to the real variation of B0 and certifies the largest "
-            "alpha_1 here. The choice of form alone moves the certifiable rate by a factor of several in log."
+            f"alpha_1 here. The choice of form alone moves the certifiable log-rate by a factor {log_ratio:.1f} "
+            "(paper hybrid vs generic)."
         ),
         evidence=Evidence(numbers=rows, figures=["alpha-region"]),
     )
@@ -1283,7 +1287,16 @@ def reproduce(ledger: Ledger, ctx: Context) -> None:
         sweep.finish(ledger)
         sh.claim_times["sweep delay-loss: waiting at the end"] = time.perf_counter() - t0
         sh.timings["sweep delay-loss (background, 2 processes)"] = sweep.seconds
+        if "sweep-delay-loss" in ledger.figures:
+            ledger.claims["corollary-admissible-loss"].evidence.figures.append("sweep-delay-loss")
     total = time.perf_counter() - t_start
+    groups: dict[str, float] = {}
+    for k, v in sh.timings.items():
+        g = k.split(":")[0].split(" (")[0]
+        groups[g] = groups.get(g, 0.0) + v
+    summary = {k: round(v, 1) for k, v in sorted(groups.items())} | {"total reproduce()": round(total, 1)}
+    for cid in ("theorem-1-corrected", "theorem-2-corrected"):
+        ledger.claims[cid].evidence.numbers["wall times of this run [s] (synthesis, simulation, ...)"] = summary
     lines = [f"{k}: {v:.1f} s" for k, v in sorted(sh.timings.items())]
     lines += ["", "per claim (including what it triggered first, and its figures):"]
     lines += [f"{k}: {v:.1f} s" for k, v in sh.claim_times.items()]
