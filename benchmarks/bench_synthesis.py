@@ -14,7 +14,7 @@ calls, measured in the same run):
   solver calls per point: minimise gamma, then the max-margin point);
 * ``test_rebuild_each_time`` -- a fresh ``SampledHinfSynthesis`` per point, then
   the same ``solve`` (what a loop without build-once pays: expression building
-  and DPP canonicalisation every time);
+  and DPP canonicalisation every time); a baseline row, without a target;
 * ``test_feasibility_resolve_dpp`` -- the feasibility re-solve behind every
   bisection step of ``max_certifiable_alpha1`` (``builder.margin_at``);
 * ``test_feasibility_direct_clarabel`` -- the same problem through cvxpy's
@@ -139,8 +139,9 @@ def test_rebuild_each_time(
     # both paths solve the same LMIs: the same optimal gamma to solver accuracy
     np.testing.assert_allclose([s.gamma for s in sols], [s.gamma for s in again], rtol=1e-4)
     record(
-        wall / bare, TARGET, "<=",
-        "the same grid points, rebuilding the cvxpy problems for each point: wall / bare Clarabel",
+        wall / bare, None, "<=",
+        "baseline for test_resolve_dpp: the same grid points, rebuilding the cvxpy problems for "
+        "each point: wall / bare Clarabel",
         points=len(REBUILD_POINTS), solver_calls=calls,
         wall_per_point_s=wall / len(REBUILD_POINTS),
         build_per_point_s=float(np.mean(build_times)),

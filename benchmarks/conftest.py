@@ -167,25 +167,30 @@ def record(benchmark: Any, request: pytest.FixtureRequest) -> Callable[..., None
     """``record(ratio, target, comparison, description, **extra)``: into extra_info, and printed.
 
     ``comparison`` is ``">="`` (the ratio must reach the target, e.g. a speed-up)
-    or ``"<="`` (it must stay below, e.g. overhead or seconds).
+    or ``"<="`` (it must stay below, e.g. overhead or seconds).  ``target=None``
+    marks a baseline row (shown for comparison, no target of its own).
     """
 
     def _record(
-        ratio: float, target: float, comparison: str, description: str, **extra: Any
+        ratio: float, target: float | None, comparison: str, description: str, **extra: Any
     ) -> None:
         if comparison not in (">=", "<="):
             raise ValueError(f"comparison must be '>=' or '<=', got {comparison!r}")
         info = benchmark.extra_info
         info.update(_environment())
         info.update(
-            ratio=float(ratio), target=float(target), comparison=comparison, description=description
+            ratio=float(ratio), target=None if target is None else float(target),
+            comparison=comparison, description=description,
         )
         info.update(extra)
-        meets = ratio >= target if comparison == ">=" else ratio <= target
-        line = (
-            f"{request.node.name}: ratio {ratio:.4g} (target {comparison} {target:g}) "
-            f"{'meets the target' if meets else 'MISSES the target'}"
-        )
+        if target is None:  # a baseline row: its ratio is shown, it has no target of its own
+            line = f"{request.node.name}: ratio {ratio:.4g} (baseline, no target)"
+        else:
+            meets = ratio >= target if comparison == ">=" else ratio <= target
+            line = (
+                f"{request.node.name}: ratio {ratio:.4g} (target {comparison} {target:g}) "
+                f"{'meets the target' if meets else 'MISSES the target'}"
+            )
         _SUMMARY.append(line)
         print("\n" + line)
 
