@@ -160,6 +160,35 @@ def test_zero_is_simple_iff_spanning_tree(adj: np.ndarray) -> None:
     assert (coeffs[n - 1] != 0) == graphs.has_spanning_tree(adj)
 
 
+def test_sparse_explicit_zeros_are_not_edges() -> None:
+    """A stored 0 in a sparse adjacency is no edge: a 2-node graph with a(1,0) = 0 stored."""
+    adj = sp.csr_array((np.array([1.0, 0.0]), (np.array([0, 1]), np.array([1, 0]))), shape=(2, 2))
+    assert not graphs.is_strongly_connected(adj)
+    assert graphs.has_spanning_tree(adj)
+    assert not graphs.has_spanning_tree(
+        sp.csr_array((np.zeros(2), (np.array([0, 1]), np.array([1, 0]))), shape=(2, 2))
+    )
+
+
+def test_arsal_candidate_has_a_defective_eigenvalue() -> None:
+    """L(G*) has eigenvalue 2 twice (algebraically) but rank(L - 2I) = 5: a Jordan block.
+
+    The notes list eig(L) = {0, 0.8851, 2, 2, 3.2541, 4.8608} "all real", which is
+    true, but the double 2 is defective, so L (and Lbar) are not diagonalisable.
+    Exact: (t - 2)^2 divides det(tI - L), and a 5x5 minor of L - 2I is nonzero.
+    """
+    L = graphs.laplacian(ARSAL_A_STAR)
+    c = exact_charpoly(L)
+    p = np.polynomial.Polynomial([float(x) for x in c[::-1]])
+    assert p(2.0) == 0 and p.deriv()(2.0) == 0 and p.deriv(2)(2.0) != 0
+    minors = [
+        exact_det(np.delete(np.delete(L - 2 * np.eye(6), i, 0), j, 1))
+        for i in range(6)
+        for j in range(6)
+    ]
+    assert any(m != 0 for m in minors)
+
+
 def test_spanning_tree_examples() -> None:
     """An out-star has a spanning tree, an in-star with two leaves and a disjoint union do not."""
     out_star = np.array([[0, 0, 0], [1, 0, 0], [1, 0, 0]])

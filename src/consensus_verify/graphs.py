@@ -114,6 +114,7 @@ def _validate_sparse_square(value: Any, name: str) -> sp.csr_array:
         raise ValueError(f"{name} must be a numeric matrix, got dtype {value.dtype}")
     mat = sp.csr_array(value, dtype=float)
     mat.sum_duplicates()
+    mat.eliminate_zeros()  # an explicitly stored 0 is not an edge
     if not np.all(np.isfinite(mat.data)):
         bad = "NaN" if np.any(np.isnan(mat.data)) else "inf"
         raise ValueError(f"{name} contains {bad}; all entries must be finite")
