@@ -353,8 +353,9 @@ class _Factor:
         self.lu: Any = None
         if self.envelope <= ENVELOPE_LIMIT and self.flops <= ENVELOPE_FLOPS:
             mp = sp.csc_array(sp.csr_array(M)[perm][:, perm])
-            # M-matrices and SPD matrices need no pivoting; natural (RCM) order keeps the fill
-            # inside the envelope.
+            # No pivoting is needed: the grounded L^T is column diagonally dominant (L has zero
+            # row sums), so Gaussian elimination has growth factor <= 2 (Golub & Van Loan,
+            # Thm 3.4.3), and grounded Lhat is SPD. Natural (RCM) order keeps fill in the envelope.
             self.lu = spla.splu(mp, permc_spec="NATURAL", diag_pivot_thresh=0.0)
             self.inv = np.empty(n, dtype=np.intp)
             self.inv[perm] = np.arange(n)
