@@ -202,8 +202,8 @@ class Shared:
 
     @property
     def rtol(self) -> float:
-        # relative tolerance on log(alpha_1) of the bisections: 1 % (5 % quick) of ~0.02
-        return 5e-2 if self.quick else 1e-2
+        # relative tolerance on log(alpha_1) of the bisections: 1 % (15 % quick) of ~0.02
+        return 0.15 if self.quick else 1e-2
 
     def _back_off(self, a1max: float, a2: float, fraction: float) -> float:
         """alpha_1 whose Lemma-2 log-rate is ``fraction`` of the best one at this alpha_2."""
@@ -1217,11 +1217,17 @@ class _BackgroundSweep:
         self.result: Any = None
         self.error: str | None = None
         self.seconds = 0.0
+        self._thread: threading.Thread | None = None
+        self.mod: ModuleType | None = None
+        if ctx.quick:
+            # its 4 quick points cost ~20 s of CPU on two workers -- as much as the whole quick
+            # reproduction; a smoke test does without it
+            self.error = "skipped under --quick (run `consensus-verify reproduce fan` or the sweep CLI)"
+            return
         try:
             self.mod: ModuleType | None = _load("sweeps")
         except Exception as exc:  # noqa: BLE001 - another helper's module; report, do not fail
             self.mod, self.error = None, f"{type(exc).__name__}: {exc}"
-        self._thread: threading.Thread | None = None
         if self.mod is not None:
             self.points = self.mod.QUICK_POINTS if ctx.quick else self.mod.DEFAULT_POINTS
             self.seed = ctx.seed("sweep-delay-loss")
