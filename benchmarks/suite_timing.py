@@ -47,7 +47,11 @@ TARGET_REPRODUCE_MIN = 5.0
 
 _TEST_ID = re.compile(r"^(\S+::\S+):\s*$")
 _PHASE = re.compile(r"^\s*- during (\w+) phase \(([\d.]+) seconds\):")
-_COUNTS = re.compile(r"^\s*- (\d+) passing examples?, (\d+) failing examples?, (\d+) invalid examples?")
+# "50 passing examples, 0 failing examples, 3 invalid examples" (hypothesis 6.1xx) or
+# "5 passing, 0 failing, and 0 invalid test cases" (newer)
+_COUNTS = re.compile(
+    r"^\s*- (\d+) passing(?: examples?)?, (\d+) failing(?: examples?)?, (?:and )?(\d+) invalid"
+)
 _PYTEST_SUMMARY = re.compile(
     r"^=*\s*(\d+ (?:passed|failed|errors?|skipped|deselected|xfailed|xpassed)\b.*?) in ([\d.]+)s",
     re.MULTILINE,
@@ -129,6 +133,33 @@ def _row(name: str, seconds: float, extra: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def _hypothesis_rows(text: str, top: int, common: dict[str, Any]) -> list[dict[str, Any]]:
+    return [
+        _row(f"hypothesis: {prop['test']}", prop["seconds"], {
+            **common, "ratio": prop["examples_per_s"],
+            "description": "one of the slowest properties: ratio = hypothesis examples per "
+            "second (all phases; no target)",
+            "examples": prop["examples"], "phases_s": prop["phases"],
+        })
+        for prop in parse_hypothesis_statistics(text)[:top]
+    ]
+
+
+def _reparse(out: Path, top: int) -> int:
+    data = json.loads(out.read_text(encoding="utf-8"))
+    suite = [r for r in data["benchmarks"] if r["name"].startswith("suite:")]
+    tests = next((r for r in suite if r["name"] == "suite: tests"), None)
+    if tests is None:
+        raise SystemExit(f"{out} has no 'suite: tests' row to attach the properties to")
+    common = {k: tests["extra_info"][k] for k in ("versions", "cpu_count", "runner",
+                                                  "load_average_1_5_15min")}
+    text = (out.parent / "suite-tests.log").read_text(encoding="utf-8")
+    data["benchmarks"] = suite[:1] + _hypothesis_rows(text, top, common) + suite[1:]
+    out.write_text(json.dumps(data, indent=2), encoding="utf-8")
+    print(f"suite_timing: rebuilt the hypothesis rows of {out}", file=sys.stderr)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "reports" / "benchmark-suite.json")
@@ -136,7 +167,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--skip-tests", action="store_true")
     parser.add_argument("--skip-reproduce", action="store_true")
     parser.add_argument("--top", type=int, default=5, help="slowest properties to report")
+    parser.add_argument(
+        "--reparse", action="store_true",
+        help="run nothing: rebuild the hypothesis rows of --out from the kept suite-tests.log",
+    )
     args = parser.parse_args(argv)
+    if args.reparse:
+        return _reparse(args.out, args.top)
 
     sys.path.insert(0, str(ROOT / "src"))
     from consensus_verify.provenance import git_state, versions
@@ -166,13 +203,7 @@ def main(argv: list[str] | None = None) -> int:
             f"exit code {rc}",
             "exit_code": rc, "command": " ".join(cmd), **_pytest_summary(text),
         }))
-        for prop in parse_hypothesis_statistics(text)[: args.top]:
-            rows.append(_row(f"hypothesis: {prop['test']}", prop["seconds"], {
-                **common, "ratio": prop["examples_per_s"],
-                "description": "one of the slowest properties: ratio = hypothesis examples per "
-                "second (all phases; no target)",
-                "examples": prop["examples"], "phases_s": prop["phases"],
-            }))
+        rows.extend(_hypothesis_rows(text, args.top, common))
     if not args.skip_reproduce:
         with tempfile.TemporaryDirectory(prefix="cv-suite-reproduce-") as tmp:
             cmd = (
