@@ -174,7 +174,7 @@ def graph_point(params: dict[str, Any], seed: int) -> dict[str, Any]:
 def _trigger_points(quick: bool) -> list[dict[str, Any]]:
     if quick:
         return grid(pi=[1.0], beta=[0.3, 1.2], nu=[0.25, 0.75], horizon=[4.0])
-    return grid(pi=[0.5, 1.0, 2.0], beta=[0.3, 0.6, 1.2], nu=[0.25, 0.5, 0.75])
+    return grid(pi=[0.5, 2.0], beta=[0.3, 0.6, 1.2], nu=[0.25, 0.75])
 
 
 def _graph_points(quick: bool) -> list[dict[str, Any]]:

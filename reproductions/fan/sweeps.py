@@ -192,7 +192,7 @@ def delay_loss_point(params: dict[str, Any], seed: int) -> dict[str, Any]:
 def _points(quick: bool) -> list[dict[str, Any]]:
     lo_b = float(_IN["network"]["tau_range_B"][0])
     ranges = [(0.0, T / 2), (0.0, T), (lo_b, lo_b + T / 2)]
-    losses = [0.05, 0.15, 0.25, 0.35, 0.45]
+    losses = [0.05, 0.2, 0.35, 0.5]  # certification ends between 0.35 and 0.5 (case A)
     if quick:
         ranges, losses = [(0.0, T), (lo_b, lo_b + T / 2)], [0.1, 0.4]
     return [
