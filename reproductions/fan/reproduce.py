@@ -752,7 +752,7 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         method="simulate_network with coupled events (same seed: a packet lost at eta 0.9 is lost at 0.85 too)",
         reproduced="slower at every higher loss" if signs_ok else "no consistent slowdown",
         verdict="reproduced" if signs_ok else "deviates",
-        tolerance=Tolerance(2, "abs", "criterion: the paired mean change is > 2 standard errors for every coordinate, case and second rate"),
+        tolerance=Tolerance(0, "abs", "criterion: the paired mean change is > 2 standard errors for every coordinate, case and second rate"),
         explanation="" if signs_ok else (
             "With our certified gains a higher loss rate changes the convergence times by hundredths of a "
             "second, not consistently in one direction (paired differences below): a lost packet only "
@@ -786,7 +786,7 @@ def claim_noise_region(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         method="simulate_network with and without white noise (same events)",
         reproduced="noise-limited region" if ok else "no region",
         verdict="reproduced" if ok else "deviates",
-        tolerance=Tolerance(1e3, "rel", "criterion: the late disagreement with noise is > 1000x the noise-free one (which is round-off)"),
+        tolerance=Tolerance(0, "abs", "criterion: the late disagreement with noise is > 1000x the noise-free one (which is round-off)"),
         explanation=(
             "Reproduced: without noise the agents agree to round-off (the delay uncertainty alone does not "
             "leave a region -- the loop is exponentially stable in mean square); with white noise the "
