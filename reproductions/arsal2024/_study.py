@@ -397,6 +397,7 @@ class Study:
                 "stopped_at_s": float(m.group(1)) if m else math.nan,
                 "events_per_agent_mean": math.nan,
                 "final_disagreement_m": math.nan,
+                "consensus_rate": math.nan,
                 "first_window_events": math.nan,
                 "last_window_events": math.nan,
                 "decay_condition": float(rule.decay_condition().min()),
@@ -416,6 +417,7 @@ class Study:
             "stopped_at_s": h,
             "events_per_agent_mean": n_ev / self.adjacency.shape[0],
             "final_disagreement_m": float(sc.pos_err[k]),
+            "consensus_rate": decay_rate(sc.t[: k + 1], sc.pos_err[: k + 1], h / 2, h),
             "first_window_events": int(counts[0]),
             "last_window_events": int(counts[-1]),
             "decay_condition": float(rule.decay_condition().min()),
@@ -428,6 +430,8 @@ class Study:
         from consensus_verify.sweep import run_sweep
 
         base = {"pi": self.pi, "beta": self.beta, "nu": self.nu}
+        if self.sweep_horizon > self.normal.horizon + 1e-9:
+            raise ValueError("the sweep horizon must not exceed the long horizon (the base point is reused)")
         base_row = {**base, "seed": None, **self._sweep_row(self.normal, self.rule, self.sweep_horizon)}
         others = [p for p in self.sweep_points if p != base]
         res = run_sweep(

@@ -95,10 +95,9 @@ Study = _study.Study
 
 # The paper prints its numbers with 4 decimals.
 FOUR_DECIMALS = Tolerance(4, "rounding", "the paper prints 4 decimals")
-GUESS = "G* is a guess (Fig. 1 is not in the source)"
+GUESS = "a guess: Fig. 1 is not in the source"
 PARAMS_GUESS = (
-    "the triggering parameters, initial conditions and horizon are not in the paper "
-    "(documented guesses in published.toml)"
+    "triggering parameters, initial conditions and horizons are documented guesses (not in the paper)"
 )
 
 
@@ -219,7 +218,7 @@ def claim_general_algebraic_connectivity(ledger: Ledger, ctx: Context, study: An
             "Definitions (graphs.CONNECTIVITY_REFERENCES): yu2010 = min over zeta'x = 0 of "
             "x'Lhat x / x'Upsilon x (the paper's Lemma 1); wu2005_a1 = min over x perp 1 of "
             "x'((L+L')/2)x / x'x; wu2005_a2 (w with max 1); wu2005_a3 (= yu2010); fiedler_sym = "
-            "lambda_2((L+L')/2) (= wu2005_a1 on these graphs' 1-complement); re_lambda2 = Re lambda_2(L); "
+            "lambda_2((L+L')/2); re_lambda2 = Re lambda_2(L); "
             "lambda2_lhat_l2 = lambda_2(Lhat) with ||zeta||_2 = 1; 2 x yu2010 and yu2010 / 2 are "
             "factor slips.  The table (a_of_L_table.csv) lists every graph and value."
         ),
@@ -285,11 +284,7 @@ def claim_mu_gain_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
         method=theorem1_constants,
         reproduced=reproduced,
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(
-            0.0, "abs",
-            "criterion: 0 < mu < bound strictly; the bound (eigenvalues and one SVD of a 6x6 "
-            "Laplacian) is exact to round-off, far below the 4 printed decimals",
-        ),  # fmt: skip
+        tolerance=Tolerance(0.0, "abs", "inequality 0 < mu < bound (exact to round-off)"),
         explanation=(
             f"On the candidate G* ({GUESS}) mu = {mu:g} is {100 * mu / own.mu_bound:.1f} % of the "
             f"bound with G*'s own a(L) and {100 * mu / pub.mu_bound:.1f} % with the published a(L): "
@@ -299,6 +294,7 @@ def claim_mu_gain_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
             + ("" if ok else " mu violates the bound on G*.")
         ),
         evidence=Evidence(
+            text="Criterion: 0 < mu < bound strictly; the bound (eigenvalues and one SVD of a 6x6 Laplacian) is exact to round-off, far below the 4 printed decimals.",
             numbers={
                 "zeta_M (||zeta||_2 = 1)": own.zeta_max,
                 "||L||_2 on G*": own.norm_L,
@@ -323,19 +319,16 @@ def claim_observer_gain_hurwitz(ledger: Ledger, ctx: Context, study: Any) -> Non
     ledger.record(
         "observer-gain-hurwitz",
         method="consensus_verify.synthesis.observer_consensus.analyze_observer_gain",
-        reproduced={"max Re eig(A - L_ob C)": an.spectral_abscissa},
+        reproduced={"max Re eig": an.spectral_abscissa},
         verdict=Verdict.REPRODUCED if an.hurwitz else Verdict.DEVIATES,
-        tolerance=Tolerance(
-            0.0, "abs",
-            "criterion: every eigenvalue has Re < 0; the smallest |Re| (0.48) is ~1e14 times the "
-            "round-off of a 6x6 eigenvalue problem",
-        ),  # fmt: skip
+        tolerance=Tolerance(0.0, "abs", "Hurwitz: every Re eig < 0"),
         explanation=(
-            f"A - L_ob C is Hurwitz: eigenvalues {', '.join(f'{z.real:.4f}{z.imag:+.4f}j' for z in ev[::2])} "
+            f"A - L_ob C is Hurwitz: eigenvalues {', '.join(f'{z.real:.4f}{z.imag:+.4f}j' for z in ev if z.imag > 0)} "
             f"(each with its conjugate; three near-identical pairs, one per axis, split slightly by the "
             f"0.0003/0.0008 x-y couplings). The observer error (12) of the linear part converges."
         ),
-        evidence=Evidence(numbers={"eigenvalues": [complex(z) for z in ev]}),
+        evidence=Evidence(
+            text="Criterion: every eigenvalue has Re < 0; the smallest |Re| (0.48) is ~1e14 times the round-off of a 6x6 eigenvalue problem.",numbers={"eigenvalues": [complex(z) for z in ev]}),
     )
 
 
@@ -373,17 +366,9 @@ def claim_observer_gain_lmi44(ledger: Ledger, ctx: Context, study: Any) -> None:
     ledger.record(
         "observer-gain-lmi44",
         method="consensus_verify.synthesis.observer_consensus.analyze_observer_gain + bounded_real_certificate",
-        reproduced={
-            "U_sup = 1/||(sI - A_c)^-1 H||_inf": U_sup,
-            "v_max = sqrt(U_sup / 3k) (m/s)": v_sup,
-            "U needed by the simulations": U_traj,
-        },
+        reproduced={"U_sup": U_sup, "v_max(U_sup) (m/s)": v_sup, "U_traj": U_traj},
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(
-            0.0, "abs",
-            "criterion: a re-checked certificate of (14) with Q > I at the chosen U, and the U the "
-            "simulated |v|, |v^| need below U_sup; certificates need an eigenvalue margin > 1e-7",
-        ),  # fmt: skip
+        tolerance=Tolerance(0.0, "abs", "certificate margin > 1e-7; U_traj < U_sup"),
         explanation=(
             f"(14) with L_ob fixed holds for some Gamma, Q, eps iff A - L_ob C is Hurwitz and "
             f"U ||(sI - A_c)^-1 H||_inf < 1 (bounded-real lemma): for the published L_ob the H-inf norm "
@@ -398,6 +383,7 @@ def claim_observer_gain_lmi44(ledger: Ledger, ctx: Context, study: Any) -> None:
             + f" ({PARAMS_GUESS})."
         ),
         evidence=Evidence(
+            text="Criterion: a re-checked certificate of (14) with Q > I at the chosen U (eigenvalue margin > 1e-7), and the U that the simulated |v|, |v^| need below U_sup.",
             numbers={
                 "H-inf norm ||(sI - A_c)^-1 H||": an.hinf,
                 "certificate at U_design valid / min margin": [bool(cert.certificate.valid), cert.certificate.min_margin],
@@ -426,7 +412,7 @@ def claim_observer_gain_numbers(ledger: Ledger, ctx: Context, study: Any) -> Non
     ledger.record(
         "observer-gain-numbers",
         method=synthesize_observer,
-        reproduced=design.L_ob,
+        reproduced=np.round(design.L_ob, 4) + 0.0,  # 4 decimals, as printed (+ 0.0: no "-0")
         verdict=Verdict.NOT_REPRODUCIBLE,
         explanation=(
             f"(44) has infinitely many solutions: the printed L_ob is one of them (feasible for "
@@ -464,17 +450,9 @@ def claim_consensus_gain_structure(ledger: Ledger, ctx: Context, study: Any) -> 
     ledger.record(
         "consensus-gain-structure",
         method=factor_consensus_gain,
-        reproduced={
-            "asymmetry of the determined block": fac.asymmetry,
-            "lambda_min(P~11)": fac.lambda_min_P11,
-            "max Re eig(A - lambda_k B K) on G*": absc,
-        },
+        reproduced={"asymmetry": fac.asymmetry, "lambda_min(P~11)": fac.lambda_min_P11, "abscissa": absc},
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(
-            1e-3, "rel",
-            "criterion: the block of P fixed by K = mu B^T P is symmetric to 1e-3 relative (the "
-            "printed K has 3-4 significant digits) and positive definite; spectral abscissa < 0",
-        ),  # fmt: skip
+        tolerance=Tolerance(1e-3, "rel", "symmetry to 1e-3 rel. (3-4 printed digits)"),
         explanation=(
             f"K/mu = B^T P fixes the velocity rows of P: P~11 = {fac.P11_tilde[0, 0]:.4f} I (symmetric, "
             f"lambda_min {fac.lambda_min_P11:.4f} > 0) and the position-velocity block K_pos/mu = "
@@ -485,6 +463,7 @@ def claim_consensus_gain_structure(ledger: Ledger, ctx: Context, study: Any) -> 
             f"K is a consensus gain for the double integrators."
         ),
         evidence=Evidence(
+            text="Criterion: the block of P fixed by K = mu B^T P is symmetric to 1e-3 relative (the printed K has 3-4 significant digits) and positive definite, and the linear consensus spectral abscissa is < 0.",
             numbers={
                 "||Bhat|| = ||K||^2 / mu^2": study.bhat,
                 "relative residual of the factorisation": fac.residual,
@@ -642,13 +621,16 @@ def figures(ledger: Ledger, ctx: Context, study: Any) -> None:
     )  # fmt: skip
 
 
-def _consensus_tolerance(study: Any, what: str) -> Tolerance:
-    return Tolerance(
-        study.consensus_fraction, "rel",
-        f"criterion (the paper gives no number): max_ij ||{what}_i - {what}_j|| at the end of the "
-        f"long run below {100 * study.consensus_fraction:g} % of its initial value, and still decaying "
-        f"exponentially (fitted rate > 0 over the second half of the long run)",
-    )  # fmt: skip
+def _consensus_tolerance(study: Any) -> Tolerance:
+    return Tolerance(study.consensus_fraction, "rel", "end error / initial; still decaying")
+
+
+def _consensus_criterion(study: Any, what: str) -> str:
+    return (
+        f"Criterion (the paper gives no number): max_ij ||{what}_i - {what}_j|| at the end of the long "
+        f"run below {100 * study.consensus_fraction:g} % of its initial value, and still decaying "
+        f"exponentially (fitted rate > 0 over the second half of the long run)."
+    )
 
 
 def _at(study: Any, sc: Any) -> str:
@@ -671,13 +653,14 @@ def claim_fig_2_4(ledger: Ledger, ctx: Context, study: Any) -> None:
         method="consensus_verify.sim.event_triggered.simulate",
         reproduced={f"max_ij ||p_i - p_j|| at {TL:g} s / initial": eL / e0, "decay rate (1/s)": rate},
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=_consensus_tolerance(study, "p"),
+        tolerance=_consensus_tolerance(study),
         explanation=(
             f"The positions converge: the consensus error falls from {e0:.3g} m to {_at(study, n)}, "
             f"decaying exponentially at {rate:.3f} /s over the second half of the run. Checked on the "
             f"candidate G* ({GUESS}); {PARAMS_GUESS}."
         ),
         evidence=Evidence(
+            text=_consensus_criterion(study, "p"),
             numbers={
                 "time to reach the threshold (s)": settle,
                 "Assumption 3 region kept (max |v|, |v^|)": [n.max_abs_v, n.max_abs_vhat],
@@ -711,7 +694,7 @@ def claim_fig_5_7(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"common speed |v_bar| at {T:g} s (m/s)": speed_T,
         },
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=_consensus_tolerance(study, "v"),
+        tolerance=_consensus_tolerance(study),
         explanation=(
             f"The velocities agree: their spread falls from {e0:.3g} m/s to {eT:.3g} m/s at {T:g} s and "
             f"{eL:.3g} m/s at {TL:g} s (below 10 % of the initial spread from t = {t_10:.2f} s; rate "
@@ -720,7 +703,11 @@ def claim_fig_5_7(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"agents, so the group drifts on, slowly braked by the drag -k v^3 -- a 'reasonable velocity' "
             f"set by the initial conditions. Candidate G* ({GUESS}); {PARAMS_GUESS}."
         ),
-        evidence=Evidence(numbers={"initial velocity spread (m/s)": e0}, figures=["fig-5-7"]),
+        evidence=Evidence(
+            text=_consensus_criterion(study, "v"),
+            numbers={"initial velocity spread (m/s)": e0},
+            figures=["fig-5-7"],
+        ),
     )
 
 
@@ -740,12 +727,7 @@ def claim_fig_8(ledger: Ledger, ctx: Context, study: Any) -> None:
         method="consensus_verify.sim.event_triggered.EventTriggeredResult.event_times",
         reproduced={f"events per {w:g}-s window (all agents), 0-{T:g} s": cnt_T.tolist()},
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(
-            0.0, "abs",
-            f"criterion: more events in the last {w:g}-s window of the figure horizon than in the first "
-            f"(shorter mean inter-event time), and aperiodic events (coefficient of variation of the "
-            f"inter-event times > 0.1)",
-        ),  # fmt: skip
+        tolerance=Tolerance(0.0, "abs", f"more events in the last {w:g}-s window than the first"),
         explanation=(
             f"The inputs are piecewise constant with aperiodic events (coefficient of variation of the "
             f"inter-event times {cv:.2f}). Network events per {w:g}-s window: {cnt_T.tolist()} up to "
@@ -755,6 +737,7 @@ def claim_fig_8(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"pi_i h_i decays faster than the consensus error. Candidate G* ({GUESS}); {PARAMS_GUESS}."
         ),
         evidence=Evidence(
+            text=f"Criterion: more events in the last {w:g}-s window of the figure horizon than in the first (shorter mean inter-event time), and aperiodic events (coefficient of variation of the inter-event times > 0.1).",
             numbers={
                 "mean inter-event time per window, agent-average (s)": np.nanmean(mean_tau, axis=1).tolist(),
                 "events per agent (figure horizon)": [int((e < T).sum()) for e in ev],
@@ -783,20 +766,16 @@ def claim_fig_9(ledger: Ledger, ctx: Context, study: Any) -> None:
         method="consensus_verify.sim.event_triggered.simulate (h_i by variation of constants)",
         reproduced={"fitted decay rates of h_i (1/s)": rates},
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(
-            slack, "rel",
-            f"criterion: h_i between h(0)exp(-(beta+nu pi)t) (eq. (18)) and h(0)exp(-beta t) at every "
-            f"grid point (relative slack 1e-6 >> the ~1e-10 quadrature error of h), fitted rates in "
-            f"[beta, beta + nu pi] = [{lo_r:g}, {hi_r:g}]",
-        ),  # fmt: skip
+        tolerance=Tolerance(slack, "rel", "bounds of (18) to 1e-6 rel.; rates in [beta, beta + nu pi]"),
         explanation=(
             f"h_i decays exponentially, at fitted rates {', '.join(f'{r:.3f}' for r in rates)} /s, "
             f"inside [beta, beta + nu pi] = [{lo_r:g}, {hi_r:g}] as (16)-(18) force: "
             f"h' = -beta h - nu ||Bhat|| ||e||^2 with 0 <= ||Bhat|| ||e||^2 <= pi h between events. "
             f"h_i({n.horizon:g} s) is {float(h[-1].max()):.2g} at most: the threshold vanishes, which is "
-            f"what makes the triggering dense later (energy-efficiency). {PARAMS_GUESS}."
+            f"what makes the triggering dense later (energy-efficiency). {PARAMS_GUESS.capitalize()}."
         ),
         evidence=Evidence(
+            text=f"Criterion: h_i between h(0)exp(-(beta+nu pi)t) (eq. (18)) and h(0)exp(-beta t) at every grid point (relative slack 1e-6 >> the ~1e-10 quadrature error of h), fitted rates in [beta, beta + nu pi] = [{lo_r:g}, {hi_r:g}].",
             numbers={"lower bound (18) holds": low_ok, "upper bound h(0)exp(-beta t) holds": up_ok},
             figures=["fig-9"],
         ),
@@ -836,12 +815,7 @@ def claim_fig_10_12(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"decay rate after {t_last + 1:g} s: normal / failure (1/s)": [r_n, r_f],
         },
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(
-            0.0, "abs",
-            f"criterion: after the last failure the error decays exponentially again (fitted rate > 0 on "
-            f"[{t_last + 1:g}, {T:g}] s), and it is larger at {T:g} s and reaches the smallest threshold "
-            f"of {study.settle_thresholds} m that both runs reach later than with normal links",
-        ),  # fmt: skip
+        tolerance=Tolerance(0.0, "abs", "converges again; reaches thresholds later"),
         explanation=(
             f"With the failures the positions still converge -- after the links are restored the error "
             f"decays at {r_f:.3f} /s (normal links: {r_n:.3f} /s) -- but later: {eT_f:.3g} m vs {eT_n:.3g} m "
@@ -853,6 +827,7 @@ def claim_fig_10_12(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"G* ({GUESS}); {PARAMS_GUESS}."
         ),
         evidence=Evidence(
+            text=f"Criterion: after the last failure the error decays exponentially again (fitted rate > 0 on [{t_last + 1:g}, {T:g}] s); it is larger at {T:g} s and reaches the smallest threshold of {study.settle_thresholds} m that both runs reach later than with normal links.",
             numbers={
                 **conn,
                 "trigger events up to the figure horizon: normal / failure": [ev_n, ev_f],
@@ -870,31 +845,30 @@ def claim_fig_13_15(ledger: Ledger, ctx: Context, study: Any) -> None:
     r_s = _study.decay_rate(s.t, s.pos_err, TL / 2, TL)
     r_n = _study.decay_rate(n.t, n.pos_err, TL / 2, TL)
     eL_s, eL_n = s.err_at(TL), n.err_at(TL)
-    # residual error: the static run stops converging (rate < 10 % of the dynamic one) and ends
-    # well above the dynamic run's error (x10).
-    ok = r_s < 0.1 * r_n and eL_s > 10 * eL_n
+    # residual error: over the second half of the long run the static error does not even halve
+    # (it stalls) while the dynamic one does, and it ends above 10x the dynamic error.
+    q_s, q_n = eL_s / s.err_at(TL / 2), eL_n / n.err_at(TL / 2)
+    ok = q_s >= 0.5 and q_n < 0.5 and eL_s > 10 * eL_n
     ledger.record(
         "fig-13-15-static-residual-error",
         method="consensus_verify.sim.event_triggered.simulate (StaticTrigger)",
         reproduced={
             f"consensus error at {TL:g} s: static / dynamic (m)": [eL_s, eL_n],
-            "decay rate, second half: static / dynamic (1/s)": [r_s, r_n],
+            f"e({TL:g} s) / e({TL / 2:g} s): static / dynamic": [q_s, q_n],
         },
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(
-            0.1, "rel",
-            "criterion: residual error = the static run's fitted decay rate over the second half is "
-            "below 10 % of the dynamic run's, and its final error exceeds 10x the dynamic run's",
-        ),  # fmt: skip
+        tolerance=Tolerance(0.5, "rel", "stalls: e(T)/e(T/2) >= 0.5; > 10x dynamic"),
         explanation=(
-            f"Under the constant threshold the error stalls: {s.err_at(study.horizon):.3g} m at "
-            f"{study.horizon:g} s and {eL_s:.3g} m at {TL:g} s (fitted rate {r_s:.3f} /s over the second "
-            f"half), while the dynamic rule keeps converging ({eL_n:.3g} m, {r_n:.3f} /s): practical, "
-            f"not exact, consensus, as the paper says. The paper does not give its static rule; this "
-            f"is (16) with h frozen at h(0) (the literal h = 0 would trigger continuously: "
-            f"triggering.ZeroThresholdTrigger). Candidate G* ({GUESS}); {PARAMS_GUESS}."
+            f"Under the constant threshold the error stalls: {_at(study, s)} (e({TL:g})/e({TL / 2:g}) = "
+            f"{q_s:.2f}; fitted rate {r_s:.3f} /s over the second half), while the dynamic rule keeps "
+            f"converging ({eL_n:.3g} m, ratio {q_n:.2f}, {r_n:.3f} /s): practical, not exact, consensus, "
+            f"as the paper says -- the constant threshold lets ||e_i|| reach "
+            f"{math.sqrt(study.static_pi * study.static_h0 / study.bhat):.3g} forever. The paper does not "
+            f"give its static rule; this is (16) with h frozen at h(0) (the literal h = 0 would trigger "
+            f"continuously: triggering.ZeroThresholdTrigger). Candidate G* ({GUESS}); {PARAMS_GUESS}."
         ),
         evidence=Evidence(
+            text=f"Criterion (residual error): over the second half of the long run the static error does not fall below half its value at {TL / 2:g} s while the dynamic one does, and the static error ends above 10x the dynamic one.",
             numbers={
                 "static threshold pi h(0) / ||Bhat|| on ||e_i||^2": study.static_pi * study.static_h0 / study.bhat,
                 "events per agent (static, long horizon)": s.result.events_per_agent().tolist(),
@@ -916,18 +890,15 @@ def claim_fig_16(ledger: Ledger, ctx: Context, study: Any) -> None:
         method="consensus_verify.sim.event_triggered.EventTriggeredResult.event_times",
         reproduced={"mean inter-event time per window, agent-average (s)": mean_tau.tolist()},
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(
-            0.0, "abs",
-            f"criterion: the agent-averaged mean inter-event time in the last {study.window:g}-s window "
-            f"is longer than in the first",
-        ),  # fmt: skip
+        tolerance=Tolerance(0.0, "abs", "mean interval: last window > first"),
         explanation=(
             f"Under the static threshold the intervals grow: mean inter-event time per "
             f"{study.window:g}-s window {', '.join(f'{x:.3g}' for x in mean_tau)} s (network events per "
             f"window {cnt.tolist()}). Growing intervals go with the stalled error (fig-13-15): the "
-            f"threshold does not shrink with the error. {PARAMS_GUESS}."
+            f"threshold does not shrink with the error. {PARAMS_GUESS.capitalize()}."
         ),
-        evidence=Evidence(figures=["fig-16", "fig-events"]),
+        evidence=Evidence(
+            text=f"Criterion: the agent-averaged mean inter-event time in the last {study.window:g}-s window is longer than in the first.",figures=["fig-16", "fig-events"]),
     )
 
 
@@ -951,32 +922,35 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
     r_h = float(np.mean([_study.decay_rate(n.t, n.result.h[:, i], TL / 2, TL) for i in range(6)]))
     r_c = _study.decay_rate(n.t, n.pos_err, TL / 2, TL)
     predicted = r_h / 2 - r_c
-    # periodic sampling at the same accuracy: the largest period whose consensus error is at most
-    # the dynamic rule's at every checkpoint from the figure horizon on
+    # periodic sampling at the same accuracy: the largest period (inside the drag region) whose
+    # consensus error at the end of the long run is no larger than the dynamic rule's; the errors
+    # at the checkpoints (every window from the figure horizon on) are reported alongside.
     checkpoints = [t for t in np.arange(w, TL + 1e-9, w) if t >= min(study.horizon, TL)]
     dyn_err = [n.err_at(t) for t in checkpoints]
     per_rows = {}
     matched = None
     for T_p, sc in sorted(study.periodic.items()):
         errs = [sc.err_at(t) for t in checkpoints]
-        as_good = all(e <= d for e, d in zip(errs, dyn_err, strict=True))
+        as_good = errs[-1] <= dyn_err[-1]
+        worst = max(e / d for e, d in zip(errs, dyn_err, strict=True))
         updates = int(sc.result.events_per_agent()[0])
-        per_rows[f"periodic T = {T_p:g} s: updates per agent, error at checkpoints, in region"] = (
-            f"{updates}; {', '.join(f'{e:.3g}' for e in errs)} m; {sc.region.inside}"
+        per_rows[f"periodic T = {T_p:g} s: updates/agent; error at checkpoints; worst ratio to dynamic; in region"] = (
+            f"{updates}; {', '.join(f'{e:.3g}' for e in errs)} m; {worst:.2f}; {sc.region.inside}"
         )
         if as_good and sc.region.inside:
-            matched = (T_p, updates)
+            matched = (T_p, updates, worst)
     dyn_updates = n.result.events_per_agent(("trigger",))
     sweep = study.sweep
     ctx.progress("writing the sweep table")
     lines = [
-        "pi     beta   nu    beta-(1-nu)pi  completed  events/agent  stopped(s)  error@end(m)  events: first/last window",
+        "pi     beta   nu    beta-(1-nu)pi  completed  events/agent  stopped(s)  error@end(m)  rate(1/s)  events: first/last window",
     ]
     for r in sweep:
         lines.append(
             f"{r['pi']:<6g} {r['beta']:<6g} {r['nu']:<5g} {_g(r['decay_condition']):<14} "
             f"{str(r['completed']):<10} {_g(r['events_total'] / 6):<13} {_g(r['stopped_at_s']):<11} "
-            f"{_g(r['final_disagreement_m']):<13} {_g(r['first_window_events'])}/{_g(r['last_window_events'])}"
+            f"{_g(r['final_disagreement_m']):<13} {_g(r['consensus_rate']):<10} "
+            f"{_g(r['first_window_events'])}/{_g(r['last_window_events'])}"
         )
     table = "\n".join(lines)
     ledger.notes.append(
@@ -993,7 +967,7 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
         figs.sweep(sweep, title=f"(pi, beta, nu) sweep, {study.sweep_horizon:g} s (candidate G*, guessed parameters)"),
         f"Events per agent and events in the first and last {w:g}-s window for each (pi, beta, nu); "
         f"red: stopped at {study.sweep_max_events} events (dense triggering). Table under Notes and in "
-        f"sweep.csv. {GUESS}.",
+        f"sweep.csv. Candidate G* ({GUESS}).",
     )
     series = {"dynamic (16)": cnt, "static threshold": cnt_s}
     for T_p, sc in sorted(study.periodic.items()):
@@ -1005,8 +979,28 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
         f"Candidate G* ({GUESS}); {PARAMS_GUESS}.",
     )
     sparse = [r for r in sweep if r["completed"] and r["last_window_events"] < r["first_window_events"]]
+    # every sweep point against the matched periodic sampler over the sweep horizon
+    cheaper: list[dict[str, Any]] = []
+    crossings: list[tuple[dict[str, Any], float]] = []
+    per_sweep = None
+    if matched is not None:
+        sc = study.periodic[matched[0]]
+        hs = study.sweep_horizon
+        per_sweep = (int(np.sum(sc.result.event_times(["periodic"])[0] < hs - 1e-9)), sc.err_at(hs))
+        cheaper = [
+            r for r in sweep
+            if r["completed"] and r["events_total"] / 6 < per_sweep[0]
+            and r["final_disagreement_m"] <= per_sweep[1]
+        ]  # fmt: skip
+        # naive extrapolation: periodic adds 1/T updates per agent per second, a sparse point its
+        # last-window rate; where would the totals cross?
+        p_rate = 1.0 / matched[0]
+        for r in sparse:
+            et_rate = r["last_window_events"] / 6 / w
+            if et_rate < p_rate and r["events_total"] / 6 > per_sweep[0]:
+                crossings.append((r, hs + (r["events_total"] / 6 - per_sweep[0]) / (p_rate - et_rate)))
     dense = [r for r in sweep if not r["completed"] or r["last_window_events"] > r["first_window_events"]]
-    refuted = matched is not None and matched[1] < int(dyn_updates.min())
+    refuted = matched is not None and matched[1] < int(dyn_updates.min()) and not cheaper
     explanation = (
         f"Over {TL:g} s the dynamic rule's events per {w:g}-s window are {cnt.tolist()}: after the "
         f"first seconds the event rate grows exponentially ({growth:.3f} /s over the second half). "
@@ -1014,28 +1008,49 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
         f"so tau ~ sqrt(pi h / ||Bhat||) / ||s'|| ~ exp(-(r_h/2 - r_c) t) with the fitted h decay "
         f"r_h = {r_h:.3f} and consensus rate r_c = {r_c:.3f} /s: predicted {predicted:.3f} /s. "
         f"Whenever beta_i / 2 exceeds the consensus rate, h -> 0 makes the triggering asymptotically "
-        f"continuous. Against time-triggered sampling at the same accuracy: "
+        f"continuous -- and shrinking intervals, which the paper reports for its Fig. 8, are the "
+        f"signature of exactly this regime. Against time-triggered sampling at the same accuracy: "
         + (
-            f"periodic sampling with T = {matched[0]:g} s ({matched[1]} updates per agent) has a "
-            f"consensus error no larger than the dynamic rule's at every checkpoint "
-            f"{', '.join(f'{t:g}' for t in checkpoints)} s, which needs {int(dyn_updates.min())}-"
-            f"{int(dyn_updates.max())} events per agent. "
+            f"periodic sampling with T = {matched[0]:g} s ({matched[1]} updates per agent, inside the "
+            f"drag region) ends with a consensus error no larger than the dynamic rule's "
+            f"({dyn_err[-1]:.3g} m at {TL:g} s) and stays within {matched[2]:.2f}x of it at every "
+            f"checkpoint ({', '.join(f'{t:g}' for t in checkpoints)} s), while the dynamic rule needs "
+            f"{int(dyn_updates.min())}-{int(dyn_updates.max())} events per agent. "
             if matched is not None
             else "no tested period reached the dynamic rule's accuracy. "
         )
         + f"In the sweep, {len(sparse)} of {len(sweep)} (pi, beta, nu) points thin out "
         f"({', '.join(_point(r) for r in sparse) or 'none'}: small "
-        f"beta) and {len(dense)} densify; none needs fewer updates than the periodic sampler above. "
-        f"The monitor of (16) also needs s_i(t), i.e. the neighbours' observer states, continuously: "
-        f"the scheme saves control updates, not sensing or communication. Everything here is on the "
-        f"candidate G* ({GUESS}) with {PARAMS_GUESS}; the mechanism is general."
+        f"beta, intervals growing -- the opposite of the paper's Fig. 8) and {len(dense)} densify; "
+        f"over the sweep horizon the sparse ones converge as fast as the base point (fitted consensus "
+        f"rates {', '.join(_g(r['consensus_rate']) for r in sparse) or '-'} vs "
+        f"{_g(sweep[0]['consensus_rate'])} /s). "
+        + (
+            f"Over {study.sweep_horizon:g} s the periodic sampler needs {per_sweep[0]} updates per agent "
+            f"(error {per_sweep[1]:.3g} m) and {len(cheaper)} sweep point(s) beat it with fewer events "
+            f"and no larger error{(': ' + ', '.join(_point(r) for r in cheaper)) if cheaper else ''}. "
+            + (
+                "If a sparse point kept its last-window event rate and its accuracy, it would overtake "
+                "the periodic sampler after "
+                + ", ".join(f"{_point(r)}: {_g(tc)} s" for r, tc in crossings)
+                + " -- so a small-beta tuning may save updates on long horizons, but it is not the "
+                "regime the paper shows. "
+                if crossings
+                else ""
+            )
+            if per_sweep is not None
+            else ""
+        )
+        + "The monitor of (16) also needs s_i(t), i.e. the neighbours' observer states, continuously: "
+        "the scheme saves control updates, not sensing or communication. Everything here is on the "
+        f"candidate G* ({GUESS}); {PARAMS_GUESS}; the mechanism is general."
     )
     ledger.record(
         "energy-efficiency",
         method="consensus_verify.sim.event_triggered.simulate (dynamic, static, PeriodicSampler); consensus_verify.sweep.run_sweep",
         reproduced={
             "dynamic: events per agent over the long horizon": dyn_updates.tolist(),
-            "periodic at the same accuracy: period (s), updates per agent": list(matched) if matched else None,
+            "periodic at the same accuracy: period (s), updates per agent": list(matched[:2]) if matched else None,
         },
         verdict=Verdict.FLAW if refuted else Verdict.NOT_REPRODUCIBLE,
         explanation=explanation
@@ -1097,11 +1112,7 @@ def claim_zeno_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
         method=zeno_bound,
         reproduced={"min tau / bound: printed What_0, corrected What_0": [min_p, min_c]},
         verdict=Verdict.REPRODUCED if ok else Verdict.FLAW,
-        tolerance=Tolerance(
-            0.0, "abs",
-            "criterion: every measured inter-event time is >= the bound (ratio >= 1, no slack; the "
-            "event times are located to 1e-10 s, see fig-2-4's accuracy check)",
-        ),  # fmt: skip
+        tolerance=Tolerance(0.0, "abs", "every tau / bound >= 1 (no slack)"),
         explanation=(
             f"Along the dynamic run every inter-event time exceeds both bounds: min ratio "
             f"{min_p:.3g} (printed What_0) and {min_c:.3g} (corrected What_0). The printed derivation "
@@ -1118,6 +1129,7 @@ def claim_zeno_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
             else f"Some inter-event time is below the bound: min ratio {min_p:.3g} (printed) / {min_c:.3g} (corrected)."
         ),
         evidence=Evidence(
+            text="Criterion: every measured inter-event time is >= the bound (ratio >= 1, no slack; the event times are located to 1e-10 s, see the accuracy check under fig-2-4).",
             numbers={
                 "W_0 (46), X_0": [corr.W0, corr.X0],
                 "What_0 per agent, printed": paper.What0.tolist(),
@@ -1199,7 +1211,9 @@ def claim_lemma_2(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"Witness: {w.describe()}. What holds is the triangle-inequality form <= U sum_j c_ij "
             f"||x_j - x_i||. Step (35) of the proof uses the false form; along the simulated observer "
             f"states (candidate G*, {GUESS}) the printed (35) fails at {viol} of {idx.size - outside} sampled "
-            f"times, while the corrected form holds at all."
+            f"times, while the corrected form holds at all: on this trajectory the full-state "
+            f"differences in s_i (positions included) dominate, so the false step happens to be harmless "
+            f"here -- the proof, however, needs it for every state."
         ),
         evidence=Evidence(
             numbers={
@@ -1308,12 +1322,13 @@ def claim_step_42(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"not this paper's (16)). The corrected rate is phi = min{{lambda_min(Q - I)/lambda_max(Gamma), "
             f"theta zeta_m/(zeta_M lambda_max(P)), min_i(beta_i - (1 - nu) pi_i)}}: also ||Q - I|| must "
             f"be lambda_min(Q - I), and beta_m must be reduced by (1 - nu) pi_i (proof-step-41). For the "
-            f"example: first term {q_term:.3g} (our (14) certificate), third {beta_term:.3g}; the second "
+            f"example: first term {q_term:.3g} (our (14) certificate, with Q just above I), third "
+            f"{beta_term:.3g}; the second "
             f"needs theta from (15), which is infeasible (consensus-gain-lmi45), so phi cannot be "
             f"evaluated. The simulated W(t) decays at {w_rate:.3f} /s anyway (sufficient conditions)."
         ),
         evidence=Evidence(
-            numbers={"source text searched": str(text_path)},
+            numbers={"source text searched": text_path.name},
             text="\n".join(lines) if lines else "source text not found",
         ),
     )
