@@ -12,7 +12,7 @@ by :class:`Shared` and reused by every claim that needs them.
 
 Helper modules of this folder (loaded by path, under private names): ``robot.py`` (the plant
 from [inputs.robot]), ``analysis.py`` (mean-trajectory convergence times, Lyapunov exponents,
-the paper's Theorem-2 structure), ``figures.py`` (matplotlib), ``blas.py`` (one BLAS thread).
+the paper's Theorem-2 structure), ``figures.py`` (matplotlib).
 """
 
 from __future__ import annotations
@@ -76,7 +76,6 @@ def _load(name: str) -> ModuleType:
 robot_mod = _load("robot")
 analysis = _load("analysis")
 figs = _load("figures")
-blas = _load("blas")
 
 COORDS = ("v", "theta", "omega")
 #: (case, which eta) of each convergence-time figure of the paper.
@@ -1233,7 +1232,7 @@ class _BackgroundSweep:
             self.seed = ctx.seed("sweep-delay-loss")
             self.mod._picklable_by_value()
             self._env = os.environ.get("OPENBLAS_NUM_THREADS")
-            os.environ["OPENBLAS_NUM_THREADS"] = "1"  # inherited by the worker processes (see blas.py)
+            os.environ["OPENBLAS_NUM_THREADS"] = "1"  # inherited by the worker processes
             ctx.progress(f"sweep delay-loss: {len(self.points)} points in the background")
             self._thread = threading.Thread(target=self._run, name="fan-sweep", daemon=True)
             self._thread.start()
@@ -1278,23 +1277,22 @@ class _BackgroundSweep:
 def reproduce(ledger: Ledger, ctx: Context) -> None:
     """Record every claim of ``published.toml`` (the runner then calls ``ledger.finalize()``)."""
     t_start = time.perf_counter()
-    with blas.single_thread_blas() as n_blas:
-        sweep = _BackgroundSweep(ctx)
-        sh = Shared(ctx)
-        sh.ctx_spec = ledger.spec
-        for claim in CLAIMS:
-            t0 = time.perf_counter()
-            claim(ledger, ctx, sh)
-            sh.claim_times[claim.__name__] = time.perf_counter() - t0
+    sweep = _BackgroundSweep(ctx)
+    sh = Shared(ctx)
+    sh.ctx_spec = ledger.spec
+    for claim in CLAIMS:
         t0 = time.perf_counter()
-        _states_figures(ledger, sh)
-        sh.claim_times["_states_figures"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        sweep.finish(ledger)
-        sh.claim_times["sweep delay-loss: waiting at the end"] = time.perf_counter() - t0
-        sh.timings["sweep delay-loss (background, 2 processes)"] = sweep.seconds
-        if "sweep-delay-loss" in ledger.figures:
-            ledger.claims["corollary-admissible-loss"].evidence.figures.append("sweep-delay-loss")
+        claim(ledger, ctx, sh)
+        sh.claim_times[claim.__name__] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    _states_figures(ledger, sh)
+    sh.claim_times["_states_figures"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    sweep.finish(ledger)
+    sh.claim_times["sweep delay-loss: waiting at the end"] = time.perf_counter() - t0
+    sh.timings["sweep delay-loss (background, 2 processes)"] = sweep.seconds
+    if "sweep-delay-loss" in ledger.figures:
+        ledger.claims["corollary-admissible-loss"].evidence.figures.append("sweep-delay-loss")
     total = time.perf_counter() - t_start
     groups: dict[str, float] = {}
     for k, v in sh.timings.items():
@@ -1308,6 +1306,6 @@ def reproduce(ledger: Ledger, ctx: Context) -> None:
     lines += [f"{k}: {v:.1f} s" for k, v in sh.claim_times.items()]
     ledger.notes.append(
         "Timings of this reproduction (wall clock, this machine"
-        f"{', quick mode' if ctx.quick else ''}; {n_blas} OpenBLAS pool(s) set to one thread):\n"
+        f"{', quick mode' if ctx.quick else ''}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}):\n"
         + "\n".join(lines) + f"\ntotal reproduce(): {total:.1f} s"
     )

@@ -27,11 +27,22 @@ Each sub-command is one ``_cmd_<name>(args) -> int`` function registered in
 
 from __future__ import annotations
 
-import argparse
-import sys
-from collections.abc import Callable, Sequence
-from pathlib import Path
-from typing import Any
+import os
+
+# One BLAS thread per process, set before numpy is first imported (the package's
+# __init__ imports nothing heavy).  The suite runs thousands of tiny dense operations
+# (5x5 expm, 20x20 eigh); with a threaded OpenBLAS on a 2-core machine each pays
+# thread wake-up and contention costs: measured 7.2 s instead of 0.29 s for one
+# certificate of the Fan robot under load.  Results do not depend on it; run time does.
+# An explicit setting in the environment wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
 
 __all__ = ["build_parser", "load_sweeps", "main"]
 
