@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import re
+import time
 import warnings
 from dataclasses import dataclass
 from functools import cached_property
@@ -34,6 +35,7 @@ from consensus_verify.graphs import (
     left_null_vector,
 )
 from consensus_verify.nonlinear import CubicDrag, RegionCheck, check_region
+from consensus_verify.plants import auv_double_integrator
 from consensus_verify.runner import Context
 from consensus_verify.sim.event_triggered import (
     EventTriggeredNetwork,
@@ -169,12 +171,17 @@ class Study:
     def __init__(self, spec: PaperSpec, ctx: Context) -> None:
         self.spec = spec
         self.ctx = ctx
+        self.log: list[dict[str, Any]] = []  # one row per simulation run (for the Notes)
         inp = ctx.inputs
         plant = inp["plant"]
-        self.A = np.asarray(plant["A"], dtype=float)
-        self.B = np.asarray(plant["B"], dtype=float)
-        self.C = np.asarray(plant["C"], dtype=float)
-        self.H = np.asarray(plant["H"], dtype=float)
+        # the plant from its physics (plants.auv_double_integrator), checked against the matrices
+        # printed in Sec. 4 (verbatim data in published.toml)
+        built = auv_double_integrator(int(plant["dim"]))
+        for name, M in zip(("A", "B", "C", "H"), built, strict=True):
+            printed = np.asarray(plant[name], dtype=float)
+            if printed.shape != M.shape or not np.array_equal(printed, M):
+                raise ValueError(f"plants.auv_double_integrator's {name} differs from the printed {name}")
+        self.A, self.B, self.C, self.H = built.A, built.B, built.C, built.H
         self.k_drag = float(plant["drag_k"])
         self.drag_idx = tuple(int(k) - 1 for k in plant["drag_components"])  # 1-based in toml
         if int(plant["drag_sign"]) != -1:
@@ -311,6 +318,7 @@ class Study:
         max_events: int = 1_000_000,
     ) -> Scenario:
         self.ctx.progress(f"simulating '{name}' ({horizon:g} s)")
+        t_start = time.perf_counter()
         res = simulate(
             net, rule, self.x0, self.xhat0, horizon, dt=self.dt if dt is None else dt,
             n_eval=int(round(horizon * self.rate)) + 1, lyapunov=lyapunov, max_events=max_events,
@@ -318,7 +326,7 @@ class Study:
         half = self.A.shape[0] // 2
         both = np.concatenate([res.x, res.xhat], axis=1)  # (T, 2N, p): true and observer states
         region = check_region(self.drag, both, res.t)
-        return Scenario(
+        sc = Scenario(
             name=name,
             result=res,
             horizon=horizon,
@@ -328,6 +336,18 @@ class Study:
             max_abs_v=float(np.abs(res.x[:, :, half:]).max()),
             max_abs_vhat=float(np.abs(res.xhat[:, :, half:]).max()),
         )
+        self.log.append(
+            {
+                "scenario": name,
+                "horizon_s": horizon,
+                "events": int(res.events_per_agent().sum()),
+                "rk4_steps": int(res.stats["n_steps"]),
+                "simulate_s": float(res.stats["wall_time"]),
+                "with_metrics_s": time.perf_counter() - t_start,
+                "max_abs_v": sc.max_abs_v,
+            }
+        )
+        return sc
 
     @cached_property
     def normal(self) -> Scenario:
@@ -391,6 +411,18 @@ class Study:
             )  # fmt: skip
         except TooManyEventsError as exc:
             m = re.search(r"by t = ([0-9.eE+-]+)", str(exc))
+            self.log.append(
+                {
+                    "scenario": f"sweep pi={params['pi']:g} beta={params['beta']:g} nu={params['nu']:g}"
+                    " (stopped)",
+                    "horizon_s": float(m.group(1)) if m else math.nan,
+                    "events": self.sweep_max_events,
+                    "rk4_steps": -1,
+                    "simulate_s": math.nan,
+                    "with_metrics_s": math.nan,
+                    "max_abs_v": math.nan,
+                }
+            )
             return {
                 "completed": False,
                 "events_total": self.sweep_max_events,

@@ -658,6 +658,8 @@ def claim_fig_2_4(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"The positions converge: the consensus error falls from {e0:.3g} m to {_at(study, n)}, "
             f"decaying exponentially at {rate:.3f} /s over the second half of the run. Checked on the "
             f"candidate G* ({GUESS}); {PARAMS_GUESS}."
+            + ("" if ok else f" The criterion fails on this horizon: the end error is {100 * eL / e0:.2g} % of "
+               f"the initial one (criterion {100 * study.consensus_fraction:g} %) -- a longer run decides.")
         ),
         evidence=Evidence(
             text=_consensus_criterion(study, "p"),
@@ -696,12 +698,15 @@ def claim_fig_5_7(ledger: Ledger, ctx: Context, study: Any) -> None:
         verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
         tolerance=_consensus_tolerance(study),
         explanation=(
-            f"The velocities agree: their spread falls from {e0:.3g} m/s to {eT:.3g} m/s at {T:g} s and "
-            f"{eL:.3g} m/s at {TL:g} s (below 10 % of the initial spread from t = {t_10:.2f} s; rate "
+            f"The velocities agree: their spread falls from {e0:.3g} m/s to {eT:.3g} m/s at {T:g} s"
+            + (f" and {eL:.3g} m/s at {TL:g} s" if TL > T else "")
+            + f" (below 10 % of the initial spread from t = {t_10:.2f} s; rate "
             f"{rate:.3f} /s over the second half). The common velocity has magnitude {speed_T:.3g} m/s at "
             f"{T:g} s (initial mean {speed_0:.3g} m/s): the consensus inputs nearly cancel over the "
             f"agents, so the group drifts on, slowly braked by the drag -k v^3 -- a 'reasonable velocity' "
             f"set by the initial conditions. Candidate G* ({GUESS}); {PARAMS_GUESS}."
+            + ("" if ok else f" The criterion fails on this horizon: the end spread is {100 * eL / e0:.2g} % of "
+               f"the initial one (criterion {100 * study.consensus_fraction:g} %) -- a longer run decides.")
         ),
         evidence=Evidence(
             text=_consensus_criterion(study, "v"),
@@ -866,6 +871,8 @@ def claim_fig_13_15(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"{math.sqrt(study.static_pi * study.static_h0 / study.bhat):.3g} forever. The paper does not "
             f"give its static rule; this is (16) with h frozen at h(0) (the literal h = 0 would trigger "
             f"continuously: triggering.ZeroThresholdTrigger). Candidate G* ({GUESS}); {PARAMS_GUESS}."
+            + ("" if ok else " The residual-error criterion fails on this horizon (see the ratios): a longer "
+               "run decides.")
         ),
         evidence=Evidence(
             text=f"Criterion (residual error): over the second half of the long run the static error does not fall below half its value at {TL / 2:g} s while the dynamic one does, and the static error ends above 10x the dynamic one.",
@@ -1409,3 +1416,14 @@ def reproduce(ledger: Ledger, ctx: Context) -> None:
     study = Study(ledger.spec, ctx)
     for claim in CLAIMS:
         claim(ledger, ctx, study)
+    rows = ["scenario                                  horizon(s)  events  RK4 steps  simulate(s)  max|v|(m/s)"]
+    for r in study.log:
+        rows.append(
+            f"{r['scenario']:<41} {r['horizon_s']:<11g} {r['events']:<7} {r['rk4_steps']:<10} "
+            f"{r['simulate_s']:<12.2f} {r['max_abs_v']:.3f}"
+        )
+    ledger.notes.append(
+        "Every simulation of this run (sim.event_triggered.simulate: RK4, dt = "
+        f"{study.dt:g} s, events located to 1e-10 s; each scenario simulated once and reused):\n"
+        + "\n".join(rows)
+    )
