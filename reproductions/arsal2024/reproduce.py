@@ -25,6 +25,7 @@ from __future__ import annotations
 import csv
 import importlib.util
 import math
+import os
 import re
 import sys
 from collections.abc import Callable
@@ -202,6 +203,21 @@ def claim_general_algebraic_connectivity(ledger: Ledger, ctx: Context, study: An
         f"graphs. The whole table is in a_of_L_table.csv.",
     )
     nearest = float(yu_all[np.argmin(np.abs(yu_all - published))])
+    wu_hit_idx = [i for i, col, _ in consistent if col == "wu2005_a1"]
+    mirror_note = "not a mirror pair"
+    if len(wu_hit_idx) == 2:
+        w_int = np.asarray(family.weights)
+        g1, g2 = (np.asarray(family[i]) for i in wu_hit_idx)
+        for i in range(w_int.size):
+            for j in range(i + 1, w_int.size):
+                if w_int[i] == w_int[j]:
+                    perm = np.arange(w_int.size)
+                    perm[[i, j]] = perm[[j, i]]
+                    if np.array_equal(g1[np.ix_(perm, perm)], g2):
+                        mirror_note = (
+                            f"a mirror pair: swapping nodes {i + 1} and {j + 1}, both of weight "
+                            f"{w_int[i]}, maps one onto the other"
+                        )
     evidence = Evidence(
         numbers={
             "0/1 solutions of zeta^T L = 0 (incl. A = 0)": family.n_solutions,
@@ -242,8 +258,9 @@ def claim_general_algebraic_connectivity(ledger: Ledger, ctx: Context, study: An
             f"has no unweighted realisation under the cited definition: Fig. 1 has other weights, "
             f"a(L) was computed with another formula, or a number is misprinted. Of the "
             f"{len(columns)} definitions tried only Wu's (2005) a_1 hits, on {hits_by_def['wu2005_a1']} "
-            f"graphs (a mirror pair: nodes 2 and 3 both have weight 3); the candidate G* is one of "
-            f"them (a_1 = {a_wu:.6f}; its Yu a(L) = {a_yu:.4f}). One hit among ~{len(columns)} "
+            f"graphs ({mirror_note}); the candidate G* is "
+            f"{'one of them' if cand in wu_hit_idx else 'NOT one of them'} (a_1 = {a_wu:.6f}; its Yu "
+            f"a(L) = {a_yu:.4f}). One hit among ~{len(columns)} "
             f"formulas is a coincidence-sized event, so G* remains a guess."
         )
         verdict = Verdict.NOT_REPRODUCIBLE
@@ -800,9 +817,16 @@ def claim_fig_10_12(ledger: Ledger, ctx: Context, study: Any) -> None:
     r_f = _study.decay_rate(f.t, f.pos_err, t_last + 1.0, T)
     r_n = _study.decay_rate(n.t, n.pos_err, t_last + 1.0, T)
     conn = {}
+    weak: list[str] = []
+    spanning: list[bool] = []
+    absent_all: list[str] = []
     for fl in study.failures:
         adj = study.failure_network.adjacency_at(0.5 * (fl.t_start + fl.t_end))
         absent = [f"a{i + 1}{j + 1}" for i, j in fl.links if study.adjacency[i, j] == 0]
+        absent_all += absent
+        if not is_strongly_connected(adj):
+            weak.append(f"[{fl.t_start:g}, {fl.t_end:g}) s")
+            spanning.append(has_spanning_tree(adj))
         conn[f"G* during [{fl.t_start:g}, {fl.t_end:g}) s"] = (
             f"strongly connected: {is_strongly_connected(adj)}, spanning tree: {has_spanning_tree(adj)}"
             + (f"; {', '.join(absent)} not a link of G*" if absent else "")
@@ -826,10 +850,16 @@ def claim_fig_10_12(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"decays at {r_f:.3f} /s (normal links: {r_n:.3f} /s) -- but later: {eT_f:.3g} m vs {eT_n:.3g} m "
             f"at {T:g} s; time to reach "
             + "; ".join(f"{e:g} m: {t_f[e]:.2f} s vs {t_n[e]:.2f} s" for e in study.settle_thresholds)
-            + f" (inf: not within {T:g} s). On G* the second failure leaves only a spanning tree, not "
-            f"strong connectivity: Assumption 2 and Theorems 1 and 3 (fixed graph) do not cover "
-            f"[8, 11) s; a56 is not a link of G*. The failures cost events: {ev_f} vs {ev_n}. Candidate "
-            f"G* ({GUESS}); {PARAMS_GUESS}."
+            + f" (inf: not within {T:g} s). "
+            + (
+                f"During {', '.join(weak)} G* is not strongly connected (it keeps a spanning tree: "
+                f"{all(spanning)}), so Assumption 2 fails there; Theorems 1 and 3 also assume a fixed "
+                f"graph. "
+                if weak
+                else "G* stays strongly connected during the failures. "
+            )
+            + (f"{', '.join(absent_all)} is not a link of G*. " if absent_all else "")
+            + f"The failures cost events: {ev_f} vs {ev_n}. Candidate G* ({GUESS}); {PARAMS_GUESS}."
         ),
         evidence=Evidence(
             text=f"Criterion: after the last failure the error decays exponentially again (fitted rate > 0 on [{t_last + 1:g}, {T:g}] s); it is larger at {T:g} s and reaches the smallest threshold of {study.settle_thresholds} m that both runs reach later than with normal links.",
@@ -1218,9 +1248,14 @@ def claim_lemma_2(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"Witness: {w.describe()}. What holds is the triangle-inequality form <= U sum_j c_ij "
             f"||x_j - x_i||. Step (35) of the proof uses the false form; along the simulated observer "
             f"states (candidate G*, {GUESS}) the printed (35) fails at {viol} of {idx.size - outside} sampled "
-            f"times, while the corrected form holds at all: on this trajectory the full-state "
-            f"differences in s_i (positions included) dominate, so the false step happens to be harmless "
-            f"here -- the proof, however, needs it for every state."
+            f"times, while the corrected form holds at all"
+            + (
+                f" (max lhs/rhs {max(ratios):.2g}): on this trajectory the full-state differences in s_i "
+                f"(positions included) dominate, so the false step happens to be harmless here -- the "
+                f"proof, however, needs it for every state."
+                if viol == 0 and ratios
+                else "."
+            )
         ),
         evidence=Evidence(
             numbers={
@@ -1303,12 +1338,19 @@ def claim_step_41(ledger: Ledger, ctx: Context, study: Any) -> None:
 
 
 def claim_step_42(ledger: Ledger, ctx: Context, study: Any) -> None:
-    src = ctx.root / "reproductions" / ledger.spec.id / ledger.spec.source
-    shared = Path("/work/shared/papers") / ledger.spec.source
-    text_path = src if src.is_file() else shared
-    lines: list[str] = []
-    if text_path.is_file():
-        lines = [ln for ln in text_path.read_text(encoding="utf-8").splitlines() if "σ" in ln]
+    # the full source text, if this machine has it (env CONSENSUS_VERIFY_PAPERS, <root>/papers or
+    # <root>/../shared/papers); otherwise the verbatim excerpt of published.toml
+    excerpt = [str(x) for x in ctx.inputs["source_excerpts"]["sigma_lines"]]
+    dirs = [os.environ.get("CONSENSUS_VERIFY_PAPERS", ""), ctx.root / "papers", ctx.root.parent / "shared" / "papers"]
+    found = [Path(d) / ledger.spec.source for d in dirs if str(d) and (Path(d) / ledger.spec.source).is_file()]
+    if found:
+        lines = [ln for ln in found[0].read_text(encoding="utf-8").splitlines() if "σ" in ln]
+        if lines != excerpt:
+            raise ValueError("the sigma excerpt in published.toml does not match the source text")
+        where_from = f"the full source text ({found[0].name}); the excerpt in published.toml matches it"
+    else:
+        lines = excerpt
+        where_from = "the verbatim excerpt in published.toml (the full source text is not on this machine)"
     defined = [ln for ln in lines if re.search(r"σ\s*i\s*=", ln)]
     cert = study.observer_certificate
     q_term = float(np.linalg.eigvalsh(cert.Q - np.eye(6))[0] / np.linalg.eigvalsh(cert.Gamma)[-1])
@@ -1321,11 +1363,10 @@ def claim_step_42(ledger: Ledger, ctx: Context, study: Any) -> None:
         "proof-step-42-phi",
         method="source-text search + corrected phi (notes e.11)",
         reproduced={"lines of the source with sigma": len(lines), "of them defining sigma_i": len(defined)},
-        verdict=Verdict.FLAW,
+        verdict=Verdict.FLAW if lines and not defined else Verdict.NOT_CHECKED,
         explanation=(
-            f"sigma_i appears in {len(lines)} line(s) of the source text -- (42) itself, 'sigma_M = "
-            f"max(sigma_i)', and a triggering expression in the proof of Theorem 3 -- and is defined in "
-            f"{len(defined)}: phi uses an undefined quantity (a remnant of ref. [18]'s rule, which is "
+            f"sigma_i appears in {len(lines)} line(s) of the source text (listed below) and is defined "
+            f"in {len(defined)}: phi uses an undefined quantity (a remnant of ref. [18]'s rule, which is "
             f"not this paper's (16)). The corrected rate is phi = min{{lambda_min(Q - I)/lambda_max(Gamma), "
             f"theta zeta_m/(zeta_M lambda_max(P)), min_i(beta_i - (1 - nu) pi_i)}}: also ||Q - I|| must "
             f"be lambda_min(Q - I), and beta_m must be reduced by (1 - nu) pi_i (proof-step-41). For the "
@@ -1335,8 +1376,8 @@ def claim_step_42(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"evaluated. The simulated W(t) decays at {w_rate:.3f} /s anyway (sufficient conditions)."
         ),
         evidence=Evidence(
-            numbers={"source text searched": text_path.name},
-            text="\n".join(lines) if lines else "source text not found",
+            numbers={"searched": where_from},
+            text="\n".join(lines),
         ),
     )
 
