@@ -395,7 +395,8 @@ def claim_observer_gain_lmi44(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"{study.v_max:g} m/s (U = {study.U_design:.3f}, a guess): a solver-free Riccati "
             f"certificate with Q > I holds there (margin {cert.certificate.min_margin:.3g}, "
             f"lambda_min(Q - I) = {q_margin:.3g}); {lmi_note}; {over_note}. Along every simulated "
-            f"scenario max(|v|, |v^|) = {vmax_traj:.3f} m/s, i.e. U = {U_traj:.3f} < {U_sup:.4f}"
+            f"scenario max(|v|, |v^|) = {vmax_traj:.3f} m/s, i.e. U = {U_traj:.3f} "
+            f"{'<' if U_traj < U_sup else '>='} {U_sup:.4f}"
             + ("" if inside else " -- but some scenario leaves the chosen region |v| <= v_max")
             + f" ({PARAMS_GUESS})."
         ),
@@ -744,6 +745,7 @@ def claim_fig_8(ledger: Ledger, ctx: Context, study: Any) -> None:
     cv = float(np.std(taus) / np.mean(taus))
     first_T, last_T = int(cnt_T[0]), int(cnt_T[-1])
     ok = last_T > first_T and cv > 0.1
+    dip = " (after a first drop)" if cnt_T.size > 2 and cnt_T[1] < cnt_T[0] else ""
     ledger.record(
         "fig-8-intervals-shrink",
         method="consensus_verify.sim.event_triggered.EventTriggeredResult.event_times",
@@ -753,10 +755,17 @@ def claim_fig_8(ledger: Ledger, ctx: Context, study: Any) -> None:
         explanation=(
             f"The inputs are piecewise constant with aperiodic events (coefficient of variation of the "
             f"inter-event times {cv:.2f}). Network events per {w:g}-s window: {cnt_T.tolist()} up to "
-            f"{T:g} s -- after a first drop, the intervals shorten -- and {cnt_L.tolist()} over the "
-            f"long run: the event rate keeps growing. This is the behaviour the paper describes, but "
-            f"it is the onset of the densification examined under energy-efficiency: the threshold "
-            f"pi_i h_i decays faster than the consensus error. Candidate G* ({GUESS}); {PARAMS_GUESS}."
+            f"{T:g} s"
+            + (f" and {cnt_L.tolist()} over the long run" if TL > T else "")
+            + (
+                f". The event rate is larger at the end than at the start{dip}, i.e. the intervals "
+                f"shorten, as the paper describes -- but this is the onset of the densification examined "
+                f"under energy-efficiency: the threshold pi_i h_i decays faster than the consensus error. "
+                if ok
+                else ". The event rate does not end above its initial value on this horizon: the "
+                "intervals do not shorten here. "
+            )
+            + f"Candidate G* ({GUESS}); {PARAMS_GUESS}."
         ),
         evidence=Evidence(
             text=f"Criterion: more events in the last {w:g}-s window of the figure horizon than in the first (shorter mean inter-event time), and aperiodic events (coefficient of variation of the inter-event times > 0.1).",
