@@ -23,11 +23,9 @@ as data, the scenarios, the metrics) and ``_figures.py`` (matplotlib).
 from __future__ import annotations
 
 import csv
-import importlib.util
 import math
 import os
 import re
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
@@ -54,7 +52,7 @@ from consensus_verify.nonlinear import (
     lemma2_counterexample,
     stacked_coupling_bound,
 )
-from consensus_verify.runner import Context
+from consensus_verify.runner import Context, import_paper_module
 from consensus_verify.synthesis.certificate import InfeasibleError, SynthesisError, check_definite
 from consensus_verify.synthesis.observer_consensus import (
     ControllerLMIData,
@@ -77,17 +75,8 @@ _HERE = Path(__file__).resolve().parent
 
 
 def _load(name: str) -> ModuleType:
-    """Import ``<this folder>/<name>.py`` under a private module name (no sys.path changes)."""
-    mod_name = f"_consensus_verify_arsal2024_{name.lstrip('_')}"
-    if mod_name in sys.modules:
-        return sys.modules[mod_name]
-    spec = importlib.util.spec_from_file_location(mod_name, _HERE / f"{name}.py")
-    if spec is None or spec.loader is None:  # pragma: no cover - importlib quirk
-        raise ImportError(f"cannot load {name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[mod_name] = module
-    spec.loader.exec_module(module)
-    return module
+    """Import ``<this folder>/<name>.py`` (see :func:`consensus_verify.runner.import_paper_module`)."""
+    return import_paper_module(_HERE, name)
 
 
 _study = _load("_study")

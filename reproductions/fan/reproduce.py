@@ -17,10 +17,8 @@ the paper's Theorem-2 structure), ``figures.py`` (matplotlib).
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import os
-import sys
 import threading
 import time
 from collections.abc import Callable
@@ -41,7 +39,7 @@ from consensus_verify.ads import (
 from consensus_verify.claims import Evidence, Ledger, Tolerance
 from consensus_verify.graphs import laplacian, reduced_laplacian
 from consensus_verify.plants import open_loop_limit
-from consensus_verify.runner import Context
+from consensus_verify.runner import Context, import_paper_module
 from consensus_verify.sim.networked import discrete_noise_covariance, simulate_network
 from consensus_verify.synthesis.certificate import SynthesisError
 from consensus_verify.synthesis.sampled_hinf import (
@@ -60,17 +58,8 @@ _HERE = Path(__file__).resolve().parent
 
 
 def _load(name: str) -> ModuleType:
-    """Import ``<this folder>/<name>.py`` under a private module name (no sys.path changes)."""
-    mod_name = f"_consensus_verify_fan_{name}"
-    if mod_name in sys.modules:
-        return sys.modules[mod_name]
-    spec = importlib.util.spec_from_file_location(mod_name, _HERE / f"{name}.py")
-    if spec is None or spec.loader is None:  # pragma: no cover - importlib quirk
-        raise ImportError(f"cannot load {name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[mod_name] = module
-    spec.loader.exec_module(module)
-    return module
+    """Import ``<this folder>/<name>.py`` (see :func:`consensus_verify.runner.import_paper_module`)."""
+    return import_paper_module(_HERE, name)
 
 
 robot_mod = _load("robot")

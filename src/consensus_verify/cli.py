@@ -220,23 +220,18 @@ def _cmd_performance(args: argparse.Namespace) -> int:
 def load_sweeps(root: Path, paper: str) -> dict[str, tuple[Callable[..., Any], list[dict[str, Any]]]]:
     """The ``SWEEPS`` dict of ``<root>/reproductions/<paper>/sweeps.py`` (validated).
 
-    The file is imported by path as ``_consensus_verify_sweeps_<paper>`` (a stable
+    The file is imported by path as ``_consensus_verify_<paper>_sweeps`` (a stable
     name, so cache keys are stable) and registered for pickling by value, so that
     worker processes (joblib, Dask) that cannot import it by name can still run
     its functions.  ``ValueError`` if the file or a well-formed ``SWEEPS`` is missing.
     """
-    import importlib.util
 
     path = root / "reproductions" / paper / "sweeps.py"
     if not path.is_file():
         raise ValueError(f"paper {paper!r} has no sweeps ({path} does not exist)")
-    module_name = f"_consensus_verify_sweeps_{paper}"
-    spec = importlib.util.spec_from_file_location(module_name, path)
-    if spec is None or spec.loader is None:  # pragma: no cover - importlib quirk
-        raise ValueError(f"cannot import {path}")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[module_name] = module
-    spec.loader.exec_module(module)
+    from .runner import import_paper_module
+
+    module = import_paper_module(path.parent, "sweeps", reload=True)
     _pickle_by_value(module)
     sweeps = getattr(module, "SWEEPS", None)
     if not isinstance(sweeps, dict) or not sweeps:

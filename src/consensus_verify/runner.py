@@ -36,6 +36,7 @@ import traceback
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -236,18 +237,40 @@ def load_inputs(spec: PaperSpec) -> dict[str, Any]:
     return inputs
 
 
-def load_reproduction(spec: PaperSpec) -> Callable[[Ledger, Context], None]:
-    """Import ``<paper dir>/reproduce.py`` by path and return its ``reproduce`` function."""
-    path = spec.directory / "reproduce.py"
+def import_paper_module(directory: Path, name: str, *, reload: bool = False) -> ModuleType:
+    """Import ``<directory>/<name>.py`` by path under a private, stable module name.
+
+    Paper folders under ``reproductions/`` are not packages on ``sys.path``; their
+    files (``reproduce.py``, ``sweeps.py`` and any helpers a reproduction splits
+    out) are imported through this function, as ``_consensus_verify_<paper>_<name>``.
+    The name is stable, so sweep cache keys and pickling by reference stay valid.
+    A module already imported is returned as it is unless ``reload``.
+    """
+    path = Path(directory) / f"{name}.py"
     if not path.is_file():
-        raise ValueError(f"{path} does not exist: every paper needs a reproduce.py")
-    module_name = f"_consensus_verify_reproduction_{spec.id}"
+        raise ValueError(f"{path} does not exist")
+    module_name = f"_consensus_verify_{Path(directory).name}_{name}"
+    if not reload and module_name in sys.modules:
+        return sys.modules[module_name]
     mod_spec = importlib.util.spec_from_file_location(module_name, path)
     if mod_spec is None or mod_spec.loader is None:  # pragma: no cover - importlib quirk
         raise ValueError(f"cannot import {path}")
     module = importlib.util.module_from_spec(mod_spec)
     sys.modules[module_name] = module
-    mod_spec.loader.exec_module(module)
+    try:
+        mod_spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[module_name]
+        raise
+    return module
+
+
+def load_reproduction(spec: PaperSpec) -> Callable[[Ledger, Context], None]:
+    """Import ``<paper dir>/reproduce.py`` by path and return its ``reproduce`` function."""
+    path = spec.directory / "reproduce.py"
+    if not path.is_file():
+        raise ValueError(f"{path} does not exist: every paper needs a reproduce.py")
+    module = import_paper_module(spec.directory, "reproduce", reload=True)
     func = getattr(module, "reproduce", None)
     if not callable(func):
         raise ValueError(f"{path} must define reproduce(ledger, ctx)")
