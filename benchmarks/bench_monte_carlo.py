@@ -17,7 +17,10 @@ stabilising for this loss rate and delay range by the exact test
 
 Side by side in the same run (short slices, extrapolated linearly in steps and
 runs, which the simulator's cost is): the same runs one at a time (the
-vectorisation speed-up) and without noise (the share of the Gaussian draws).
+vectorisation speed-up), without noise (the share of the Gaussian draws) and on
+one thread (the speed-up of the simulator's block threads).  A second row runs
+the same Monte Carlo as 2 processes of half the runs (independent seeded
+streams; statistically the same experiment, not the same draws).
 ``--mc-runs`` / ``--mc-horizon`` shrink the run for a smoke test.
 """
 
@@ -39,6 +42,7 @@ WORKERS = 2  # "on 2 cores"
 BLOCK = 2500  # runs per block: 4 blocks of 10^4 runs share 2 threads evenly
 SLICE_STEPS = 500  # steps of the side-by-side slices
 SEED = 20260101
+_MEASURED: dict[str, float] = {}  # the threads row's wall time, for the processes row
 
 
 def _kwargs(robot: dict[str, Any]) -> dict[str, Any]:
@@ -88,6 +92,9 @@ def test_monte_carlo_networked(
     simulate_network(*args, steps=sl, runs=sl_runs, seed=SEED, **{**kw, "noise_intensity": None})
     t_slice_nn = time.perf_counter() - t0
     t0 = time.perf_counter()
+    simulate_network(*args, steps=sl, runs=sl_runs, seed=SEED, **{**kw, "workers": 1})
+    t_slice_1thread = time.perf_counter() - t0
+    t0 = time.perf_counter()
     simulate_network(*args, steps=sl, runs=1, seed=SEED, **{**kw, "workers": 1})
     t_one = time.perf_counter() - t0
     loop_estimate = t_one * runs * steps / sl
@@ -104,12 +111,60 @@ def test_monte_carlo_networked(
         ms_spectral_radius=ms_radius,
         vectorisation_speedup=loop_estimate / wall,
         noise_share_of_time=1.0 - t_slice_nn / t_slice,
+        thread_speedup_2_vs_1=t_slice_1thread / t_slice,
         runs_settled_fraction=float(np.mean(np.all(finite, axis=1))),
         mean_settling_time_v_theta_omega_s=[
             float(np.mean(settle[finite[:, c], c])) if finite[:, c].any() else None for c in range(3)
         ],
         theta_consensus_mean_std=[float(np.mean(theta_inf)), float(np.std(theta_inf))],
         cpus=os.cpu_count(),
-        limit="memory-bound elementwise passes over (runs x agents x states) per sample, and the "
-        f"Gaussian noise draws (share above); the time loop itself is {steps} Python iterations",
+        limit="the block threads contend for the GIL (many short numpy calls per sample; "
+        "thread speed-up of a slice above, and compare the 2-process row), then the Gaussian "
+        "noise draws (share above) and the elementwise passes over (runs x agents x states) in "
+        f"each of the {steps} samples",
+    )
+    _MEASURED["threads_wall_s"] = wall
+
+
+def test_monte_carlo_networked_processes(
+    benchmark: Any, robot: dict[str, Any], ms_radius: float, request: pytest.FixtureRequest,
+    record: Any,
+) -> None:
+    """The same Monte Carlo as 2 processes of half the runs each (independent seeded streams)."""
+    from joblib import Parallel, delayed
+
+    r = robot
+    runs = int(request.config.getoption("--mc-runs"))
+    horizon = float(request.config.getoption("--mc-horizon"))
+    kw = {**_kwargs(r), "workers": 1}
+    args = (r["A"], r["B"], r["K"], r["adjacency"], r["x0"])
+    seeds = [int(c.generate_state(1)[0]) for c in np.random.SeedSequence(SEED).spawn(WORKERS)]
+    shares = [runs // WORKERS + (i < runs % WORKERS) for i in range(WORKERS)]
+
+    def run() -> list[Any]:
+        return list(
+            Parallel(n_jobs=WORKERS)(
+                delayed(simulate_network)(*args, horizon=horizon, runs=n, seed=sd, **kw)
+                for n, sd in zip(shares, seeds, strict=True)
+            )
+        )
+
+    parts = benchmark.pedantic(run, rounds=1, iterations=1, warmup_rounds=0)
+    wall = float(benchmark.stats.stats.mean)
+    settle = np.concatenate([p.settling_time for p in parts])
+    assert settle.shape == (runs, 3)
+    finite = np.isfinite(settle)
+    theta_inf = np.concatenate([p.consensus_value()[:, 1] for p in parts])
+    threads = _MEASURED.get("threads_wall_s")
+    record(
+        wall, TARGET_S, "<=",
+        f"the same Monte Carlo ({runs} runs x {horizon:g} s) as {WORKERS} processes of "
+        f"{shares[0]} runs (joblib; worker start-up included): wall seconds",
+        runs=runs, processes=WORKERS, run_steps_per_s=runs * int(round(horizon / r["T"])) / wall,
+        speedup_vs_threads_row=None if threads is None else threads / wall,
+        ms_spectral_radius=ms_radius,
+        runs_settled_fraction=float(np.mean(np.all(finite, axis=1))),
+        theta_consensus_mean_std=[float(np.mean(theta_inf)), float(np.std(theta_inf))],
+        limit="one core per process: the Gaussian noise draws and the elementwise passes per "
+        "sample (see test_monte_carlo_networked)",
     )
