@@ -272,6 +272,20 @@ def delay_loss_figure(res: SweepResult) -> Any:
     return fig
 
 
+def delay_loss_caption(res: SweepResult) -> str:
+    """The caption of :func:`delay_loss_figure`, with the largest certifiable delay per loss rate."""
+    best = largest_certifiable_delay(res)
+    text = ", ".join(
+        f"p = {p:g}: {'none' if math.isnan(d) else f'{1e3 * d:g} ms'}" for p, d in sorted(best.items())
+    )
+    return (
+        "Sweep over (delay range, loss rate): circles are points where the corrected LMIs with "
+        "Lemma 2's rate condition gave a certificate (re-checked without the solver); the black line "
+        "is the loss rate beyond which the notes' fixed gain is not mean-square stable (exact test). "
+        f"Largest certifiable delay on the grid: {text}. Table: sweep-delay-loss.csv."
+    )
+
+
 def add_sweeps(ledger: Any, ctx: Any) -> None:
     """Run the ``delay-loss`` sweep (``QUICK_POINTS`` under ``--quick``), add its figure, write the CSV.
 
@@ -286,15 +300,4 @@ def add_sweeps(ledger: Any, ctx: Any) -> None:
     ctx.progress(f"sweep delay-loss done in {res.wall_time:.1f} s")
     Path(ctx.out_dir).mkdir(parents=True, exist_ok=True)
     res.to_csv(Path(ctx.out_dir) / "sweep-delay-loss.csv")
-    best = largest_certifiable_delay(res)
-    text = ", ".join(
-        f"p = {p:g}: {'none' if math.isnan(d) else f'{1e3 * d:g} ms'}" for p, d in sorted(best.items())
-    )
-    ledger.add_figure(
-        "sweep-delay-loss",
-        delay_loss_figure(res),
-        "Sweep over (delay range, loss rate): circles are points where the corrected LMIs with "
-        "Lemma 2's rate condition gave a certificate (re-checked without the solver); the black line "
-        "is the loss rate beyond which the notes' fixed gain is not mean-square stable (exact test). "
-        f"Largest certifiable delay on the grid: {text}. Table: sweep-delay-loss.csv.",
-    )
+    ledger.add_figure("sweep-delay-loss", delay_loss_figure(res), delay_loss_caption(res))
