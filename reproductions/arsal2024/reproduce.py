@@ -1455,6 +1455,9 @@ def reproduce(ledger: Ledger, ctx: Context) -> None:
     study = Study(ledger.spec, ctx)
     for claim in CLAIMS:
         claim(ledger, ctx, study)
+    # The (pi, beta, nu) sweep is a claim's evidence above; sweeps.py adds the scale sweep over
+    # random strongly connected graphs of 6 to 50 agents (also `consensus-verify sweep arsal2024`).
+    _load("sweeps").add_sweeps(ledger, ctx, names=("random-graphs",))
     rows = ["scenario                                  horizon(s)  events  RK4 steps  simulate(s)  max|v|(m/s)"]
     for r in study.log:
         rows.append(

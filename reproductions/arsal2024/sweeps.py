@@ -46,6 +46,7 @@ import matplotlib.pyplot as plt
 import networkx as nx
 import numpy as np
 
+from consensus_verify.claims import load_paper_spec
 from consensus_verify.graphs import is_strongly_connected, laplacian
 from consensus_verify.plants import auv_double_integrator
 from consensus_verify.sim.event_triggered import EventTriggeredNetwork, simulate
@@ -56,11 +57,14 @@ from consensus_verify.triggering import DynamicTrigger, bhat_norm_from_gain
 HERE = Path(__file__).resolve().parent
 
 A, B, C, H = auv_double_integrator(3)
-_I3 = np.eye(3)
-K = np.hstack([0.21 * _I3, 0.491 * _I3])  # printed in Sec. 4 (x-y couplings 4e-4 dropped)
-L_OB = np.vstack([0.9631 * _I3, 1.3280 * _I3])  # printed in Sec. 4
-MU = 0.0869  # printed; ||Bhat|| = ||K||^2 / mu^2 (K = mu B^T P)
-DRAG = 0.15  # phi(x) = -k v^3 (sign reconstructed, notes c)
+_SPEC = load_paper_spec(HERE)
+_PUBLISHED = {c.id: c.published.value for c in _SPEC.claims if c.published is not None}
+_INPUTS = tomllib.loads((HERE / "published.toml").read_text(encoding="utf-8"))["inputs"]
+# The paper's printed gains (with their small x-y couplings) and mu, read from published.toml.
+K = np.asarray(_PUBLISHED["consensus-gain-structure"], dtype=float)
+L_OB = np.asarray(_PUBLISHED["observer-gain-numbers"], dtype=float)
+MU = float(_PUBLISHED["mu-gain-bound"])  # ||Bhat|| = ||K||^2 / mu^2 (K = mu B^T P)
+DRAG = float(_INPUTS["plant"]["drag_k"])  # phi(x) = -k v^3 (sign reconstructed, notes c)
 BHAT = bhat_norm_from_gain(K, MU)
 NOTES_TRIGGER = {"pi": 1.0, "beta": 0.6, "nu": 0.5}  # the notes' guesses (section g)
 H0 = 1.0
@@ -72,9 +76,8 @@ EXTRA_EDGE_DEGREE = 1.5  # mean extra in-degree of the random graphs (beyond the
 
 
 def _candidate_graph() -> np.ndarray:
-    data = tomllib.loads((HERE / "published.toml").read_text(encoding="utf-8"))
     try:
-        return np.asarray(data["inputs"]["candidate_graph"]["adjacency"], dtype=float)
+        return np.asarray(_INPUTS["candidate_graph"]["adjacency"], dtype=float)
     except KeyError as exc:
         raise ValueError("reproductions/arsal2024/published.toml lacks [inputs.candidate_graph] adjacency") from exc
 
@@ -274,10 +277,17 @@ def _sweep(name: str, ctx: Any) -> SweepResult:
     return res
 
 
-def add_sweeps(ledger: Any, ctx: Any) -> None:
-    """Run both sweeps (smaller under ``--quick``), add figures ``sweep-trigger-parameters`` and
-    ``sweep-random-graphs``, write ``<ctx.out_dir>/sweep-<name>.csv``.  Two local processes."""
+def add_sweeps(ledger: Any, ctx: Any, names: tuple[str, ...] = ("trigger-parameters", "random-graphs")) -> None:
+    """Run the named sweeps (smaller under ``--quick``), add figures ``sweep-<name>``, write
+    ``<ctx.out_dir>/sweep-<name>.csv``.  Two local processes."""
     _picklable_by_value()
+    if "trigger-parameters" in names:
+        _add_trigger_sweep(ledger, ctx)
+    if "random-graphs" in names:
+        _add_graph_sweep(ledger, ctx)
+
+
+def _add_trigger_sweep(ledger: Any, ctx: Any) -> None:
     res = _sweep("trigger-parameters", ctx)
     ev = [_num(r["mean_events_per_agent"]) for r in res.rows]
     horizon = _num(res.rows[0]["horizon"])
@@ -290,6 +300,9 @@ def add_sweeps(ledger: Any, ctx: Any) -> None:
         "(panels). Open markers: beta > (1 - nu) pi fails, so Theorem 1's decay is not proven there "
         "(the paper gives no trigger parameters). Table: sweep-trigger-parameters.csv.",
     )
+
+
+def _add_graph_sweep(ledger: Any, ctx: Any) -> None:
     res = _sweep("random-graphs", ctx)
     rate = [_num(r["events_per_agent_per_s"]) for r in res.rows]
     ledger.add_figure(
