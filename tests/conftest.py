@@ -21,9 +21,11 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 from hypothesis import HealthCheck, settings  # noqa: E402
 
-_COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=False)
+_COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 settings.register_profile("dev", max_examples=20, **_COMMON)
-settings.register_profile("ci", max_examples=50, print_blob=True, **_COMMON)
+# CI draws the same examples on every run of the same code (derandomize), so a red CI is
+# reproducible; `thorough` (nightly) explores new random examples every run.
+settings.register_profile("ci", max_examples=50, print_blob=True, derandomize=True, **_COMMON)
 settings.register_profile("thorough", max_examples=500, print_blob=True, **_COMMON)
 settings.load_profile("dev")

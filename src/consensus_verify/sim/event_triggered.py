@@ -1239,6 +1239,7 @@ def simulate_reference(
     method: str = "DOP853",
     rtol: float = 1e-12,
     atol: float = 1e-12,
+    max_step: float = np.inf,
     t_eval: ArrayLike | None = None,
     n_eval: int = 501,
     lyapunov: LyapunovSpec | None = None,
@@ -1255,9 +1256,12 @@ def simulate_reference(
     every event, at every link switch and at every periodic sample.  Events are
     detected by a sign change between steps, so an excursion of ``g_i`` above 0
     that begins and ends inside one step would be missed (the fast path does
-    not have this blind spot).
+    not have this blind spot); ``max_step`` bounds the step and so the width of that
+    blind spot (tests use a step below the excursions they generate).
     """
     setup = _prepare(network, rule, x0, xhat0, t_final, t_eval, n_eval, lyapunov, max_events)
+    if not (max_step > 0):  # inf (solve_ivp's default) is allowed
+        raise ValueError(f"max_step must be > 0, got {max_step}")
     rtol = check_positive(rtol, "rtol")
     atol = check_positive(atol, "atol")
     wall0 = _time.perf_counter()
@@ -1362,6 +1366,7 @@ def simulate_reference(
                 method=method,
                 rtol=rtol,
                 atol=atol,
+                max_step=max_step,
                 events=events,
                 t_eval=np.append(pts, t_stop),
                 dense_output=False,
