@@ -171,16 +171,14 @@ def test_event_times_agree_with_solve_ivp_reference(
     np.testing.assert_allclose(fast.x, ref.x, rtol=0, atol=1e-8)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect of the solve_ivp REFERENCE (not of the fast path): on this shrunk "
-    "witness it skips a trigger crossing near t = 0.466 s although g_2 reaches +0.15 between its "
-    "events (agent 2 gets 148 events against 153), for DOP853 and Radau and for max_step down to "
-    "5e-5 s, so it is not step size; the fast path gives the same 153 events for dt = 2, 1 and "
-    "0.5 ms (agreement 3e-13 s). Strict: this test starts failing once the reference is fixed.",
-)
-def test_reference_misses_a_static_trigger_crossing_witness() -> None:
-    """Witness found by hypothesis: the static rule on a 2-agent graph, where the reference loses events."""
+def test_reference_keeps_simultaneous_static_events() -> None:
+    """Regression (hypothesis witness): two agents triggering together both fire in the reference.
+
+    The reference once checked "already due at the restart" with a differently rounded
+    trigger function than solve_ivp's event function; one agent was left at +1e-16 for
+    solve_ivp (no sign change ever) and -1e-16 for the check, and never fired again
+    (148 events against 153, event times off by 3e-4 s).
+    """
     adj = np.array([[0.0, 3.0], [3.0, 0.0]])
     net = _network(adj)
     x0, xh0 = _initial(2, 0)
@@ -190,14 +188,8 @@ def test_reference_misses_a_static_trigger_crossing_witness() -> None:
     _assert_same_events(fast, ref, EVENT_TOL)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect of the solve_ivp REFERENCE: on this symmetric 2-agent witness (both agents "
-    "trigger together) its trigger function exceeds 0 between its recorded events, i.e. it loses "
-    "events; the fast path satisfies the same check (test_trigger_function_nonpositive_...).",
-)
-def test_reference_misses_dynamic_trigger_events_witness() -> None:
-    """Witness found by hypothesis: the dynamic rule on adj [[0, 5], [5, 0]], where the reference's g exceeds 0."""
+def test_reference_keeps_simultaneous_dynamic_events() -> None:
+    """Regression (hypothesis witness): on adj [[0, 5], [5, 0]] the reference's g stays <= 0 between events."""
     adj = np.array([[0.0, 5.0], [5.0, 0.0]])
     net = _network(adj)
     x0, xh0 = _initial(2, 0)
@@ -219,9 +211,10 @@ def test_trigger_function_nonpositive_between_events_and_zero_at_events(
     x0, xh0 = _initial(adj.shape[0], seed)
     rule = _rule()
     c = rule.coefficients(adj.shape[0])
-    # The solve_ivp reference is not held to this: it can lose a crossing (see the strict-xfail
-    # witnesses test_reference_misses_*), which this very check exposed.
-    for res in (simulate(net, rule, x0, xh0, 1.5, dt=DT, n_eval=1501),):
+    for res in (
+        simulate(net, rule, x0, xh0, 1.5, dt=DT, n_eval=1501),
+        simulate_reference(net, rule, x0, xh0, 1.5, n_eval=1501),
+    ):
         # between events (grid, 1 ms apart): strictly below the threshold up to round-off
         assert np.all(res.g <= 1e-12 * c.pi * res.h), res.method
         trig = res.event_cause == CAUSES.index("trigger")

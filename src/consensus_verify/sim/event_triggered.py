@@ -1316,6 +1316,12 @@ def simulate_reference(
 
     events = [make_event(i) for i in range(N)] if coeffs is not None else None
 
+    def g_events(t_now: float, zz: FloatArray) -> FloatArray:
+        """The trigger functions exactly as solve_ivp evaluates them (its event functions)."""
+        if events is None:
+            return np.full(N, -np.inf)
+        return np.array([ev(t_now, zz) for ev in events])
+
     def fire(agents: Sequence[int], t: float, cause: int, zz: FloatArray) -> None:
         _, Xh, h = split(zz)
         S = -(Lmat @ Xh)
@@ -1385,9 +1391,11 @@ def simulate_reference(
                 store_points(st[keep], sy[:, keep])
                 agents = [i for tt, i in firsts if tt <= t_ev]
                 z = z_ev
-                # an agent whose g is already >= 0 at the restart would show no
-                # sign change to solve_ivp: it is due now
-                agents = sorted(set(agents) | {int(j) for j in np.flatnonzero(g_all(z) >= 0.0)})
+                # an agent whose event function is already >= 0 at the restart would show
+                # no sign change to solve_ivp: it is due now.  Evaluate the very functions
+                # solve_ivp sees (g_all rounds differently; two agents triggering together
+                # then left one at +1e-16 for solve_ivp and -1e-16 here, and it never fired).
+                agents = sorted(set(agents) | {int(j) for j in np.flatnonzero(g_events(t_ev, z) >= 0.0)})
                 fire(agents, t_ev, _TRIGGER, z)
                 t = t_ev
                 if t_ev >= t_stop:
@@ -1412,7 +1420,7 @@ def simulate_reference(
                 k_sample[due_p] += 1
                 next_sample[due_p] = k_sample[due_p] * periods[due_p]
         if coeffs is not None:
-            jumped = np.flatnonzero(g_all(z) >= 0.0)
+            jumped = np.flatnonzero(g_events(t, z) >= 0.0)
             if jumped.size:
                 fire(jumped.tolist(), t, _SWITCH, z)
     X, Xh, h = split(z)
