@@ -544,10 +544,13 @@ def ms_loss_threshold(
     if t <= 0:
         raise ValueError(f"tol must be > 0, got {t}")
     w = _weights(weights, fam1.shape[0])
-    P2 = fam2[0]
+    # The second-moment operator is affine in p: build its two Kronecker parts once
+    # (they dominate the cost for a fine delay grid), then combine per loss rate.
+    K1 = _ms_matrix(fam1, fam2[0], 1.0, w)  # E[Psi_1 (x) Psi_1]
+    K2 = np.kron(fam2[0], fam2[0])
 
     def rho(p: float) -> float:
-        M = _ms_matrix(fam1, P2, 1.0 - p, w)
+        M = (1.0 - p) * K1 + p * K2
         return float(np.max(np.abs(np.linalg.eigvals(M))))
 
     ps = np.linspace(0.0, 1.0, n_scan)
