@@ -827,6 +827,27 @@ class ObserverGainAnalysis:
     U_sup: float
 
 
+def _require_bounded_real(an: ObserverGainAnalysis, u: float) -> None:
+    """Raise :class:`InfeasibleError` when (14) cannot hold for the fixed L_ob analysed in ``an``.
+
+    (14) with L_ob fixed is feasible iff ``A - L_ob C`` is Hurwitz and
+    ``U ||(sI - A_c)^-1 H||_inf < 1`` (bounded-real lemma).
+    """
+    if not an.hurwitz:
+        raise InfeasibleError(
+            "(14) is infeasible for this L_ob",
+            reason=f"A - L_ob C is not Hurwitz (max Re eig = {an.spectral_abscissa:.6g})",
+        )
+    if u * an.hinf >= 1.0:
+        raise InfeasibleError(
+            "(14) is infeasible for this L_ob",
+            reason=(
+                f"U ||(sI - A_c)^-1 H||_inf = {u:.6g} * {an.hinf:.6g} = {u * an.hinf:.6g} >= 1 "
+                f"(bounded-real lemma; U must be < {an.U_sup:.6g})"
+            ),
+        )
+
+
 def analyze_observer_gain(
     A: ArrayLike, C: ArrayLike, H: ArrayLike, L_ob: ArrayLike
 ) -> ObserverGainAnalysis:
@@ -889,19 +910,7 @@ def bounded_real_certificate(
     u = check_positive(U, "U", allow_zero=True)
     q_lower = check_positive(q_lower, "q_lower")
     an = analyze_observer_gain(A_, C_, H_, Lob)
-    if not an.hurwitz:
-        raise InfeasibleError(
-            "(14) is infeasible for this L_ob",
-            reason=f"A - L_ob C is not Hurwitz (max Re eig = {an.spectral_abscissa:.6g})",
-        )
-    if u * an.hinf >= 1.0:
-        raise InfeasibleError(
-            "(14) is infeasible for this L_ob",
-            reason=(
-                f"U ||(sI - A_c)^-1 H||_inf = {u * an.hinf:.6g} >= 1 (bounded-real lemma; "
-                f"U must be < {an.U_sup:.6g})"
-            ),
-        )
+    _require_bounded_real(an, u)
     Ac = A_ - Lob @ C_
     delta = (1.0 / an.hinf**2 - u**2) / 2.0 if an.hinf > 0 else 1.0
     try:
@@ -952,20 +961,7 @@ def certify_observer_gain(
     Lob = as_matrix(L_ob, "L_ob", rows=A_.shape[0], cols=C_.shape[0])
     u = check_positive(U, "U", allow_zero=True)
     if precheck:
-        an = analyze_observer_gain(A_, C_, H_, Lob)
-        if not an.hurwitz:
-            raise InfeasibleError(
-                "(14) is infeasible for this L_ob",
-                reason=f"A - L_ob C is not Hurwitz (max Re eig = {an.spectral_abscissa:.6g})",
-            )
-        if u * an.hinf >= 1.0:
-            raise InfeasibleError(
-                "(14) is infeasible for this L_ob",
-                reason=(
-                    f"U ||(sI - A_c)^-1 H||_inf = {u:.6g} * {an.hinf:.6g} = {u * an.hinf:.6g} >= 1 "
-                    f"(bounded-real lemma; U must be < {an.U_sup:.6g})"
-                ),
-            )
+        _require_bounded_real(analyze_observer_gain(A_, C_, H_, Lob), u)
     prob, var = _observer_problem(
         A_, C_, H_, u, L_ob=Lob, q_lower=q_lower, gamma_lower=None,
         objective="feasibility", margin=margin,
