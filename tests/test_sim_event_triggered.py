@@ -26,6 +26,18 @@ import warnings
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from auv_example import (  # shared test data: tests/auv_example.py
+    A_AUV,
+    A_STAR,
+    B_AUV,
+    C_AUV,
+    H_AUV,
+    K_AUV,
+    K_DRAG,
+    LOB_AUV,
+    MU_AUV,
+    P_AUV,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -55,31 +67,6 @@ from consensus_verify.triggering import (
     zeno_bound,
 )
 
-I3 = np.eye(3)
-Z3 = np.zeros((3, 3))
-A_AUV = np.block([[Z3, I3], [Z3, Z3]])
-B_AUV = np.vstack([Z3, I3])
-H_AUV = B_AUV
-C_AUV = np.hstack([I3, Z3])
-K_AUV = np.hstack([0.21 * I3, 0.491 * I3])
-LOB_AUV = np.vstack([0.9631 * I3, 1.3280 * I3])
-MU_AUV = 0.0869
-K_DRAG = 0.15
-A_STAR = np.array(
-    [
-        [0, 0, 0, 0, 0, 1],
-        [1, 0, 1, 0, 0, 1],
-        [0, 0, 0, 1, 0, 0],
-        [0, 0, 0, 0, 1, 1],
-        [0, 1, 0, 1, 0, 0],
-        [1, 1, 0, 1, 1, 0],
-    ],
-    dtype=float,
-)
-# P guessed by the notes: B^T P = K / mu fixes the lower block row, P11 = 2 P21^T P22^-1 P21.
-_P21 = (0.21 / MU_AUV) * I3
-_P22 = (0.491 / MU_AUV) * I3
-P_AUV = np.block([[2 * _P21.T @ np.linalg.inv(_P22) @ _P21, _P21.T], [_P21, _P22]])
 BHAT = bhat_norm_from_gain(K_AUV, MU_AUV)
 
 EVENT_TOL = 1e-8  # s, see the module docstring

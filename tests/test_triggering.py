@@ -12,6 +12,16 @@ import warnings
 
 import numpy as np
 import pytest
+from auv_example import (  # shared test data: tests/auv_example.py
+    A_AUV,
+    A_STAR,
+    B_AUV,
+    C_AUV,
+    K_AUV,
+    LOB_AUV,
+    MU_AUV,
+    P_AUV,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -32,30 +42,6 @@ from consensus_verify.triggering import (
     zeno_bound,
     zeno_W0,
 )
-
-I3 = np.eye(3)
-Z3 = np.zeros((3, 3))
-A_AUV = np.block([[Z3, I3], [Z3, Z3]])
-B_AUV = np.vstack([Z3, I3])
-C_AUV = np.hstack([I3, Z3])
-K_AUV = np.hstack([0.21 * I3, 0.491 * I3])
-LOB_AUV = np.vstack([0.9631 * I3, 1.3280 * I3])
-MU_AUV = 0.0869
-A_STAR = np.array(
-    [
-        [0, 0, 0, 0, 0, 1],
-        [1, 0, 1, 0, 0, 1],
-        [0, 0, 0, 1, 0, 0],
-        [0, 0, 0, 0, 1, 1],
-        [0, 1, 0, 1, 0, 0],
-        [1, 1, 0, 1, 1, 0],
-    ],
-    dtype=float,
-)
-P21 = (0.21 / MU_AUV) * I3
-P22 = (0.491 / MU_AUV) * I3
-# The notes' P guess: K / mu = B^T P fixes the lower block row; P11 = 2 P21^T P22^-1 P21.
-P_AUV = np.block([[2 * P21.T @ np.linalg.inv(P22) @ P21, P21.T], [P21, P22]])
 
 _SIM_EXAMPLES = max(5, settings().max_examples // 4)
 
