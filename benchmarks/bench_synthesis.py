@@ -5,7 +5,7 @@ cvxpy problems once with the rates ``a_s = alpha_s^-2`` as Parameters (DPP), so
 a re-solve skips canonicalisation and only re-applies the parameters ("data
 stuffing") before calling Clarabel.  Target: the total time of a re-solve is
 within 2x of the bare Clarabel time (``solver_stats.solve_time``, as recorded in
-each :class:`~consensus_verify.synthesis.certificate.SolveReport`).
+each :class:`~consensus_verify.certificate.SolveReport`).
 
 Rows (each ratio = wall time of the path / bare Clarabel solve time of the same
 calls, measured in the same run):

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from scipy.signal import place_poles
 
 from consensus_verify import graphs
-from consensus_verify.synthesis.certificate import InfeasibleError, SynthesisError
+from consensus_verify.certificate import InfeasibleError, SynthesisError
 from consensus_verify.synthesis.observer_consensus import (
     ControllerLMIData,
     analyze_observer_gain,

@@ -20,8 +20,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from consensus_verify.certificate import InfeasibleError, SynthesisError
 from consensus_verify.closed_loop import case_a_modes
-from consensus_verify.synthesis.certificate import InfeasibleError, SynthesisError
 from consensus_verify.synthesis.sampled_hinf import (
     SampledConsensusProblem,
     SampledHinfSynthesis,

@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from consensus_verify.certificate import InfeasibleError, SynthesisError, check_definite
 from consensus_verify.claims import Evidence, Ledger, Tolerance, Verdict
 from consensus_verify.graphs import (
     CONNECTIVITY_DEFINITIONS,
@@ -53,7 +54,6 @@ from consensus_verify.nonlinear import (
     stacked_coupling_bound,
 )
 from consensus_verify.runner import Context, import_paper_module
-from consensus_verify.synthesis.certificate import InfeasibleError, SynthesisError, check_definite
 from consensus_verify.synthesis.observer_consensus import (
     ControllerLMIData,
     certify_observer_gain,

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from consensus_verify.synthesis.certificate import (
+from consensus_verify.certificate import (
     Certificate,
     InfeasibleError,
     SynthesisError,

@@ -36,12 +36,12 @@ from consensus_verify.ads import (
     corollary_loss_bound_alpha,
     ms_loss_threshold,
 )
+from consensus_verify.certificate import SynthesisError
 from consensus_verify.claims import Evidence, Ledger, Tolerance
 from consensus_verify.graphs import laplacian, reduced_laplacian
 from consensus_verify.plants import open_loop_limit
 from consensus_verify.runner import Context, import_paper_module
 from consensus_verify.sim.networked import discrete_noise_covariance, simulate_network
-from consensus_verify.synthesis.certificate import SynthesisError
 from consensus_verify.synthesis.sampled_hinf import (
     SampledConsensusProblem,
     SampledHinfSynthesis,

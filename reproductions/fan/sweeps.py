@@ -41,10 +41,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from consensus_verify.ads import ms_loss_threshold, ms_spectral_radius
+from consensus_verify.certificate import SynthesisError
 from consensus_verify.graphs import laplacian, reduced_laplacian
 from consensus_verify.plants import differential_drive_robot, friction_for_yaw_damping
 from consensus_verify.sweep import SweepResult, grid, run_sweep
-from consensus_verify.synthesis.certificate import SynthesisError
 from consensus_verify.synthesis.sampled_hinf import SampledConsensusProblem, SampledHinfSynthesis
 
 HERE = Path(__file__).resolve().parent

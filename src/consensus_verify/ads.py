@@ -74,7 +74,7 @@ from ._validation import (
     check_finite_scalar,
     check_probability,
 )
-from .synthesis.certificate import DEFAULT_MARGIN, Certificate, check_definite
+from .certificate import DEFAULT_MARGIN, Certificate, check_definite
 
 __all__ = [
     "CorollaryBound",

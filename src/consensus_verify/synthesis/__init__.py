@@ -2,9 +2,10 @@
 
 Modules:
 
-* :mod:`consensus_verify.synthesis.certificate` -- the solver-independent
-  re-check (assemble each inequality, compute its eigenvalues, state the margin)
-  and the guarded solve that never silently accepts an inaccurate status.
+The solver-independent re-check (assemble each inequality, compute its eigenvalues, state the
+margin) and the guarded solve live one level up, in :mod:`consensus_verify.certificate`: they are
+not specific to synthesis (``ads`` uses them too).
+
 * :mod:`consensus_verify.synthesis.sampled_hinf` -- sampled-data H-infinity
   consensus gains under random delay and packet loss (Fan et al.).
 * :mod:`consensus_verify.synthesis.observer_consensus` -- observer and consensus

@@ -7,7 +7,7 @@ constant ``U`` (see :mod:`consensus_verify.nonlinear`).
 
 This module gives, for the two conditions of Theorem 1,
 
-* **checks** of given matrices, returning :class:`~consensus_verify.synthesis.certificate.Certificate`
+* **checks** of given matrices, returning :class:`~consensus_verify.certificate.Certificate`
   objects (:func:`check_condition14`, :func:`check_condition15`, :func:`check_theorem1`),
   including the requirement ``Q > I`` that the proof needs in step (40) but the
   theorem does not state;
@@ -26,7 +26,7 @@ Conventions.  ``zeta`` is the positive left null vector of the Laplacian
 ``zeta_M = max zeta_i``, ``zeta_m = min zeta_i``, ``a(L)`` the general algebraic
 connectivity (Yu et al. 2010), ``kappa = 2 mu a(L) - mu^2 zeta_M ||L||^2`` and
 ``Lambda = ||L||^2 ||L_ob C||^2`` (spectral norms).  Every check uses
-:func:`~consensus_verify.synthesis.certificate.check_definite`: an inequality passes
+:func:`~consensus_verify.certificate.check_definite`: an inequality passes
 only with an eigenvalue margin above ``tol``.
 """
 
@@ -47,7 +47,7 @@ from consensus_verify._validation import (
     check_interval,
     check_positive,
 )
-from consensus_verify.synthesis.certificate import (
+from consensus_verify.certificate import (
     DEFAULT_MARGIN,
     Certificate,
     InequalityCheck,

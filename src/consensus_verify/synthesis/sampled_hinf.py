@@ -75,6 +75,16 @@ from .._validation import (
     check_positive,
     check_probability,
 )
+from ..ads import ms_spectral_radius
+from ..certificate import (
+    DEFAULT_MARGIN,
+    Certificate,
+    InfeasibleError,
+    SolveReport,
+    SynthesisError,
+    check_definite,
+    solve_checked,
+)
 from ..closed_loop import (
     AugmentedModes,
     UncertainClosedLoop,
@@ -86,15 +96,6 @@ from ..closed_loop import (
 )
 from ..sampled import DelayedDiscretization, discretize_delayed
 from ..uncertainty import delay_uncertainty
-from .certificate import (
-    DEFAULT_MARGIN,
-    Certificate,
-    InfeasibleError,
-    SolveReport,
-    SynthesisError,
-    check_definite,
-    solve_checked,
-)
 
 __all__ = [
     "SampledConsensusProblem",
@@ -519,7 +520,7 @@ def certify(
 ) -> Certificate:
     """Solver-free certificate of a gain ``K`` with Lyapunov matrix ``P`` (minimal coordinates).
 
-    Checks (each by eigenvalues, :func:`~consensus_verify.synthesis.certificate.check_definite`):
+    Checks (each by eigenvalues, :func:`~consensus_verify.certificate.check_definite`):
 
     * ``P > 0``;
     * ``mode="ADS"``: (E.1) for ``S1`` at ``n_grid`` fractional delays spanning the
@@ -1103,11 +1104,7 @@ def _rate(eta: float, a1: float, a2: float | None) -> float:
     return a1 if a2 is None else a1**eta * a2 ** (1 - eta)
 
 
-def _ms_radius(problem: SampledConsensusProblem, K: FloatArray, n_grid: int = 21) -> float | None:
-    try:
-        from ..ads import ms_spectral_radius
-    except ImportError:  # pragma: no cover - ads is another helper's module
-        return None
+def _ms_radius(problem: SampledConsensusProblem, K: FloatArray, n_grid: int = 21) -> float:
     taus = problem.tau_grid(n_grid)
     mds = [problem.modes(K, t) for t in taus]
     return float(ms_spectral_radius([md.psi1 for md in mds], mds[0].psi2, problem.eta))
