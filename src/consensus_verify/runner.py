@@ -169,6 +169,18 @@ class Context:
         """A numpy Generator seeded with :meth:`seed` ``(name)``."""
         return np.random.default_rng(self.seed(name))
 
+    @property
+    def cache_dir(self) -> Path:
+        """The paper's sweep cache, ``<root>/.cache/sweeps/<paper>/`` (git-ignored).
+
+        Pass it as ``cache_dir`` to :func:`consensus_verify.sweep.run_sweep`: a second
+        ``reproduce`` with the same seed then reads the finished points instead of recomputing
+        them.  It lives outside the report folder, so writing a report never clears it.
+        """
+        path = self.root / ".cache" / "sweeps" / self.paper
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
     def progress(self, message: str) -> None:
         """Report a step of a long computation (printed with the elapsed time)."""
         self._progress(f"{self.paper}: {message}")
