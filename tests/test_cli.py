@@ -156,7 +156,9 @@ def test_unknown_paper_exits_2_and_lists_known(
     err = capsys.readouterr().err
     assert code == 2
     assert "unknown paper(s) 'nosuchpaper'" in err
-    assert "known papers: arsal2024, fan" in err
+    # the known papers, whatever they are (a new paper must not break this test)
+    assert f"known papers: {', '.join(discover_papers(REPO))}" in err
+    assert "fan" in discover_papers(REPO)
     assert not (tmp_path / "index.html").exists()
 
 
