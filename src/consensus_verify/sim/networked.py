@@ -89,7 +89,7 @@ from .._validation import (
 )
 from ..closed_loop import delay_case_of_range
 from ..graphs import has_spanning_tree, laplacian, reduction_matrix
-from ..sampled import discretize_delayed
+from ..sampled import delay_case, discretize_delayed
 
 __all__ = [
     "NetworkEvents",
@@ -143,6 +143,8 @@ class NetworkEvents:
 
 def _delay_levels(tau_range: tuple[float, float], n_levels: int) -> FloatArray:
     lo, hi = tau_range
+    if lo == hi:  # a fixed delay: one level
+        return np.array([lo], dtype=float)
     edges = np.linspace(lo, hi, n_levels + 1)
     return np.asarray(0.5 * (edges[:-1] + edges[1:]), dtype=float)
 
@@ -177,15 +179,23 @@ class _EventSource:
         assert self.rng is not None
         k = min(_CHUNK, self.steps - k0)
         shp = self._shape(k)
-        if self.levels is not None:
+        if self.levels is not None and self.levels.shape[0] == 1:  # a fixed delay: nothing to draw
+            lev = np.zeros(shp, dtype=np.intp)
+            tau = np.full(shp, self.levels[0])
+        elif self.levels is not None:
             lev = self.rng.integers(0, self.levels.shape[0], size=shp)
             tau = self.levels[lev]
         else:
             lev = None
-            tau = self.rng.uniform(self.lo, self.hi, size=shp)
+            tau = (
+                np.full(shp, self.lo) if self.lo == self.hi else self.rng.uniform(self.lo, self.hi, size=shp)
+            )
             # a continuous uniform draw may hit a closed end only; keep open ends open
             tau = np.clip(tau, self.lo, self.hi)
-        rec = self.rng.random(size=shp) < self.eta
+        if self.eta == 1.0:  # loss-free: every packet arrives (no draw)
+            rec = np.ones(shp, dtype=bool)
+        else:
+            rec = self.rng.random(size=shp) < self.eta
         self._buf = (lev, tau, rec)
         self._start = k0
 
@@ -211,7 +221,7 @@ def sample_events(
     runs: int,
     n_agents: int,
     T: float,
-    tau_range: Sequence[float],
+    tau_range: Sequence[float] | float,
     eta: float,
     *,
     kind: EventKind = "common",
@@ -228,7 +238,7 @@ def sample_events(
     steps_i, runs_i, N = _check_counts(steps, runs, n_agents)
     TT = check_positive(T, "T")
     rng_tau = _check_tau_range(tau_range, TT)
-    et = check_probability(eta, "eta")
+    et = _check_eta(eta)
     if kind not in ("common", "independent"):
         raise ValueError(f"kind must be 'common' or 'independent', got {kind!r}")
     levels = None if delay_levels is None else _delay_levels(rng_tau, _check_levels(delay_levels))
@@ -293,9 +303,39 @@ def _check_levels(n: int) -> int:
     return int(n)
 
 
-def _check_tau_range(tau_range: Sequence[float], T: float) -> tuple[float, float]:
-    delay_case_of_range(tau_range, T)  # validates: one delay case, lo < hi
-    return float(tau_range[0]), float(tau_range[1])
+def _check_tau_range(tau_range: Sequence[float] | float, T: float) -> tuple[float, float]:
+    """``(tau_min, tau_max)`` of one delay case; a scalar or ``(tau, tau)`` is a fixed delay."""
+    if np.ndim(tau_range) == 0:
+        tau = check_positive(tau_range, "tau (fixed delay)", allow_zero=True)  # type: ignore[arg-type]
+        rng = (tau, tau)
+    else:
+        seq = tuple(tau_range)  # type: ignore[arg-type]
+        if len(seq) != 2:
+            raise ValueError(f"tau_range must be a pair (tau_min, tau_max) or one delay, got {tau_range!r}")
+        rng = (float(seq[0]), float(seq[1]))
+    _delay_case(rng, T)  # validates: one delay case, tau_min <= tau_max
+    return rng
+
+
+def _delay_case(tau_range: tuple[float, float], T: float) -> int:
+    """Delay case ``m`` of a range (:func:`consensus_verify.closed_loop.delay_case_of_range`).
+
+    A degenerate range ``tau_min == tau_max`` is a fixed delay: its case is
+    :func:`consensus_verify.sampled.delay_case` of that delay (``tau = 0``, no
+    delay, is case 1).
+    """
+    lo, hi = tau_range
+    if lo == hi:
+        tau = check_positive(lo, "tau (fixed delay)", allow_zero=True)
+        return delay_case(tau, T)[0]
+    return delay_case_of_range(tau_range, T)[0]
+
+
+def _check_eta(eta: float) -> float:
+    """The reception rate ``eta`` in ``(0, 1]``; ``eta = 1`` is a loss-free network."""
+    if isinstance(eta, int | float | np.integer | np.floating) and eta == 1:
+        return 1.0
+    return check_probability(eta, "eta (reception rate, in (0, 1]; 1 = no loss)")
 
 
 # =============================================================================================
@@ -460,7 +500,7 @@ def _run_block(
     operation is one BLAS product or one contiguous elementwise pass over the runs."""
     R, N, n = x0.shape
     p = B.shape[1]
-    m, _ = delay_case_of_range(tau_range, T)
+    m = _delay_case(tau_range, T)
     if tables is not None:
         Ad, BT, tabT = tables
     else:
@@ -711,7 +751,7 @@ def _common_checks(
         if not isinstance(steps, int | np.integer) or int(steps) < 1:
             raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
         nsteps = int(steps)
-    et = check_probability(eta, "eta")
+    et = _check_eta(eta)
     if store not in ("all", "spread", "final"):
         raise ValueError(f"store must be 'all', 'spread' or 'final', got {store!r}")
     if not isinstance(decimate, int | np.integer) or int(decimate) < 1:
@@ -789,7 +829,7 @@ def simulate_network(
     x0: ArrayLike,
     *,
     T: float,
-    tau_range: Sequence[float],
+    tau_range: Sequence[float] | float,
     eta: float,
     steps: int | None = None,
     horizon: float | None = None,
@@ -815,7 +855,9 @@ def simulate_network(
     A, B, K : the agent and the protocol gain (``u_i = K sum_j a_ij (x_j - x_i)``)
     adjacency : ``N x N``, ``a_ij > 0`` if agent ``i`` receives from ``j``
     x0 : initial states ``(N, n)`` (all runs) or ``(runs, N, n)``
-    T, tau_range, eta : sampling period, delay range (one delay case), reception rate
+    T, tau_range, eta : sampling period, delay range (one delay case), reception rate.
+        A fixed delay is ``tau_range=(tau, tau)`` or ``tau_range=tau`` (``0`` = no delay);
+        ``eta = 1`` is a loss-free network (no reception is drawn)
     steps / horizon : number of samples, or the horizon in seconds (exactly one)
     runs : Monte Carlo runs (vectorised)
     events : ``"common"``, ``"independent"`` or a :class:`NetworkEvents` to replay
@@ -834,7 +876,7 @@ def simulate_network(
     workers : threads running blocks in parallel (default: one per CPU, at most one per block)
 
     Raises ``ValueError`` for mis-shaped or non-finite data, a delay range that is
-    not inside one delay case, ``eta`` outside ``(0, 1)``, a graph without a
+    not inside one delay case, ``eta`` outside ``(0, 1]``, a graph without a
     spanning tree, or replayed events whose delays lie outside ``tau_range``.
     """
     Am, Bm, Km, TT, nsteps, et = _common_checks(
