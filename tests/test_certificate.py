@@ -1,0 +1,399 @@
+"""Tests of consensus_verify.certificate: the solver-free re-check every synthesis relies on.
+
+Every inequality is tested at its boundary: a matrix whose extreme eigenvalue is just inside
+the margin ``tol`` passes, one just outside fails, and one exactly at it fails (the check is
+strict, ``margin > tol``).  The margins are compared as numbers (to round-off of
+``numpy.linalg.eigvalsh``, ~1e-15 of the matrix norm), not only as pass/fail booleans, and
+the matrices are rotated so that a check that read the diagonal instead of the eigenvalues,
+or the wrong end of the spectrum, gives a different number.
+
+:func:`solve_checked` is tested against a real Clarabel solve (optimal, infeasible, and an
+iteration-limited solve that Clarabel reports as ``optimal_inaccurate``) and against a stub
+problem object for every other status, so each branch of the status logic is pinned down.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
+
+from consensus_verify.certificate import (
+    DEFAULT_MARGIN,
+    Certificate,
+    InequalityCheck,
+    InfeasibleError,
+    SolveReport,
+    SynthesisError,
+    check_definite,
+    solve_checked,
+)
+
+# eigvalsh is backward stable: the computed eigenvalues of a matrix with entries O(1) are
+# within ~10 * machine eps of the exact ones.  Boundary cases sit 1e-3 relative (>= 1e-10
+# absolute) away from the margin, far above that.
+EIG_ATOL = 1e-13
+
+
+def _rotation(n: int, seed: int = 0) -> np.ndarray:
+    Q, _ = np.linalg.qr(np.random.default_rng(seed).standard_normal((n, n)))
+    return Q
+
+
+def _with_spectrum(eigs: list[float], seed: int = 0) -> np.ndarray:
+    """A dense symmetric matrix with the given eigenvalues (rotated: the diagonal says nothing)."""
+    Q = _rotation(len(eigs), seed)
+    M = Q @ np.diag(eigs) @ Q.T
+    return (M + M.T) / 2
+
+
+# ---------------------------------------------------------------------------------------------
+# check_definite: the margin is the right eigenvalue, with the right sign
+# ---------------------------------------------------------------------------------------------
+
+
+def test_negative_check_margin_is_minus_the_largest_eigenvalue() -> None:
+    """M < 0 is decided by lambda_max: margin = -lambda_max (not lambda_min, not the diagonal)."""
+    M = _with_spectrum([-5.0, -2.0, -3e-3])
+    c = check_definite(M, "M < 0")
+    assert c.sense == "neg" and c.name == "M < 0" and c.size == 3
+    assert c.extreme_eigenvalue == pytest.approx(-3e-3, abs=EIG_ATOL)
+    assert c.margin == pytest.approx(3e-3, abs=EIG_ATOL)
+    assert c.tol == DEFAULT_MARGIN
+    assert c.passed
+
+
+def test_positive_check_margin_is_the_smallest_eigenvalue() -> None:
+    """M > 0 is decided by lambda_min: margin = lambda_min."""
+    M = _with_spectrum([4e-3, 2.0, 7.0])
+    c = check_definite(M, "M > 0", sense="pos")
+    assert c.sense == "pos" and c.size == 3
+    assert c.extreme_eigenvalue == pytest.approx(4e-3, abs=EIG_ATOL)
+    assert c.margin == pytest.approx(4e-3, abs=EIG_ATOL)
+    assert c.passed
+
+
+def test_indefinite_matrix_fails_both_senses_with_the_right_margins() -> None:
+    M = _with_spectrum([-2.0, 0.5, 1.5])
+    neg = check_definite(M, "neg")
+    pos = check_definite(M, "pos", sense="pos")
+    assert neg.margin == pytest.approx(-1.5, abs=EIG_ATOL) and not neg.passed
+    assert pos.margin == pytest.approx(-2.0, abs=EIG_ATOL) and not pos.passed
+
+
+@pytest.mark.parametrize("sense", ["neg", "pos"])
+@pytest.mark.parametrize("tol", [DEFAULT_MARGIN, 1e-3, 0.25])
+def test_margin_boundary_just_inside_passes_just_outside_fails(sense: str, tol: float) -> None:
+    """The check passes iff margin > tol: tol (1 + 1e-3) passes, tol (1 - 1e-3) and tol itself fail."""
+    sign = -1.0 if sense == "neg" else 1.0
+    far = 3.0  # the rest of the spectrum, well inside
+    for factor, expected in [(1 + 1e-3, True), (1 - 1e-3, False)]:
+        edge = factor * tol
+        M = _with_spectrum([sign * edge, sign * far, sign * 2 * far], seed=3)
+        c = check_definite(M, "edge", sense=sense, tol=tol)  # type: ignore[arg-type]
+        assert c.margin == pytest.approx(edge, abs=EIG_ATOL), (factor, c.margin)
+        assert c.passed is expected, (factor, c.margin, tol)
+    # exactly at the margin: diagonal, so the eigenvalue is exact -- strict inequality fails
+    c0 = check_definite(np.diag([sign * tol, sign * far]), "at", sense=sense, tol=tol)  # type: ignore[arg-type]
+    assert c0.margin == tol and not c0.passed
+
+
+def test_default_tolerance_is_not_zero() -> None:
+    """With the default tol, a margin of half DEFAULT_MARGIN fails (margin 0 would accept it)."""
+    assert DEFAULT_MARGIN > 0
+    assert not check_definite(np.diag([-0.5 * DEFAULT_MARGIN, -1.0]), "tiny").passed
+    assert not check_definite(np.diag([0.5 * DEFAULT_MARGIN, 1.0]), "tiny", sense="pos").passed
+    assert check_definite(np.diag([-2.0 * DEFAULT_MARGIN, -1.0]), "ok").passed
+    # a semidefinite matrix (margin exactly 0) never passes, whatever the tolerance
+    assert not check_definite(np.diag([0.0, -1.0]), "semidef", tol=0.0).passed
+
+
+@pytest.mark.properties
+@given(
+    eigs=st.lists(st.floats(0.01, 100.0), min_size=1, max_size=6),
+    seed=st.integers(0, 2**16),
+    rel=st.sampled_from([1e-3, -1e-3]),
+)
+@example(eigs=[1.0, 50.0], seed=0, rel=-1e-3)
+def test_random_spectrum_boundary(eigs: list[float], seed: int, rel: float) -> None:
+    """For random spectra: the smallest eigenvalue is the margin; tol just below/above it decides."""
+    M = _with_spectrum(eigs, seed)
+    lam = min(eigs)
+    tol = lam * (1 - rel)  # rel > 0: the margin clears tol; rel < 0: it does not
+    scale = max(eigs)
+    pos = check_definite(M, "pos", sense="pos", tol=tol)
+    neg = check_definite(-M, "neg", tol=tol)
+    for c in (pos, neg):
+        assert c.margin == pytest.approx(lam, abs=1e-12 * scale)
+        assert c.passed is (rel > 0)
+    assert neg.extreme_eigenvalue == pytest.approx(-lam, abs=1e-12 * scale)
+
+
+def test_symmetry_tolerance_is_relative_to_the_norm() -> None:
+    """An asymmetry above symmetry_tol * max(1, ||M||_inf) is an assembly bug (ValueError)."""
+    for norm in (1e-2, 1.0, 1e4):
+        base = norm * np.diag([-1.0, -0.5])
+        scale = max(1.0, float(np.linalg.norm(base, ord=np.inf)))
+        for factor, raises in [(0.9, False), (1.1, True)]:
+            M = base.copy()
+            M[0, 1] += factor * 1e-8 * scale  # asymmetry ||M - M^T||_inf = factor * 1e-8 * scale
+            if raises:
+                with pytest.raises(ValueError, match="'lhs' is not symmetric"):
+                    check_definite(M, "lhs")
+            else:
+                c = check_definite(M, "lhs")
+                # the symmetric part is used: off-diagonal factor * 1e-8 * scale / 2
+                sym = (M + M.T) / 2
+                assert c.extreme_eigenvalue == pytest.approx(float(np.linalg.eigvalsh(sym)[-1]), abs=1e-15 * scale)
+    M = np.array([[-1.0, 1e-5], [0.0, -1.0]])
+    with pytest.raises(ValueError, match="not symmetric"):
+        check_definite(M, "x")
+    assert check_definite(M, "x", symmetry_tol=1e-4).margin == pytest.approx(1 - 0.5e-5, abs=1e-14)
+
+
+def test_symmetrised_matrix_decides_not_its_upper_triangle() -> None:
+    """The eigenvalues are those of (M + M^T)/2: an asymmetry within tolerance moves them accordingly."""
+    M = np.array([[-1.0, 2e-9], [0.0, -1.0]])  # (M + M^T)/2 has off-diagonal 1e-9
+    c = check_definite(M, "x")
+    assert c.extreme_eigenvalue == pytest.approx(-1.0 + 1e-9, abs=1e-15)
+
+
+@pytest.mark.parametrize(
+    "M, match",
+    [
+        (np.ones((2, 3)), "must be a square matrix, got shape \\(2, 3\\)"),
+        (np.ones(3), "must be a square matrix"),
+        (np.ones((2, 2, 2)), "must be a square matrix"),
+        (np.array([[np.nan, 0.0], [0.0, -1.0]]), "contains NaN or inf"),
+        (np.array([[-np.inf, 0.0], [0.0, -1.0]]), "contains NaN or inf"),
+    ],
+)
+def test_bad_matrices_are_refused_by_name(M: np.ndarray, match: str) -> None:
+    with pytest.raises(ValueError, match=f"'bad' {match}"):
+        check_definite(M, "bad")
+
+
+def test_unknown_sense_is_refused() -> None:
+    with pytest.raises(ValueError, match="sense must be 'neg' or 'pos'"):
+        check_definite(-np.eye(2), "x", sense="negative")  # type: ignore[arg-type]
+
+
+def test_inequality_check_record() -> None:
+    c = check_definite(np.diag([-2.0, -1.0]), "(14)", tol=0.5)
+    assert c.as_dict() == {
+        "name": "(14)", "sense": "neg", "extreme_eigenvalue": -1.0, "margin": 1.0,
+        "tol": 0.5, "size": 2, "passed": True,
+    }  # fmt: skip
+    edge = InequalityCheck("e", "neg", -0.5, 0.5, 0.5, 1)
+    assert not edge.passed and edge.as_dict()["passed"] is False
+    assert InequalityCheck("e", "neg", -0.5, 0.5 + 1e-12, 0.5, 1).passed
+
+
+# ---------------------------------------------------------------------------------------------
+# Certificate: valid only if every check and every scalar condition holds
+# ---------------------------------------------------------------------------------------------
+
+
+def _cert(margins: list[float], scalars: list[tuple[float, float, bool]] = (), tol: float = 0.1) -> Certificate:  # type: ignore[assignment]
+    cert = Certificate()
+    for i, m in enumerate(margins):
+        cert.add(check_definite(np.diag([-m, -10.0]), f"c{i}", tol=tol))
+    for j, (v, t, greater) in enumerate(scalars):
+        cert.add_scalar(f"s{j}", v, t, greater=greater)
+    return cert
+
+
+def test_empty_certificate_is_not_valid() -> None:
+    """Nothing checked is not a proof."""
+    assert not Certificate().valid
+    assert np.isnan(Certificate().min_margin)
+
+
+def test_certificate_with_only_scalars_or_only_checks() -> None:
+    assert _cert([], [(2.0, 1.0, True)]).valid
+    assert _cert([1.0]).valid
+    assert not _cert([], [(0.5, 1.0, True)]).valid
+
+
+@pytest.mark.parametrize("bad", range(3))
+def test_one_failing_check_invalidates_and_is_the_only_one_reported(bad: int) -> None:
+    margins = [1.0, 2.0, 3.0]
+    margins[bad] = 0.05  # below tol = 0.1
+    cert = _cert(margins, [(2.0, 1.0, True)])
+    assert not cert.valid
+    assert [c.name for c in cert.checks if not c.passed] == [f"c{bad}"]
+    fails = cert.failures()
+    assert len(fails) == 1 and fails[0].startswith(f"c{bad}: margin 5.000e-02 <= tol 1.0e-01")
+    assert cert.min_margin == pytest.approx(0.05, abs=1e-15)
+
+
+def test_min_margin_is_the_smallest() -> None:
+    assert _cert([3.0, 0.7, 2.0]).min_margin == pytest.approx(0.7, abs=1e-15)
+
+
+@pytest.mark.parametrize(
+    "value, threshold, greater, passed",
+    [
+        (1.0 + 1e-12, 1.0, True, True),
+        (1.0, 1.0, True, False),  # strict
+        (1.0 - 1e-12, 1.0, True, False),
+        (1.0 - 1e-12, 1.0, False, True),
+        (1.0, 1.0, False, False),  # strict
+        (1.0 + 1e-12, 1.0, False, False),
+        (-0.5, 0.0, True, False),
+        (0.5, 0.0, True, True),
+    ],
+)
+def test_scalar_condition_boundaries(value: float, threshold: float, greater: bool, passed: bool) -> None:
+    cert = Certificate()
+    assert cert.add_scalar("eq. (16)", value, threshold, greater=greater) is passed
+    assert cert.scalars == [("eq. (16)", value, threshold, passed)]
+    assert cert.valid is passed
+    assert (cert.failures() == []) is passed
+    if not passed:
+        assert cert.failures() == [f"eq. (16): {value:.6g} vs {threshold:.6g}"]
+
+
+def test_scalar_values_are_stored_as_floats() -> None:
+    cert = Certificate()
+    cert.add_scalar("k", np.float32(2.0), np.int64(1))  # type: ignore[arg-type]
+    name, v, t, ok = cert.scalars[0]
+    assert type(v) is float and type(t) is float and ok is True
+
+
+def test_failing_scalar_is_reported_alongside_checks() -> None:
+    cert = _cert([1.0, 0.01], [(0.99, 1.0, True), (3.0, 1.0, True)])
+    assert cert.failures() == ["c1: margin 1.000e-02 <= tol 1.0e-01", "s0: 0.99 vs 1"]
+
+
+def test_add_and_extend_keep_order_and_return_the_check() -> None:
+    cert = Certificate()
+    a = check_definite(-np.eye(1), "a")
+    assert cert.add(a) is a
+    b, c = check_definite(-np.eye(1), "b"), check_definite(np.eye(1), "c")
+    cert.extend(iter([b, c]))
+    assert [x.name for x in cert.checks] == ["a", "b", "c"]
+    assert not cert.valid and cert.failures()[0].startswith("c:")
+
+
+def test_summary_and_record() -> None:
+    good = _cert([0.5, 2.0], [(2.0, 1.0, True)])
+    assert good.summary() == "certificate valid: 2 matrix checks, min margin 5.000e-01; 1 scalar conditions"
+    bad = _cert([0.01], [])
+    assert bad.summary().startswith("certificate INVALID: 1 matrix checks, min margin 1.000e-02")
+    rec = good.as_dict()
+    assert rec["valid"] is True and rec["min_margin"] == pytest.approx(0.5, abs=1e-15)
+    assert [c["name"] for c in rec["checks"]] == ["c0", "c1"]
+    assert rec["scalars"] == [{"name": "s0", "value": 2.0, "threshold": 1.0, "passed": True}]
+    assert bad.as_dict()["valid"] is False
+
+
+# ---------------------------------------------------------------------------------------------
+# solve_checked: solver status is never taken as proof, inaccurate never accepted silently
+# ---------------------------------------------------------------------------------------------
+
+
+def _lyapunov_problem(A: np.ndarray) -> cp.Problem:
+    X = cp.Variable((A.shape[0], A.shape[0]), symmetric=True)
+    return cp.Problem(cp.Minimize(cp.trace(X)), [A.T @ X + X @ A << -np.eye(A.shape[0]), X >> np.eye(A.shape[0])])
+
+
+STABLE = np.array([[-1.0, 2.0, 0.0], [0.0, -3.0, 1.0], [1.0, 0.0, -2.0]])
+
+
+def test_optimal_solve_is_reported() -> None:
+    prob = _lyapunov_problem(STABLE)
+    rep = solve_checked(prob)
+    assert isinstance(rep, SolveReport)
+    assert rep.status == "optimal" and rep.solver == "CLARABEL"
+    assert rep.value == pytest.approx(float(prob.value), rel=1e-12)
+    assert rep.value is not None and rep.value > 3.0  # trace X > 3 since X >= I
+    assert rep.num_iters is not None and rep.num_iters > 0
+
+
+def test_infeasible_solve_raises_infeasible_error() -> None:
+    x = cp.Variable()
+    with pytest.raises(InfeasibleError, match="my LMI is infeasible \\(solver CLARABEL, status 'infeasible'\\)"):
+        solve_checked(cp.Problem(cp.Minimize(x), [x >= 1, x <= 0]), what="my LMI")
+
+
+@pytest.mark.filterwarnings("ignore:Solution may be inaccurate")
+def test_real_inaccurate_solve_is_refused() -> None:
+    """An iteration-limited Clarabel solve with loosened reduced tolerances ends 'optimal_inaccurate'."""
+    opts = {"max_iter": 3, "reduced_tol_gap_abs": 0.1, "reduced_tol_gap_rel": 0.1,
+            "reduced_tol_feas": 0.1, "reduced_tol_ktratio": 0.1}  # fmt: skip
+    prob = _lyapunov_problem(STABLE)
+    with pytest.raises(SynthesisError, match="returned status 'optimal_inaccurate', not 'optimal'"):
+        solve_checked(prob, solver_options=opts, what="lyap")
+    assert prob.status == "optimal_inaccurate"
+    rep = solve_checked(prob, solver_options=opts, accept_inaccurate=True)
+    assert rep.status == "optimal_inaccurate"
+
+
+class _Stats:
+    solve_time = 0.25
+    num_iters = 7
+
+
+class _StubProblem:
+    """Duck-typed cvxpy problem that ends in a chosen status (or raises a solver error)."""
+
+    def __init__(self, status: str, value: float | None = 1.5, error: bool = False) -> None:
+        self._status, self._value, self._error = status, value, error
+        self.status: str | None = None
+        self.value: float | None = None
+        self.solver_stats = _Stats()
+        self.calls: list[dict[str, Any]] = []
+
+    def solve(self, **kwargs: Any) -> None:
+        self.calls.append(kwargs)
+        if self._error:
+            raise cp.error.SolverError("numerical trouble")
+        self.status, self.value = self._status, self._value
+
+
+def test_stub_optimal_report_fields_and_options_passed() -> None:
+    prob = _StubProblem("optimal", value=2.5)
+    rep = solve_checked(prob, solver="SCS", solver_options={"eps": 1e-9})
+    assert prob.calls == [{"solver": "SCS", "eps": 1e-9}]
+    assert rep == SolveReport(status="optimal", solver="SCS", solve_time=0.25, value=2.5, num_iters=7)
+    assert solve_checked(_StubProblem("optimal", value=None)).value is None
+
+
+@pytest.mark.parametrize("status", ["optimal_inaccurate", "infeasible_inaccurate", "unbounded_inaccurate"])
+def test_inaccurate_statuses_are_refused_by_default(status: str) -> None:
+    with pytest.raises(SynthesisError, match=f"returned status '{status}', not 'optimal'") as info:
+        solve_checked(_StubProblem(status), what="X")
+    assert not isinstance(info.value, InfeasibleError)  # an inaccurate verdict proves nothing either way
+
+
+@pytest.mark.parametrize("status", ["infeasible_inaccurate", "unbounded_inaccurate", "unbounded", "user_limit", "solver_error"])
+def test_only_optimal_inaccurate_can_be_opted_in(status: str) -> None:
+    """accept_inaccurate admits 'optimal_inaccurate' only (the caller then certifies the point itself)."""
+    with pytest.raises(SynthesisError, match=f"status '{status}'"):
+        solve_checked(_StubProblem(status), accept_inaccurate=True)
+    rep = solve_checked(_StubProblem("optimal_inaccurate"), accept_inaccurate=True)
+    assert rep.status == "optimal_inaccurate"
+
+
+def test_infeasible_is_infeasible_even_when_inaccurate_accepted() -> None:
+    with pytest.raises(InfeasibleError):
+        solve_checked(_StubProblem("infeasible"), accept_inaccurate=True)
+
+
+def test_solver_exception_becomes_synthesis_error_naming_the_solver() -> None:
+    with pytest.raises(SynthesisError, match="LMI: solver CLARABEL failed: numerical trouble") as info:
+        solve_checked(_StubProblem("optimal", error=True))
+    assert isinstance(info.value.__cause__, cp.error.SolverError)
+
+
+def test_infeasible_error_reason() -> None:
+    e = InfeasibleError("(45) is infeasible", reason="A has an eigenvalue on the axis")
+    assert str(e) == "(45) is infeasible: A has an eigenvalue on the axis" and e.reason.startswith("A has")
+    e0 = InfeasibleError("plain")
+    assert str(e0) == "plain" and e0.reason is None
+    assert issubclass(InfeasibleError, SynthesisError) and issubclass(SynthesisError, RuntimeError)
