@@ -9,32 +9,19 @@
 * :func:`lyapunov_exponent` -- the top Lyapunov exponent of the random product
   ``Psi_{s(k)}(tau_k)`` (almost-sure growth rate per step), estimated over independent
   chains with renormalisation.
-* :func:`paper_theorem2_structure` -- Fan et al.'s Theorem 2 structure for case B
-  as far as it can be read: one Lyapunov matrix ``P = X^{-1}`` for the augmented
-  state, ``Kbar = Y X^{-1}``, Petersen's lemma for ``F(tau)``.  ``structured=False``
-  (``X``, ``Y`` free, the reading of the printed formula) returns a *full*
-  ``Kbar = [K_z, K_u, K_h]``; ``structured=True`` imposes ``X = blkdiag(X_11, X_22)``,
-  ``Y = [Y_1, 0]`` so that ``Kbar = [Y_1 X_11^{-1}, 0]`` is the protocol's gain.
-  (:func:`consensus_verify.synthesis.sampled_hinf.paper_theorem_lmi` covers case A only.)
+(Fan et al.'s Theorem 2 structure for case B is in the library:
+:func:`consensus_verify.synthesis.sampled_hinf.paper_theorem2_lmi`.)
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import scipy.linalg
 
-from consensus_verify.certificate import (
-    Certificate,
-    InfeasibleError,
-    SynthesisError,
-    check_definite,
-    solve_checked,
-)
-from consensus_verify.synthesis.sampled_hinf import SampledConsensusProblem, pform_inequality
+from consensus_verify.synthesis.sampled_hinf import SampledConsensusProblem
 
 
 def delay_levels(problem: SampledConsensusProblem, n_levels: int) -> np.ndarray:
@@ -223,143 +210,6 @@ def lyapunov_exponent(
         x /= nr[:, None]
     per = logs / steps
     return LyapunovEstimate(p, float(per.mean()), float(per.std(ddof=1) / math.sqrt(chains)), chains, steps)
-
-
-@dataclass
-class Theorem2Result:
-    """Outcome of the paper's Theorem 2 structure at one rate pair (case B, minimal coordinates)."""
-
-    alpha_1: float
-    alpha_2: float
-    structured: bool
-    status: str
-    max_margin: float
-    gamma: float | None
-    Kbar: np.ndarray | None
-    P: np.ndarray | None
-    certificate: Certificate | None  # P-form (E.1) of the returned (Kbar, P) on a delay grid
-    past_input_ratio: float | None  # ||[K_u, K_h]|| / ||K_z||
-
-
-def paper_theorem2_structure(
-    problem: SampledConsensusProblem,
-    alpha_1: float,
-    alpha_2: float,
-    *,
-    structured: bool,
-    margin: float = 1e-6,
-    n_grid: int = 21,
-) -> Theorem2Result:
-    """Fan et al., Theorem 2 (eqs. (25)-(27)) as far as it is readable, for case B.
-
-    Minimal coordinates ``zeta = [z; u(k-1); h]`` (for loss-free sequences the paper's
-    ``[z; u(k-1); u(k-2)]``); ``Psi_1(F) = H1 + B1 Kbar + Dbar F Ebar``,
-    ``Psi_2 = H2 + B2 Kbar`` (library :class:`~consensus_verify.closed_loop.UncertainClosedLoop`,
-    register update in both events), ``X = P^{-1}``, ``Y = Kbar X``::
-
-        (26R) [[-a1 X, 0, (H1 X + B1 Y)^T, sqrt(s) X Ct^T, (Ebar X)^T], [0, -s g2 I, Gt^T, 0, 0],
-               [H1 X + B1 Y, Gt, -X + eps Dbar Dbar^T, 0, 0], [sqrt(s) Ct X, 0, 0, -I, 0],
-               [Ebar X, 0, 0, 0, -eps I]] <= -margin I
-        (27R) the same without eps, with H2 X + B2 Y
-
-    (``a_s = alpha_s^-2``, ``s = T``, T-scaled rows as in ``paper_theorem_lmi``).
-    ``gamma^2`` is free (minimised).
-    """
-    import cvxpy as cp
-
-    if problem.m < 2:
-        raise ValueError("Theorem 2 concerns case B (m >= 2)")
-    ucl = problem.uncertain_loop()
-    Gt, Ct = ucl.Gtil, ucl.Ctil
-    assert Gt is not None and Ct is not None
-    N, n, p = ucl.dim, problem.n_states, problem.n_inputs
-    q, ny, r = Gt.shape[1], Ct.shape[0], ucl.Ebar.shape[0]
-    s = problem.T
-    rs = math.sqrt(s)
-    a1, a2 = alpha_1**-2, alpha_2**-2
-    Z = np.zeros
-
-    def build(t_or_mu: Any) -> tuple[list[Any], dict[str, Any]]:
-        if structured:
-            X11 = cp.Variable((n, n), symmetric=True)
-            X22 = cp.Variable((N - n, N - n), symmetric=True)
-            X = cp.bmat([[X11, Z((n, N - n))], [Z((N - n, n)), X22]])
-            Y1 = cp.Variable((p, n))
-            Y = cp.hstack([Y1, Z((p, N - n))])
-        else:
-            X = cp.Variable((N, N), symmetric=True)
-            Y = cp.Variable((p, N))
-        eps = cp.Variable(nonneg=True)
-        g2 = cp.Variable(nonneg=True)
-        P1 = ucl.H1 @ X + ucl.B1bar @ Y
-        P2 = ucl.H2 @ X + ucl.B2bar @ Y
-        NE = ucl.Ebar @ X
-        M26 = cp.bmat([
-            [-a1 * X, Z((N, q)), P1.T, rs * X @ Ct.T, NE.T],
-            [Z((q, N)), -s * g2 * np.eye(q), Gt.T, Z((q, ny)), Z((q, r))],
-            [P1, Gt, -X + eps * (ucl.Dbar @ ucl.Dbar.T), Z((N, ny)), Z((N, r))],
-            [rs * Ct @ X, Z((ny, q)), Z((ny, N)), -np.eye(ny), Z((ny, r))],
-            [NE, Z((r, q)), Z((r, N)), Z((r, ny)), -eps * np.eye(r)],
-        ])
-        M27 = cp.bmat([
-            [-a2 * X, Z((N, q)), P2.T, rs * X @ Ct.T],
-            [Z((q, N)), -s * g2 * np.eye(q), Gt.T, Z((q, ny))],
-            [P2, Gt, -X, Z((N, ny))],
-            [rs * Ct @ X, Z((ny, q)), Z((ny, N)), -np.eye(ny)],
-        ])
-        cons = []
-        for M in (M26, M27):
-            dim = M.shape[0]
-            W = np.eye(dim)
-            W[:N, :] = 0.0
-            W[:N, :N] = np.eye(N) / math.sqrt(problem.T)
-            W[:N, N + q : 2 * N + q] = -np.eye(N) / math.sqrt(problem.T)
-            Ms = W @ M @ W.T
-            cons.append(-0.5 * (Ms + Ms.T) >> t_or_mu * np.eye(dim))
-        return cons, dict(X=X, Y=Y, g2=g2)
-
-    cons, v = build(margin)
-    prob = cp.Problem(cp.Minimize(v["g2"]), cons)
-    status = "solver_error"
-    Kbar = Pm = None
-    gamma = None
-    cert = None
-    ratio = None
-    try:
-        solve_checked(prob, what="paper Theorem 2 structure")
-        status = "optimal"
-    except InfeasibleError:
-        status = str(prob.status)
-    except SynthesisError as exc:
-        status = str(prob.status) if prob.status is not None else f"solver error ({exc})"
-    if status == "optimal":
-        Xv = np.asarray(v["X"].value, dtype=float)
-        Xv = 0.5 * (Xv + Xv.T)
-        Kbar = np.asarray(v["Y"].value, dtype=float) @ np.linalg.inv(Xv)
-        Pm = np.linalg.inv(Xv)
-        Pm = 0.5 * (Pm + Pm.T)
-        gamma = math.sqrt(max(float(v["g2"].value), 0.0)) * 1.05
-        cert = Certificate()
-        taus = problem.tau_grid(n_grid)
-        for t in taus:
-            psi1 = ucl.H1 + ucl.B1bar @ Kbar + ucl.Dbar @ ucl.unc.F(float(t)) @ ucl.Ebar
-            M = pform_inequality(psi1, Gt, Ct, Pm / np.linalg.norm(Pm, 2), a1, gamma, s / np.linalg.norm(Pm, 2))
-            cert.add(check_definite(M / problem.T, f"S1 (E.1) tau'={t:.4g}"))
-        psi2 = ucl.H2 + ucl.B2bar @ Kbar
-        M = pform_inequality(psi2, Gt, Ct, Pm / np.linalg.norm(Pm, 2), a2, gamma, s / np.linalg.norm(Pm, 2))
-        cert.add(check_definite(M / problem.T, "S2 (E.1)"))
-        cert.add_scalar("alpha_1^eta alpha_2^(1-eta)", alpha_1**problem.eta * alpha_2 ** (1 - problem.eta), 1.0)
-        Kz = Kbar[:, :n]
-        ratio = float(np.linalg.norm(Kbar[:, n:], 2) / max(np.linalg.norm(Kz, 2), 1e-300))
-    tvar = cp.Variable()
-    cons2, _ = build(tvar)
-    mm = cp.Problem(cp.Maximize(tvar), cons2 + [tvar <= 1.0])
-    try:
-        solve_checked(mm, what="paper Theorem 2 structure (max margin)")
-        max_margin = float(np.asarray(tvar.value))
-    except SynthesisError:
-        max_margin = float("nan")
-    return Theorem2Result(alpha_1, alpha_2, structured, status, max_margin, gamma, Kbar, Pm, cert, ratio)
 
 
 def invariant_increment_variance(w: np.ndarray, Wd: np.ndarray, n_agents: int) -> float:

@@ -49,6 +49,7 @@ from consensus_verify.synthesis.sampled_hinf import (
     certify,
     max_certifiable_alpha1,
     paper_structure_obstruction,
+    paper_theorem2_lmi,
     paper_theorem_lmi,
     synthesize,
 )
@@ -849,9 +850,9 @@ def claim_theorem_2(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     prob = sh.problem("B")
     a1, a2 = sh.synth_b.alpha_1, float(sh.synth_b.alpha_2)
     t0 = time.perf_counter()
-    free = analysis.paper_theorem2_structure(prob, a1, a2, structured=False)
-    struct = analysis.paper_theorem2_structure(prob, a1, a2, structured=True)
-    weak = analysis.paper_theorem2_structure(prob, 1.0005, 0.999, structured=True)
+    free = paper_theorem2_lmi(prob, a1, a2, structured=False)
+    struct = paper_theorem2_lmi(prob, a1, a2, structured=True)
+    weak = paper_theorem2_lmi(prob, 1.0005, 0.999, structured=True)
     rows: dict[str, Any] = {"rates (alpha_1, alpha_2) = case B's certified pair": _r([a1, a2], 6)}
     n = prob.n_states
     free_not_protocol = False
@@ -893,7 +894,7 @@ def claim_theorem_2(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     )
     ledger.record(
         "theorem-2",
-        method="reproductions/fan/analysis.paper_theorem2_structure",
+        method=paper_theorem2_lmi,
         reproduced="not the protocol (reading 1) / infeasible (reading 2)",
         verdict="flaw" if free_not_protocol and struct_infeasible else "not-reproducible",
         explanation=(
