@@ -14,8 +14,10 @@ import pytest
 from consensus_verify.claims import (
     Evidence,
     Ledger,
+    Predicate,
     PropertyCheck,
     Tolerance,
+    Witness,
     load_paper_spec,
 )
 from consensus_verify.provenance import Provenance, collect, git_state, versions
@@ -105,22 +107,16 @@ def make_ledger(tmp_path: Path, *, complete: bool = True) -> Ledger:
         explanation="Under the Yu definition the candidate graph gives 0.8386.",
         evidence=Evidence(numbers={"wu_a1": 0.793880}),
     )
-    ledger.record(
+    ledger.check(
         "lemma-2",
+        predicate=Predicate("lhs <= rhs for every x", slack=-1.5),
         method="consensus_verify.nonlinear.lemma2_counterexample",
-        reproduced={"lhs": 2.5, "rhs": 1.0},
-        verdict="flaw",
+        witness=Witness({"x": [1, -1, 0]}, "lhs <= rhs", lhs=2.5, rhs=1.0),
         explanation="False for two neighbours.",
         evidence=Evidence(text="x = (1, -1, 0) violates the bound."),
     )
     if complete:
-        ledger.record(
-            "never-recorded",
-            method="none",
-            reproduced=None,
-            verdict="not-checked",
-            explanation="needs the simulator",
-        )
+        ledger.not_checked("never-recorded", reason="needs the simulator")
     ledger.add_properties(
         [
             PropertyCheck(
@@ -266,7 +262,9 @@ def test_page_uses_no_external_resources_or_scripts(written: tuple[Path, str]) -
 
 def test_claims_json_round_trips(written: tuple[Path, str], tmp_path: Path) -> None:
     out, _ = written
-    data = json.loads((out / "demo" / "claims.json").read_text())
+    doc = json.loads((out / "demo" / "claims.json").read_text())
+    assert doc["paper"] == "demo" and doc["seed"] == 7 and doc["commit"] == make_provenance().commit
+    data = doc["claims"]
     assert [c["id"] for c in data] == ["eigs", "connectivity", "lemma-2", "never-recorded"]
     assert data == make_ledger(tmp_path / "again").claims_as_data()
     by_id = {c["id"]: c for c in data}
@@ -276,7 +274,7 @@ def test_claims_json_round_trips(written: tuple[Path, str], tmp_path: Path) -> N
         "kind": "rounding",
         "why": "published to 4 decimals",
     }
-    assert by_id["lemma-2"]["reproduced"] == {"lhs": 2.5, "rhs": 1.0}
+    assert by_id["lemma-2"]["witness"]["violation"] == 1.5
     prov = Provenance.from_dict(json.loads((out / "demo" / "provenance.json").read_text()))
     assert prov == make_provenance()
     props = json.loads((out / "demo" / "properties.json").read_text())
@@ -298,8 +296,9 @@ def test_index_lists_papers_with_verdict_counts(written: tuple[Path, str], tmp_p
     row = html[html.index('id="paper-demo"') :]
     row = row[: row.index("</tr>")]
     cells = re.findall(r'<td class="num">([^<]*)</td>', row)
-    # claims recorded/total, then reproduced, deviates, not-reproducible, flaw, not-checked
-    assert cells == ["4/4", "1", "1", "0", "1", "1"]
+    # claims recorded/total, then reproduced, consistent, deviates, not-reproducible, flaw,
+    # not-checked
+    assert cells == ["4/4", "1", "0", "1", "0", "1", "1"]
     assert "not reproduced yet" in html[html.index('id="paper-other"') :]
 
 

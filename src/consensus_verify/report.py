@@ -65,6 +65,7 @@ __all__ = [
 #: Background colours of the verdicts (also explained in reports/README.md).
 VERDICT_COLOURS: dict[str, str] = {
     Verdict.REPRODUCED.value: "#c8e6c9",
+    Verdict.CONSISTENT.value: "#dcedc8",
     Verdict.DEVIATES.value: "#ffe0b2",
     Verdict.NOT_REPRODUCIBLE.value: "#e1d5f0",
     Verdict.FLAW.value: "#ffcdd2",
@@ -218,7 +219,10 @@ def _claim_rows(ledger: Ledger) -> list[dict[str, Any]]:
                 if spec.published is None
                 else to_jsonable(asdict(spec.published)),
                 "method": "",
-                "reproduced": None,
+                "computed": None,
+                "headline": "not recorded: the reproduction did not record this claim",
+                "inputs": {},
+                "independent": None,
                 "tolerance": None,
                 "verdict": "not recorded",
                 "explanation": "The reproduction did not record this claim.",
@@ -289,8 +293,14 @@ def write_paper_report(
     """
     paper_dir = Path(out_dir) / ledger.spec.id
     paper_dir.mkdir(parents=True, exist_ok=True)
-    ledger.write_json(paper_dir / "claims.json")
-    provenance.write_json(paper_dir / "provenance.json")
+    ledger.write_json(
+        paper_dir / "claims.json",
+        commit=provenance.commit,
+        seed=provenance.base_seed,
+        quick=provenance.quick,
+        versions=provenance.versions,
+    )
+    _write_json(paper_dir / "provenance.json", {**provenance.as_dict(), "timings": ledger.timings})
     _write_json(paper_dir / "properties.json", [asdict(p) for p in ledger.properties])
     fig_dir = paper_dir / "figures"
     if ledger.figures:
