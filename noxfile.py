@@ -104,3 +104,19 @@ def bench(session: nox.Session) -> None:
         )
     bench_args = [a for f in (result, suite_json) if f.is_file() for a in ("--bench", str(f))]
     session.run("consensus-verify", "performance", *bench_args, "--out", "reports")
+
+
+@nox.session
+def mutants(session: nox.Session) -> None:
+    """Mutation testing (mutmut 3) of the numerical library: kill rate per module, survivors listed.
+
+    Runs tests/mutants_run.py: each group of tests/mutants.toml (certificate, synthesis,
+    uncertainty, ads, sampled, closed_loop, triggering, sim) is mutated in a snapshot under
+    .cache/mutants/ against its own test files; equivalent mutants are read from
+    tests/mutants_equivalent.toml.  Writes reports/mutants.json and reports/mutants.html.
+    ``nox -s mutants -- --quick`` is the CI subset (the certificate module, a few minutes);
+    ``-- --group ads --group sampled`` runs chosen groups (their entries are merged into the
+    report); without arguments every group runs (hours on 2 cores: nightly/bench).
+    """
+    session.install("-e", ".[test]", "mutmut==3.10.0")
+    session.run("python", "tests/mutants_run.py", *session.posargs)

@@ -3,7 +3,10 @@
 * ``dev``      -- quick local runs (default when no profile is selected);
 * ``ci``       -- ``nox -s tests``: enough examples to catch regressions, the
                  whole session well under 15 minutes on 2 cores;
-* ``thorough`` -- ``nox -s properties``: 10x the ``ci`` examples, for nightly runs.
+* ``thorough`` -- ``nox -s properties``: 10x the ``ci`` examples, for nightly runs;
+* ``mutants``  -- ``nox -s mutants``: derandomized like ``ci`` (a mutant is killed or not,
+                 the same on every run) with 20 examples, because every mutant re-runs the
+                 tests that reach it; no example database (a mutant must not teach the next).
 
 Select with ``pytest --hypothesis-profile=ci``.  Deadlines are disabled because
 LMI solves and simulations have heavy-tailed run times on shared CI machines;
@@ -28,4 +31,5 @@ settings.register_profile("dev", max_examples=20, **_COMMON)
 # reproducible; `thorough` (nightly) explores new random examples every run.
 settings.register_profile("ci", max_examples=50, print_blob=True, derandomize=True, **_COMMON)
 settings.register_profile("thorough", max_examples=500, print_blob=True, **_COMMON)
+settings.register_profile("mutants", max_examples=20, derandomize=True, database=None, **_COMMON)
 settings.load_profile("dev")

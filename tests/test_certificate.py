@@ -397,3 +397,25 @@ def test_infeasible_error_reason() -> None:
     e0 = InfeasibleError("plain")
     assert str(e0) == "plain" and e0.reason is None
     assert issubclass(InfeasibleError, SynthesisError) and issubclass(SynthesisError, RuntimeError)
+
+
+def test_symmetric_matrix_passes_with_zero_symmetry_tolerance() -> None:
+    """Only an asymmetry strictly above the tolerance is refused (exactly symmetric passes at 0)."""
+    c = check_definite(_with_spectrum([-1.0, -2.0]), "sym", symmetry_tol=0.0)
+    assert c.margin == pytest.approx(1.0, abs=EIG_ATOL)
+
+
+def test_small_integer_matrices_are_converted_before_arithmetic() -> None:
+    """int8 input: (M + M^T) would wrap around at -200; the check works in floating point."""
+    M = np.array([[-100, 0], [0, -100]], dtype=np.int8)
+    c = check_definite(M, "int8")
+    assert c.passed and c.margin == 100.0 and c.extreme_eigenvalue == -100.0
+    assert check_definite(M.astype(np.int64).tolist(), "list").margin == 100.0
+
+
+def test_report_without_solver_statistics() -> None:
+    """A solver that reports no statistics gives None fields (not an AttributeError)."""
+    prob = _StubProblem("optimal")
+    prob.solver_stats = object()  # type: ignore[assignment]
+    rep = solve_checked(prob)
+    assert rep.solve_time is None and rep.num_iters is None and rep.value == 1.5

@@ -1,0 +1,345 @@
+"""Mutation testing of the numerical library with mutmut 3 (``nox -s mutants``).
+
+Usage (from the repository root, in an environment with the package, its test extras and
+mutmut installed -- the nox session provides one)::
+
+    python tests/mutants_run.py [--quick] [--group NAME ...] [--jobs N] [--resume] [--report-only]
+
+For every group of ``tests/mutants.toml`` (a library module or package and the test files
+that guard it) the script
+
+1. copies ``src/``, ``tests/`` and ``pyproject.toml`` into ``.cache/mutants/<group>/`` (a
+   snapshot: mutmut writes its mutated tree there, never into the working tree, so other
+   work in the repository is not disturbed and does not disturb the run);
+2. writes mutmut's configuration (``setup.cfg``, section ``[mutmut]``) for the group: only the
+   group's source files are mutated, only its test files are run, pytest runs with the
+   ``mutants`` hypothesis profile (derandomized: a mutant is killed or not, the same every run);
+3. runs ``mutmut run`` (mutmut first records which test reaches which function and then runs
+   only those tests against each mutant of that function);
+4. reads the results, marks the survivors listed in ``tests/mutants_equivalent.toml`` as
+   equivalent (with their reason), and writes ``reports/mutants.json`` (per group and file:
+   killed, survived, timeouts, no tests, equivalent, the kill rate, every survivor with its diff)
+   and ``reports/mutants.html``.  Groups not run this time keep their earlier entry (marked with
+   its commit and date), so per-module runs accumulate into one page.
+
+The kill rate is ``(killed + timeout) / (mutants - equivalent)``: a mutant that makes the tests
+hang past the timeout is detected, a mutant that no test reaches ("no tests") counts as
+surviving.  ``--quick`` runs the groups marked ``quick`` (the certificate module: a few minutes),
+the CI subset; without it every group runs (hours on 2 shared cores: the nightly/bench run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import html
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "tests" / "mutants.toml"
+EQUIVALENT = ROOT / "tests" / "mutants_equivalent.toml"
+WORK = ROOT / ".cache" / "mutants"
+DETECTED = {"killed", "timeout", "caught by type check", "segfault"}
+_IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", ".hypothesis", ".pytest_cache", "*.egg-info")
+
+# mutmut's exit-code classification (mutmut.stats.status_by_exit_code, 3.10), repeated here
+# so the report can be rebuilt without importing mutmut
+_STATUS = {
+    1: "killed", 3: "killed", 0: "survived", 5: "no tests", 2: "interrupted", None: "not checked",
+    33: "no tests", 34: "skipped", 35: "suspicious", 36: "timeout", 37: "caught by type check",
+    -24: "timeout", 24: "timeout", 152: "timeout", 255: "timeout", -11: "segfault", -9: "segfault",
+}  # fmt: skip
+
+
+def status_of(code: int | None) -> str:
+    return _STATUS.get(code, "suspicious")
+
+
+def load_config() -> dict[str, Any]:
+    with CONFIG.open("rb") as f:
+        cfg = tomllib.load(f)
+    if not cfg.get("group"):
+        raise SystemExit(f"{CONFIG}: no [group.*] tables")
+    return cfg
+
+
+def load_equivalents() -> list[dict[str, str]]:
+    if not EQUIVALENT.is_file():
+        return []
+    with EQUIVALENT.open("rb") as f:
+        entries = tomllib.load(f).get("equivalent", [])
+    for e in entries:
+        missing = {"group", "function", "original", "mutated", "reason"} - set(e)
+        if missing:
+            raise SystemExit(f"{EQUIVALENT}: entry {e} lacks {sorted(missing)}")
+    return entries
+
+
+def _git(*args: str) -> str:
+    try:
+        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return ""
+
+
+def _setup_cfg(files: list[str], tests: list[str], tool: dict[str, Any]) -> str:
+    lines = ["[mutmut]", "source_paths = src", "only_mutate ="]
+    lines += [f"    {f}" for f in files]
+    lines += ["pytest_add_cli_args ="]
+    lines += [f"    {a}" for a in ("--hypothesis-profile=mutants", "-p", "no:cacheprovider", "-q")]
+    lines += ["pytest_add_cli_args_test_selection ="]
+    lines += [f"    {t}" for t in tests]
+    lines += [
+        f"timeout_multiplier = {float(tool.get('timeout_multiplier', 5.0))}",
+        f"timeout_constant = {float(tool.get('timeout_constant', 10.0))}",
+        "use_git_change_detection = false",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def prepare(name: str, group: dict[str, Any], tool: dict[str, Any], resume: bool) -> Path:
+    """Snapshot the tree into .cache/mutants/<name> with the group's mutmut configuration."""
+    work = WORK / name
+    if work.exists() and not resume:
+        shutil.rmtree(work)
+    work.mkdir(parents=True, exist_ok=True)
+    for sub in ("src", "tests"):
+        if not (work / sub).exists():
+            shutil.copytree(ROOT / sub, work / sub, ignore=_IGNORE)
+    shutil.copy2(ROOT / "pyproject.toml", work / "pyproject.toml")
+    files = sorted(
+        str(p.relative_to(work))
+        for pattern in group["source"]
+        for p in work.glob(pattern)
+        if p.name != "__init__.py" or p.stat().st_size > 200  # skip re-export-only __init__
+    )
+    if not files:
+        raise SystemExit(f"group {name}: no source file matches {group['source']}")
+    tests = [t for t in group["tests"] if (work / t).is_file()]
+    if not tests:
+        raise SystemExit(f"group {name}: none of the test files {group['tests']} exists")
+    (work / "setup.cfg").write_text(_setup_cfg(files, tests, tool), encoding="utf-8")
+    return work
+
+
+def run_mutmut(work: Path, jobs: int) -> float:
+    env = dict(os.environ)
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        env[var] = "1"
+    env.setdefault("MPLBACKEND", "Agg")
+    t0 = time.monotonic()
+    log = work / "mutmut.log"  # mutmut's progress output (one spinner line per mutant)
+    with log.open("w", encoding="utf-8") as out:
+        proc = subprocess.run(
+            [sys.executable, "-m", "mutmut", "run", "--max-children", str(jobs)],
+            cwd=work, env=env, stdout=out, stderr=subprocess.STDOUT,
+        )  # fmt: skip
+    if proc.returncode != 0:
+        tail = log.read_text(encoding="utf-8", errors="replace")[-3000:]
+        print(f"mutmut run in {work} exited with {proc.returncode}; end of {log}:\n{tail}", file=sys.stderr)
+    return time.monotonic() - t0
+
+
+def _function_of(mutant: str, module: str) -> str:
+    rest = mutant[len(module) + 1 :] if mutant.startswith(module + ".") else mutant
+    rest = rest.rsplit("__mutmut_", 1)[0]
+    if rest.startswith("xǁ"):
+        return ".".join(x for x in rest[2:].split("ǁ") if x)
+    return rest[2:] if rest.startswith("x_") else rest
+
+
+def _diff(work: Path, mutant: str) -> str:
+    proc = subprocess.run(
+        [sys.executable, "-m", "mutmut", "show", mutant], cwd=work, capture_output=True, text=True
+    )
+    return "\n".join(proc.stdout.splitlines()[1:]).strip()
+
+
+def _changed(diff: str) -> tuple[str, str]:
+    minus = [ln[1:].strip() for ln in diff.splitlines() if ln.startswith("-") and not ln.startswith("---")]
+    plus = [ln[1:].strip() for ln in diff.splitlines() if ln.startswith("+") and not ln.startswith("+++")]
+    return " ".join(minus), " ".join(plus)
+
+
+def _norm(s: str) -> str:
+    return "".join(s.split())
+
+
+def collect(name: str, work: Path, equivalents: list[dict[str, str]]) -> dict[str, Any]:
+    """Per file and in total: counts, kill rate, survivors with their diffs."""
+    mutants_src = work / "mutants"
+    eq = [e for e in equivalents if e["group"] == name]
+    files: dict[str, Any] = {}
+    for meta in sorted(mutants_src.glob("src/**/*.py.meta")):
+        rel = str(meta.relative_to(mutants_src))[: -len(".meta")]
+        module = rel[len("src/") : -len(".py")].replace("/", ".")
+        data = json.loads(meta.read_text(encoding="utf-8"))
+        counts: dict[str, int] = {}
+        survivors, equivalent = [], []
+        for mutant, code in sorted(data.get("exit_code_by_key", {}).items()):
+            st = status_of(code)
+            if st in ("survived", "no tests", "suspicious"):
+                diff = _diff(work, mutant)
+                func = _function_of(mutant, module)
+                orig, mut = _changed(diff)
+                hit = next(
+                    (e for e in eq if e["function"] == func and _norm(e["original"]) == _norm(orig)
+                     and _norm(e["mutated"]) == _norm(mut)),
+                    None,
+                )  # fmt: skip
+                rec = {"mutant": mutant, "function": func, "status": st, "diff": diff}
+                if hit is not None:
+                    st = "equivalent"
+                    equivalent.append({**rec, "reason": hit["reason"]})
+                else:
+                    survivors.append(rec)
+            counts[st] = counts.get(st, 0) + 1
+        files[rel] = _summarise(counts) | {"survivors": survivors, "equivalent": equivalent}
+    total: dict[str, int] = {}
+    for f in files.values():
+        for k, v in f["counts"].items():
+            total[k] = total.get(k, 0) + v
+    return _summarise(total) | {"files": files}
+
+
+def _summarise(counts: dict[str, int]) -> dict[str, Any]:
+    n = sum(counts.values())
+    eqv = counts.get("equivalent", 0)
+    detected = sum(v for k, v in counts.items() if k in DETECTED)
+    unchecked = counts.get("not checked", 0) + counts.get("interrupted", 0) + counts.get("skipped", 0)
+    denom = n - eqv - unchecked
+    return {
+        "counts": dict(sorted(counts.items())),
+        "mutants": n,
+        "detected": detected,
+        "kill_rate": detected / denom if denom > 0 else None,
+        "complete": unchecked == 0,
+    }
+
+
+def write_report(out: Path, groups: dict[str, Any], tool: str) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "mutants.json"
+    old: dict[str, Any] = {}
+    if path.is_file():
+        try:
+            old = json.loads(path.read_text(encoding="utf-8")).get("groups", {})
+        except json.JSONDecodeError:
+            old = {}
+    merged = {**old, **groups}
+    total: dict[str, int] = {}
+    for g in merged.values():
+        for k, v in g["counts"].items():
+            total[k] = total.get(k, 0) + v
+    doc = {"tool": tool, "profile": "mutants", "overall": _summarise(total), "groups": dict(sorted(merged.items()))}
+    path.write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    (out / "mutants.html").write_text(render_html(doc), encoding="utf-8")
+    print(f"wrote {path} and {out / 'mutants.html'}")
+
+
+def _rate(x: float | None) -> str:
+    return "--" if x is None else f"{100 * x:.1f} %"
+
+
+def render_html(doc: dict[str, Any]) -> str:
+    """A self-contained page: the kill rate per group and file, then every survivor's diff."""
+    e = html.escape
+    rows, details = [], []
+    for gname, g in doc["groups"].items():
+        for fname, f in g["files"].items():
+            c = f["counts"]
+            rows.append(
+                f"<tr><td>{e(gname)}</td><td><code>{e(fname)}</code></td><td>{f['mutants']}</td>"
+                f"<td>{c.get('killed', 0)}</td><td>{c.get('timeout', 0)}</td><td>{c.get('survived', 0)}</td>"
+                f"<td>{c.get('no tests', 0)}</td><td>{c.get('equivalent', 0)}</td>"
+                f"<td><b>{_rate(f['kill_rate'])}</b>{'' if f['complete'] else ' (incomplete)'}</td></tr>"
+            )
+            for s in f["survivors"]:
+                details.append(f"<h4><code>{e(s['mutant'])}</code> ({e(s['status'])})</h4><pre>{e(s['diff'])}</pre>")
+            for s in f["equivalent"]:
+                details.append(
+                    f"<h4><code>{e(s['mutant'])}</code> (equivalent: {e(s['reason'])})</h4><pre>{e(s['diff'])}</pre>"
+                )
+        rows.append(
+            f"<tr class='group'><td colspan='8'>{e(gname)} total ({e(g.get('commit', ''))[:10]}, "
+            f"{e(g.get('date', ''))}, {g.get('seconds', 0):.0f} s)</td><td><b>{_rate(g['kill_rate'])}</b></td></tr>"
+        )
+    ov = doc["overall"]
+    return (
+        "<!doctype html><html><head><meta charset='utf-8'><title>Mutation testing</title>"
+        "<style>body{font-family:sans-serif;max-width:70em;margin:2em auto}td,th{padding:2px 8px}"
+        "tr.group{background:#eef}pre{background:#f6f6f6;padding:4px;overflow-x:auto}</style></head><body>"
+        f"<h1>Mutation testing ({e(doc['tool'])})</h1>"
+        f"<p>Overall kill rate <b>{_rate(ov['kill_rate'])}</b> over {ov['mutants']} mutants "
+        "(kill rate = (killed + timeout) / (mutants - equivalent)); hypothesis profile "
+        f"<code>{e(doc['profile'])}</code>. Regenerate with <code>nox -s mutants</code>.</p>"
+        "<table><tr><th>group</th><th>file</th><th>mutants</th><th>killed</th><th>timeout</th>"
+        "<th>survived</th><th>no tests</th><th>equivalent</th><th>kill rate</th></tr>"
+        + "".join(rows)
+        + "</table><h2>Survivors and equivalent mutants</h2>"
+        + "".join(details)
+        + "</body></html>\n"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="only the groups marked quick (the CI subset)")
+    ap.add_argument("--group", action="append", default=[], help="run this group (repeatable)")
+    ap.add_argument("--jobs", type=int, default=1, help="mutmut --max-children (default 1: shared CPU)")
+    ap.add_argument("--resume", action="store_true", help="keep .cache/mutants/<group> and mutmut's results")
+    ap.add_argument("--report-only", action="store_true", help="only rebuild the report from earlier runs")
+    ap.add_argument("--out", type=Path, default=ROOT / "reports")
+    args = ap.parse_args(argv)
+    cfg = load_config()
+    all_groups: dict[str, Any] = cfg["group"]
+    unknown = [g for g in args.group if g not in all_groups]
+    if unknown:
+        ap.error(f"unknown group(s) {unknown}; known: {sorted(all_groups)}")
+    if args.group:
+        names = args.group
+    elif args.quick:
+        names = [g for g, v in all_groups.items() if v.get("quick")]
+    else:
+        names = list(all_groups)
+    tool = cfg.get("tool", {})
+    equivalents = load_equivalents()
+    commit = _git("rev-parse", "HEAD") + ("-dirty" if _git("status", "--porcelain", "src", "tests") else "")
+    results: dict[str, Any] = {}
+    for name in names:
+        work = WORK / name
+        seconds = 0.0
+        if not args.report_only:
+            work = prepare(name, all_groups[name], tool, args.resume)
+            print(f"== mutants: group {name} in {work}", flush=True)
+            seconds = run_mutmut(work, args.jobs)
+        if not (work / "mutants").is_dir():
+            print(f"group {name}: no mutmut results in {work}", file=sys.stderr)
+            continue
+        res = collect(name, work, equivalents)
+        res |= {
+            "commit": commit, "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+            "seconds": seconds, "tests": all_groups[name]["tests"],
+            "patterns": all_groups[name]["source"], "quick": bool(all_groups[name].get("quick")),
+        }  # fmt: skip
+        results[name] = res
+        print(f"   {name}: {res['mutants']} mutants, kill rate {_rate(res['kill_rate'])} {res['counts']}")
+        for fname, f in res["files"].items():
+            print(f"     {fname}: {_rate(f['kill_rate'])} {f['counts']}")
+    write_report(args.out, results, f"mutmut {cfg.get('tool', {}).get('mutmut', '?')}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
+
+
