@@ -24,6 +24,12 @@ from consensus_verify.runner import (
 
 REPO = Path(__file__).resolve().parents[1]
 
+
+def read_claims(path: Path) -> list[dict]:
+    """The claim records of a claims.json (a list, or ``{"claims": [...], ...}``)."""
+    data = json.loads(path.read_text())
+    return data["claims"] if isinstance(data, dict) else data
+
 DEMO_TOML = """
 [paper]
 id = "demo"
@@ -138,13 +144,13 @@ def test_reproduce_the_papers_quick_without_properties(
     assert code == 0, captured.err
     for paper in discover_papers(REPO):
         assert (out / paper / "index.html").is_file()
-        claims = json.loads((out / paper / "claims.json").read_text())
+        claims = read_claims(out / paper / "claims.json")
         assert {c["id"] for c in claims} == {c.id for c in discover_papers(REPO)[paper].claims}
         prov = json.loads((out / paper / "provenance.json").read_text())
         assert prov["quick"] is True and prov["hypothesis_profile"] is None
     assert (out / "index.html").is_file() and (out / "performance.html").is_file()
     assert "fan: reproducing" in captured.err and "s] " in captured.err  # progress with time
-    fan = {c["id"]: c for c in json.loads((out / "fan" / "claims.json").read_text())}
+    fan = {c["id"]: c for c in read_claims(out / "fan" / "claims.json")}
     assert fan["reduced-laplacian-eigenvalues"]["verdict"] == "reproduced"
     assert "<svg" in (out / "fan" / "index.html").read_text()
 
@@ -203,7 +209,7 @@ def test_demo_reproduction_records_seeds_inputs_and_deviation(
     assert run.provenance.seeds == {"noise": derive_seed(5, "demo", "noise")}
     assert (tmp_path / "out" / "demo" / "quick.txt").read_text() == "True"
     assert "demo: squaring" in messages
-    claims = json.loads((tmp_path / "out" / "demo" / "claims.json").read_text())
+    claims = read_claims(tmp_path / "out" / "demo" / "claims.json")
     assert claims[1]["evidence"]["numbers"]["noise"] == pytest.approx(
         np.random.default_rng(derive_seed(5, "demo", "noise")).standard_normal()
     )
@@ -336,8 +342,14 @@ def test_properties_are_selected_by_paper_and_counted(demo_root: Path, tmp_path:
     assert props["test_fails"]["outcome"] == "failed"
     html = (out / "demo" / "index.html").read_text()
     assert "Squares are non-negative." in html and ">37<" in html
-    assert "property tests/test_demo.py::test_fails: failed" in result.stderr
-    assert (out / "properties.log").read_text().strip()
+    assert "property tests/test_demo.py::test_fails: failed" in result.stderr  # failures shown
+    assert "test_plain: running" not in result.stderr  # the rest is in the log
+    log = (out / "demo" / "log.txt").read_text()
+    assert "property tests/test_demo.py::test_plain: running" in log
+    assert "passed   tests/test_demo.py::test_square_is_nonnegative (37 example(s)" in log
+    assert "test_other_paper" not in log.split("-- pytest output")[0]
+    assert "properties: 3/3 done (1 failed, 2 passed)" in result.stderr
+    assert (out / "reproduce.log").read_text().strip()
 
 
 STATS_TEXT = """tests/test_demo.py::test_square_nonneg:

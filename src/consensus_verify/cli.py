@@ -2,11 +2,14 @@
 
 Sub-commands
 ------------
-``reproduce [PAPER ...] [--out DIR] [--root DIR] [--seed N] [--quick] [--no-properties]``
+``reproduce [PAPER ...] [--out DIR] [--root DIR] [--seed N] [--quick [--overwrite]] [--no-properties]``
     Recompute the claims of the papers (default: all), run the property tests
-    that guard them and write the HTML/JSON reports (default ``<root>/reports``).
-    Exit code 0 if every reproduction ran and every property check passed,
-    1 otherwise, 2 for a usage error (e.g. an unknown paper).
+    that guard them and write the HTML/JSON reports (default ``<root>/reports``,
+    ``<root>/reports-quick`` for ``--quick``; a quick run refuses to replace a full
+    report unless ``--overwrite``).  Each report is built in a staging folder and
+    moved into place when complete; the log is ``<out>/reproduce.log`` and
+    ``<out>/<paper>/log.txt``.  Exit code 0 if every reproduction ran and every
+    property check passed, 1 otherwise, 2 for a usage error (e.g. an unknown paper).
 ``list [--root DIR]``
     The papers and their claims, read from ``reproductions/*/published.toml``.
 ``performance [--bench FILE ...] [--out DIR]``
@@ -74,7 +77,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("papers", nargs="*", metavar="PAPER", help="paper id(s); default: all")
     rep.add_argument(
-        "--out", type=Path, default=None, help="report folder (default: <root>/reports)"
+        "--out",
+        type=Path,
+        default=None,
+        help="report folder (default: <root>/reports; with --quick <root>/reports-quick)",
     )
     _add_root(rep)
     rep.add_argument(
@@ -84,6 +90,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--quick",
         action="store_true",
         help="coarse grids and short runs: a smoke test, not a verdict",
+    )
+    rep.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="let a --quick run replace a full report in --out (refused otherwise)",
     )
     rep.add_argument(
         "--no-properties",
@@ -171,6 +182,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         profile=args.hypothesis_profile,
         progress=progress,
         bench=args.bench,
+        overwrite=args.overwrite,
     )
     failed = [r.spec.id for r in runs if not r.ok]
     for run in runs:

@@ -28,8 +28,11 @@ import hashlib
 import importlib.util
 import inspect
 import io
+import os
 import re
+import shutil
 import sys
+import tempfile
 import time
 import tomllib
 import traceback
@@ -47,7 +50,10 @@ from .provenance import Provenance, collect
 
 __all__ = [
     "REPRODUCTIONS_DIR",
+    "QUICK_SUFFIX",
     "Context",
+    "Counter",
+    "OverwriteError",
     "PaperRun",
     "Progress",
     "UnknownPaperError",
@@ -64,6 +70,14 @@ __all__ = [
 REPRODUCTIONS_DIR = "reproductions"
 
 
+#: A ``--quick`` run writes to ``<root>/reports<QUICK_SUFFIX>`` unless ``--out`` says otherwise.
+QUICK_SUFFIX = "-quick"
+
+
+class OverwriteError(ValueError):
+    """A ``--quick`` run would replace a full report (pass ``overwrite=True`` to allow it)."""
+
+
 class UnknownPaperError(ValueError):
     """A paper id was asked for that has no ``reproductions/<paper>/published.toml``."""
 
@@ -77,7 +91,13 @@ class UnknownPaperError(ValueError):
 
 
 class Progress:
-    """Print progress lines with the elapsed time to a stream (stderr by default).
+    """Progress for a terminal: one line per step with the elapsed time, a counter for many items.
+
+    ``progress(msg)`` prints ``[elapsed] msg`` to the stream (stderr by default) and keeps it
+    for the log; ``progress.detail(msg)`` only keeps it (the log file has every detail, the
+    terminal only the steps).  :meth:`counter` is a single line that updates in place on a
+    terminal (``\\r``) and is printed as plain lines at most every ``interval`` seconds
+    otherwise (CI logs).
 
     >>> p = Progress(stream=sys.stdout, start=0.0, clock=lambda: 1.5)
     >>> p("fan: start")
@@ -91,20 +111,106 @@ class Progress:
         enabled: bool = True,
         start: float | None = None,
         clock: Callable[[], float] = time.perf_counter,
+        tty: bool | None = None,
+        interval: float = 20.0,
     ) -> None:
         self._stream = stream
         self._clock = clock
         self.start = clock() if start is None else start
         self.enabled = enabled
+        self._tty = tty
+        self.interval = interval
+        self.lines: list[str] = []  # every step and detail, with its time: the log
+
+    @property
+    def stream(self) -> Any:
+        return self._stream if self._stream is not None else sys.stderr
+
+    @property
+    def tty(self) -> bool:
+        """True if the stream is a terminal (then the counter updates one line in place)."""
+        if self._tty is not None:
+            return self._tty
+        isatty = getattr(self.stream, "isatty", None)
+        try:
+            return bool(isatty and isatty())
+        except ValueError:  # a closed stream
+            return False
 
     def elapsed(self) -> float:
         return self._clock() - self.start
 
+    def _stamp(self, message: str) -> str:
+        return f"[{self.elapsed():7.1f}s] {message}"
+
     def __call__(self, message: str) -> None:
-        if not self.enabled:
+        line = self._stamp(message)
+        self.lines.append(line)
+        if self.enabled:
+            print(line, file=self.stream, flush=True)
+
+    def detail(self, message: str) -> None:
+        """Record ``message`` for the log file only."""
+        self.lines.append(self._stamp(message))
+
+    def counter(self, label: str, total: int | None = None) -> Counter:
+        """A counter line ``label: done/total (n outcome, ...)``; see :class:`Counter`."""
+        return Counter(self, label, total)
+
+
+class Counter:
+    """Counts outcomes of many items (property checks) on one progress line.
+
+    On a terminal the line is rewritten in place after each item; elsewhere it is printed
+    when ``progress.interval`` seconds have passed since the last print.  :meth:`close`
+    prints the final counts as a normal line (and records it in the log).
+    """
+
+    def __init__(self, progress: Progress, label: str, total: int | None = None) -> None:
+        self.progress = progress
+        self.label = label
+        self.total = total
+        self.counts: dict[str, int] = {}
+        self._last_print = progress.elapsed()
+        self._open = False  # an in-place line is on the terminal
+
+    @property
+    def done(self) -> int:
+        return sum(self.counts.values())
+
+    def text(self) -> str:
+        of = f"/{self.total}" if self.total is not None else ""
+        detail = ", ".join(f"{n} {outcome}" for outcome, n in sorted(self.counts.items()))
+        return f"{self.label}: {self.done}{of} done" + (f" ({detail})" if detail else "")
+
+    def add(self, outcome: str, item: str = "") -> None:
+        """Count one finished item (``item`` only goes to the log)."""
+        self.counts[outcome] = self.counts.get(outcome, 0) + 1
+        p = self.progress
+        p.detail(f"{self.label}: {item}: {outcome}" if item else f"{self.label}: {outcome}")
+        if not p.enabled:
             return
-        stream = self._stream if self._stream is not None else sys.stderr
-        print(f"[{self.elapsed():7.1f}s] {message}", file=stream, flush=True)
+        if p.tty:
+            width = shutil.get_terminal_size((100, 20)).columns
+            line = p._stamp(self.text())[: max(width - 1, 20)]
+            print("\r\x1b[2K" + line, end="", file=p.stream, flush=True)
+            self._open = True
+        elif p.elapsed() - self._last_print >= p.interval:
+            print(p._stamp(self.text()), file=p.stream, flush=True)
+            self._last_print = p.elapsed()
+
+    def interrupt(self, message: str) -> None:
+        """Print a step line (e.g. a failure) without garbling the in-place line."""
+        if self._open and self.progress.enabled:
+            print(file=self.progress.stream)
+            self._open = False
+        self.progress(message)
+
+    def close(self) -> None:
+        if self._open and self.progress.enabled:
+            print("\r\x1b[2K", end="", file=self.progress.stream)
+            self._open = False
+        self.progress(self.text())
 
 
 def derive_seed(base_seed: int, paper: str, name: str) -> int:
@@ -495,32 +601,106 @@ def reproduce(
     profile: str = "ci",
     progress: Callable[[str], None] | None = None,
     bench: Sequence[str | Path] = (),
+    overwrite: bool = False,
 ) -> list[PaperRun]:
     """Reproduce ``papers`` (default: all), run their properties and write the reports.
 
     A reproduction that raises does not stop the others: its error is recorded in
     its :class:`PaperRun` and shown on its report page.  Raises
     :class:`UnknownPaperError` for a paper id without a ``published.toml``.
+
+    Outputs are never half-written: every paper's report is built in a hidden staging
+    folder inside ``out`` and moved into place (replacing the previous report as a whole,
+    so files of an earlier run do not survive) only once it is complete, after the
+    property checks; ``index.html`` and ``performance.html`` are replaced atomically.  An
+    interrupted run leaves the previous reports as they were; its staging folder is removed
+    by the next run.  ``out`` defaults to ``<root>/reports``, and to ``<root>/reports-quick``
+    for a ``quick`` run; a quick run into a folder that holds a full report of a paper raises
+    :class:`OverwriteError` unless ``overwrite``.
+
+    ``progress`` gets one line per step; when it is a :class:`Progress`, the property checks
+    are one counter line and every detail goes to the logs: ``<out>/reproduce.log`` (the
+    whole run) and ``<out>/<paper>/log.txt`` (the paper's steps, its property checks and
+    pytest's output).
     """
     from . import report
 
     root_dir = find_root(root)
-    out_dir = Path(out) if out is not None else root_dir / "reports"
-    say = progress or Progress()
+    if out is not None:
+        out_dir = Path(out)
+    else:
+        out_dir = root_dir / ("reports" + (QUICK_SUFFIX if quick else ""))
+    forward = None if progress is None or isinstance(progress, Progress) else progress
+    prog = progress if isinstance(progress, Progress) else Progress(enabled=progress is None)
+
+    def say(message: str) -> None:
+        prog(message)
+        if forward is not None:
+            forward(message)
+
     known = discover_papers(root_dir)
     wanted = list(papers) if papers else list(known)
     unknown = [p for p in wanted if p not in known]
     if unknown:
         raise UnknownPaperError(unknown, list(known))
+    if quick and not overwrite:
+        full = [p for p in wanted if _holds_full_report(out_dir / p)]
+        if full:
+            raise OverwriteError(
+                f"{out_dir} holds a full (not --quick) report of {', '.join(full)}; a quick run "
+                "would replace it: write elsewhere (--out, default reports-quick/) or pass "
+                "--overwrite"
+            )
     out_dir.mkdir(parents=True, exist_ok=True)
+    _clean_stale_staging(out_dir)
     _configure_matplotlib()
+    staging = Path(tempfile.mkdtemp(prefix=f"{_STAGING_PREFIX}{os.getpid()}-", dir=out_dir))
+    try:
+        runs = _run_papers(wanted, known, root_dir, staging, out_dir, seed, quick, profile,
+                           properties, say)
+        pytest_log = ""
+        if properties:
+            pytest_log = _run_all_properties(runs, wanted, root_dir, profile, prog, say)
+        for run in runs:
+            report.write_paper_report(run.ledger, run.provenance, staging, error=run.error)
+            _write_text(staging / run.spec.id / PAPER_LOG, _paper_log(run, prog.lines, pytest_log))
+            _swap_into_place(staging / run.spec.id, out_dir / run.spec.id)
+            say(f"{run.spec.id}: report written to {out_dir / run.spec.id / 'index.html'}")
+        _write_index_pages(report, out_dir, staging, known, bench)
+        say(f"index: {out_dir / 'index.html'}")
+        log_text = "\n".join(prog.lines) + "\n" + (f"\n-- pytest output --\n{pytest_log}" if pytest_log else "")
+        _write_text(out_dir / RUN_LOG, log_text, staging=staging)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return runs
 
+
+#: The whole run's log (every step and detail, pytest's output), in the report folder.
+RUN_LOG = "reproduce.log"
+#: A paper's log (its steps, its property checks, pytest's output), in the paper's folder.
+PAPER_LOG = "log.txt"
+_STAGING_PREFIX = ".staging-"
+_OLD_PREFIX = ".old-"
+
+
+def _run_papers(
+    wanted: Sequence[str],
+    known: dict[str, PaperSpec],
+    root_dir: Path,
+    staging: Path,
+    out_dir: Path,
+    seed: int,
+    quick: bool,
+    profile: str,
+    properties: bool,
+    say: Callable[[str], None],
+) -> list[PaperRun]:
     runs: list[PaperRun] = []
     for paper in wanted:
         spec = known[paper]
         started = _dt.datetime.now(_dt.UTC)
         t0 = time.perf_counter()
-        paper_dir = out_dir / paper
+        paper_dir = staging / paper  # moved to out_dir / paper once the report is complete
         paper_dir.mkdir(parents=True, exist_ok=True)
         ledger = Ledger(spec)
         ctx = Context(
@@ -546,29 +726,172 @@ def reproduce(
             hypothesis_profile=profile if properties else None,
             started=started,
         )
-        runs.append(PaperRun(spec, ledger, prov, error, paper_dir))
+        runs.append(PaperRun(spec, ledger, prov, error, out_dir / paper))
         say(f"{paper}: {_summary(ledger)} in {wall:.1f}s")
-
-    if properties:
-        say(f"properties: running tests marked paper({', '.join(wanted)}), profile {profile!r}")
-        t0 = time.perf_counter()
-        prun = run_properties(wanted, root_dir, profile=profile, progress=say)
-        (out_dir / "properties.log").write_text(prun.log, encoding="utf-8")
-        elapsed = time.perf_counter() - t0
-        for run in runs:
-            run.ledger.add_properties(prun.checks.get(run.spec.id, []))
-            run.ledger.notes.extend(f"test collection error: {e}" for e in prun.collection_errors)
-            if run.provenance.wall_time is not None:
-                run.provenance.wall_time = round(run.provenance.wall_time + elapsed, 3)
-        say(f"properties: done in {elapsed:.1f}s (pytest exit code {prun.exit_code})")
-
-    for run in runs:
-        report.write_paper_report(run.ledger, run.provenance, out_dir, error=run.error)
-        say(f"{run.spec.id}: report written to {out_dir / run.spec.id / 'index.html'}")
-    report.write_index(out_dir, known)
-    report.write_performance(out_dir, [Path(b) for b in bench])
-    say(f"index: {out_dir / 'index.html'}")
     return runs
+
+
+_GUARD_RE = re.compile(r"^properties: (\d+) test\(s\) guard ")
+_PROPERTY_RE = re.compile(r"^property (.+): (\w+)$")
+
+
+def _run_all_properties(
+    runs: list[PaperRun],
+    wanted: Sequence[str],
+    root_dir: Path,
+    profile: str,
+    prog: Progress,
+    say: Callable[[str], None],
+) -> str:
+    """Run the property checks of every paper at once; one counter line, details in the log."""
+    say(f"properties: running tests marked paper({', '.join(wanted)}), profile {profile!r}")
+    counter = prog.counter("properties")
+
+    def route(message: str) -> None:
+        guard = _GUARD_RE.match(message)
+        result = _PROPERTY_RE.match(message)
+        if guard:
+            counter.total = int(guard.group(1))
+            say(message)
+        elif result and result.group(2) == "running":
+            prog.detail(message)
+        elif result:
+            counter.add(result.group(2), result.group(1))
+            if result.group(2) in {"failed", "error"}:
+                counter.interrupt(message)
+        else:
+            say(message)
+
+    t0 = time.perf_counter()
+    prun = run_properties(wanted, root_dir, profile=profile, progress=route)
+    counter.close()
+    elapsed = time.perf_counter() - t0
+    for run in runs:
+        run.ledger.add_properties(prun.checks.get(run.spec.id, []))
+        run.ledger.notes.extend(f"test collection error: {e}" for e in prun.collection_errors)
+        if run.provenance.wall_time is not None:
+            run.provenance.wall_time = round(run.provenance.wall_time + elapsed, 3)
+    say(f"properties: done in {elapsed:.1f}s (pytest exit code {prun.exit_code})")
+    return prun.log
+
+
+def _paper_log(run: PaperRun, lines: Sequence[str], pytest_log: str) -> str:
+    """The paper's own log: its steps, its property checks (outcome, examples, time), pytest."""
+    paper = run.spec.id
+    checks = run.ledger.properties
+    tests = {c.test for c in checks}
+
+    def relevant(line: str) -> bool:
+        item = _ITEM_LINE.search(line)
+        if item:  # a single property check: only those guarding this paper
+            return item.group(1) in tests
+        return f"] {paper}: " in line or not _PAPER_LINE.search(line)
+
+    out = [f"consensus-verify reproduce: log of {paper}", "", *filter(relevant, lines)]
+    if checks:
+        out += ["", f"-- property checks of {paper} --"]
+        out += [
+            f"{c.outcome:8} {c.test} ({c.examples if c.examples is not None else '-'} "
+            f"example(s), {c.duration:.2f} s)"
+            for c in checks
+        ]
+    if pytest_log:
+        out += ["", "-- pytest output (all papers of the run) --", pytest_log.rstrip()]
+    return "\n".join(out) + "\n"
+
+
+# a line about one property check: "[   1.0s] property <nodeid>: running" or
+# "[   1.0s] properties: <nodeid>: passed"
+_ITEM_LINE = re.compile(r"^\[\s*[\d.]+s\] (?:property |properties: )(\S+::\S+): \w+$")
+# a step line of some paper: "[   1.0s] fan: ..." (paper ids are folder names)
+_PAPER_LINE = re.compile(r"^\[\s*[\d.]+s\] (?!properties:|property |index:)[\w.-]+: ")
+
+
+def _holds_full_report(paper_dir: Path) -> bool:
+    """True if ``paper_dir`` has the provenance of a complete, non-quick run."""
+    import json
+
+    try:
+        data = json.loads((paper_dir / "provenance.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and data.get("quick") is False
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
+def _clean_stale_staging(out_dir: Path) -> None:
+    """Remove staging folders of runs that died; restore a report caught mid-swap."""
+    for entry in out_dir.glob(f"{_OLD_PREFIX}*"):
+        # ".old-<paper>-<pid>-<token>": the previous report, renamed just before the swap
+        paper = entry.name[len(_OLD_PREFIX):].rsplit("-", 2)[0]
+        target = out_dir / paper
+        if not target.exists():
+            os.rename(entry, target)  # the run died between the two renames: put it back
+        else:
+            shutil.rmtree(entry, ignore_errors=True)
+    for entry in out_dir.glob(f"{_STAGING_PREFIX}*"):
+        pid_text = entry.name[len(_STAGING_PREFIX):].split("-", 1)[0]
+        if not pid_text.isdigit() or not _pid_alive(int(pid_text)) or int(pid_text) == os.getpid():
+            shutil.rmtree(entry, ignore_errors=True)
+
+
+def _swap_into_place(new: Path, target: Path) -> None:
+    """Replace the folder ``target`` by ``new`` (same filesystem), never leaving a mixture."""
+    old: Path | None = None
+    if target.is_symlink() or target.is_file():
+        target.unlink()
+    elif target.exists():
+        old = target.with_name(f"{_OLD_PREFIX}{target.name}-{os.getpid()}-{time.time_ns()}")
+        os.rename(target, old)
+    os.rename(new, target)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def _write_text(path: Path, text: str, *, staging: Path | None = None) -> None:
+    """Write ``path`` atomically (a temporary file in ``staging`` or beside it, then rename)."""
+    folder = staging if staging is not None else path.parent
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=folder)
+    with os.fdopen(fd, "w", encoding="utf-8") as handle:
+        handle.write(text)
+    os.replace(tmp, path)
+
+
+def _write_index_pages(
+    report: ModuleType,
+    out_dir: Path,
+    staging: Path,
+    known: dict[str, PaperSpec],
+    bench: Sequence[str | Path],
+) -> None:
+    """Render index.html and performance.html in ``staging``, then rename them into place.
+
+    The index is built from the papers' ``summary.json`` files in ``out_dir``: the staging
+    folder sees them through symbolic links, so the page is complete before it replaces
+    the old one.
+    """
+    view = staging / "_index"
+    view.mkdir()
+    benches = [Path(b) for b in bench] or sorted(out_dir.glob("benchmark*.json"))
+    try:
+        for entry in sorted(out_dir.iterdir()):
+            if entry.is_dir() and not entry.name.startswith(".") and (entry / "summary.json").is_file():
+                (view / entry.name).symlink_to(entry.resolve(), target_is_directory=True)
+    except OSError:  # no symbolic links here: write in place (not atomic, still complete)
+        report.write_index(out_dir, known)
+        report.write_performance(out_dir, benches)
+        return
+    os.replace(report.write_index(view, known), out_dir / "index.html")
+    os.replace(report.write_performance(view, benches), out_dir / "performance.html")
 
 
 def _summary(ledger: Ledger) -> str:
