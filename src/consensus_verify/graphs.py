@@ -74,6 +74,12 @@ __all__ = [
     "connectivity_table",
     "matching_rows",
     "edge_list",
+    "adjacency_from_edges",
+    "EdgeDirection",
+    "is_balanced",
+    "mirror_laplacian",
+    "mirror_lambda2",
+    "laplacian_eigenvalues",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -81,6 +87,8 @@ FloatArray = NDArray[np.float64]
 Matrix: TypeAlias = Any
 Normalization = Literal["sum", "max", "l2"]
 Method = Literal["auto", "dense", "lanczos", "shift-invert"]
+#: How a pair ``(i, j)`` of an edge list reads (:func:`adjacency_from_edges`).
+EdgeDirection = Literal["receives-from", "sends-to", "undirected"]
 
 #: Row sums of a Laplacian must vanish to ``LAPLACIAN_RTOL * max(1, max_i l_ii)``.
 #: Forming ``L = D - A`` in floating point leaves row sums of at most
@@ -765,8 +773,15 @@ def symmetric_part_lambda2(L: ArrayLike | Matrix) -> float:
 def real_lambda2(L: ArrayLike | Matrix) -> float:
     """``Re lambda_2(L)``: the second smallest real part of the eigenvalues of ``L``.
 
-    The convergence rate of ``x' = -L x`` (Olfati-Saber & Murray 2004 use it as
-    the algebraic connectivity of balanced digraphs). Dense.
+    The asymptotic decay rate of the disagreement of ``x' = -L x`` on a digraph with a
+    spanning tree (the slowest non-zero mode ``exp(-lambda_2 t)``). It is *not* the rate
+    Olfati-Saber & Murray (2004) prove for balanced digraphs: theirs is
+    ``lambda_2`` of the mirror graph, ``lambda_2((L + L^T)/2)``
+    (:func:`mirror_lambda2`), a guaranteed rate for all ``t >= 0`` (the disagreement
+    function ``|delta|^2`` decays at least as ``exp(-2 lambda_2(L_s) t)``). On a
+    balanced digraph ``lambda_2(L_s) <= Re lambda_2(L)``: an eigenvector ``v`` of a
+    non-zero eigenvalue is orthogonal to ``1`` (as ``1^T L = 0``), and
+    ``Re lambda = v^* L_s v / |v|^2 >= lambda_2(L_s)`` (Bendixson). Dense.
     """
     dense = _dense_laplacian(L)
     return float(np.sort(np.linalg.eigvals(dense).real)[1])
@@ -810,8 +825,12 @@ CONNECTIVITY_REFERENCES: dict[str, str] = {
     "wu2005_a1": "Wu, Linear Multilinear Algebra 53(3):203-223 (2005), a(G)",
     "wu2005_a2": "Wu, Linear Algebra Appl. 402:207-227 (2005), tilde a (w with max 1)",
     "wu2005_a3": "Wu, Linear Algebra Appl. 402:207-227 (2005), proof of Thm 21 (= yu2010)",
-    "fiedler_sym": "Fiedler, Czech. Math. J. 23:298-305 (1973), lambda_2((L+L^T)/2)",
-    "re_lambda2": "Olfati-Saber & Murray, IEEE TAC 49(9):1520-1533 (2004), Re lambda_2(L)",
+    "fiedler_sym": "Fiedler, Czech. Math. J. 23:298-305 (1973), lambda_2((L+L^T)/2); for a "
+    "balanced digraph the mirror-graph rate of Olfati-Saber & Murray, IEEE TAC 49(9):1520-1533 "
+    "(2004)",
+    "re_lambda2": "Re lambda_2(L): the asymptotic rate of x' = -L x (not a connectivity "
+    "definition of Olfati-Saber & Murray (2004), whose balanced-digraph rate is lambda_2 of the "
+    "mirror graph, see fiedler_sym / mirror_lambda2)",
     "lambda2_lhat_l2": "lambda_2(Lhat) with ||zeta||_2 = 1 (not published; scale-dependent)",
 }
 
@@ -1151,3 +1170,165 @@ def matching_rows(
             if abs(x - value) <= half + 1e-12:
                 out.append((int(row["index"]), c, float(x)))
     return out
+
+
+# ----------------------------------------------------------------------------------------------
+# edge lists, balanced digraphs and the mirror graph (Olfati-Saber & Murray 2004)
+# ----------------------------------------------------------------------------------------------
+
+
+def adjacency_from_edges(
+    edges: Sequence[Sequence[float]],
+    *,
+    direction: EdgeDirection,
+    n: int | None = None,
+    base: int = 1,
+) -> FloatArray:
+    """Dense adjacency (the library's receive convention) from an edge list.
+
+    Each edge is ``(i, j)`` or ``(i, j, weight)`` (weight 1 if omitted), node labels
+    ``base, base + 1, ...`` (``base = 1`` as in the papers and :func:`edge_list`).
+    ``direction`` says how a pair reads -- it is required, because both readings are
+    in use:
+
+    * ``"receives-from"``: agent ``i`` receives from ``j`` (edge ``j -> i``), so
+      ``a_ij = weight``: the convention of :func:`edge_list`, and
+      ``adjacency_from_edges(edge_list(A), direction="receives-from", n=len(A))``
+      returns ``A`` for a 0/1 matrix;
+    * ``"sends-to"``: ``i`` sends to ``j`` (edge ``i -> j``, the usual ``(tail, head)``
+      list of graph software), so ``a_ji = weight``;
+    * ``"undirected"``: both ``a_ij`` and ``a_ji`` are set.
+
+    ``n`` is the number of agents (default: the largest label). Raises ``ValueError``
+    for a malformed edge, a label outside ``[base, base + n)``, a self-loop, a
+    non-positive or non-finite weight, or an edge listed twice.
+    """
+    if direction not in ("receives-from", "sends-to", "undirected"):
+        raise ValueError(
+            f"direction must be 'receives-from', 'sends-to' or 'undirected', got {direction!r}"
+        )
+    if base not in (0, 1):
+        raise ValueError(f"base must be 0 or 1, got {base!r}")
+    parsed: list[tuple[int, int, float]] = []
+    for k, e in enumerate(edges):
+        if isinstance(e, str | bytes) or not isinstance(e, Sequence) or len(e) not in (2, 3):
+            raise ValueError(f"edge {k} must be (i, j) or (i, j, weight), got {e!r}")
+        i, j = e[0], e[1]
+        if not all(
+            isinstance(v, int | np.integer) or (isinstance(v, float) and float(v).is_integer())
+            for v in (i, j)
+        ) or isinstance(i, bool) or isinstance(j, bool):
+            raise ValueError(f"edge {k}: node labels must be integers, got {e!r}")
+        w = float(e[2]) if len(e) == 3 else 1.0
+        if not math.isfinite(w) or w <= 0:
+            raise ValueError(f"edge {k}: weight must be finite and > 0, got {w}")
+        parsed.append((int(i) - base, int(j) - base, w))
+    if n is None:
+        if not parsed:
+            raise ValueError("an empty edge list needs n (the number of agents)")
+        n = 1 + max(max(i, j) for i, j, _ in parsed)
+    if not isinstance(n, int | np.integer) or n < 1:
+        raise ValueError(f"n must be a positive integer, got {n!r}")
+    adj = np.zeros((int(n), int(n)))
+    for k, (i, j, w) in enumerate(parsed):
+        for v in (i, j):
+            if not 0 <= v < n:
+                raise ValueError(
+                    f"edge {k}: node {v + base} outside {base}..{n - 1 + base} (n = {n}, base = {base})"
+                )
+        if i == j:
+            raise ValueError(f"edge {k}: self-loop at node {i + base}; a_ii must be 0")
+        pairs = {"receives-from": [(i, j)], "sends-to": [(j, i)], "undirected": [(i, j), (j, i)]}
+        for r, c in pairs[direction]:
+            if adj[r, c] != 0:
+                raise ValueError(f"edge {k}: the edge between {i + base} and {j + base} is listed twice")
+            adj[r, c] = w
+    return adj
+
+
+def is_balanced(adjacency: ArrayLike | Matrix, *, rtol: float = LAPLACIAN_RTOL) -> bool:
+    """True iff every agent's in-degree equals its out-degree, ``sum_j a_ij = sum_j a_ji``.
+
+    Olfati-Saber & Murray (2004), Sec. II: equivalently ``1^T L = 0`` (``1`` is also a
+    left null vector of ``L``), the condition under which ``x' = -L x`` reaches the
+    *average* consensus. Degrees are compared to ``rtol * max(1, max degree)`` (the
+    row-sum tolerance of :data:`LAPLACIAN_RTOL`). Every undirected graph is balanced.
+    Dense or ``scipy.sparse``.
+    """
+    adj = validate_adjacency(adjacency)
+    if _is_sparse(adj):
+        ind = np.asarray(adj.sum(axis=1)).ravel()
+        outd = np.asarray(adj.sum(axis=0)).ravel()
+    else:
+        arr = np.asarray(adj)
+        ind, outd = arr.sum(axis=1), arr.sum(axis=0)
+    scale = max(1.0, float(np.max(ind)), float(np.max(outd)))
+    return bool(np.max(np.abs(ind - outd)) <= rtol * scale)
+
+
+def mirror_laplacian(adjacency: ArrayLike | Matrix, *, require_balanced: bool = True) -> FloatArray:
+    """Laplacian of the mirror graph, ``L_s = (L + L^T)/2`` (dense).
+
+    Olfati-Saber & Murray (2004), Sec. on the mirror graph (Thm. 7 there): the mirror
+    of a digraph has the weights ``(a_ij + a_ji)/2``; its Laplacian is
+    ``(L + L^T)/2`` exactly when the digraph is balanced (otherwise ``(L + L^T)/2``
+    has non-zero row sums and is no Laplacian at all). So the default raises
+    ``ValueError`` for a digraph that is not balanced; ``require_balanced=False``
+    returns the Laplacian of the mirror graph ``laplacian((A + A^T)/2)`` for any digraph
+    (which then differs from ``(L + L^T)/2``).
+    """
+    adj = validate_adjacency(adjacency)
+    dense = adj.toarray() if _is_sparse(adj) else np.asarray(adj, dtype=float)
+    if require_balanced and not is_balanced(dense):
+        d = np.abs(dense.sum(axis=1) - dense.sum(axis=0))
+        i = int(np.argmax(d))
+        raise ValueError(
+            f"the digraph is not balanced (agent {i + 1}: in-degree {dense[i].sum():.6g} != "
+            f"out-degree {dense[:, i].sum():.6g}); (L + L^T)/2 is then not a Laplacian "
+            "(pass require_balanced=False for the Laplacian of the mirror graph)"
+        )
+    mirror = 0.5 * (dense + dense.T)
+    return np.asarray(np.diag(mirror.sum(axis=1)) - mirror, dtype=float)
+
+
+def mirror_lambda2(adjacency: ArrayLike | Matrix) -> float:
+    """``lambda_2((L + L^T)/2)`` of a balanced digraph: its guaranteed consensus rate.
+
+    Olfati-Saber & Murray (2004), Thm. 8 (with the mirror graph of Thm. 7): on a
+    balanced digraph whose mirror graph is connected, the disagreement
+    ``delta = x - mean(x) 1`` of ``x' = -L x`` satisfies
+    ``|delta(t)| <= exp(-lambda_2(L_s) t) |delta(0)|`` for every ``t >= 0``: with
+    ``V = |delta|^2``, ``V' = -2 delta^T L_s delta <= -2 lambda_2(L_s) V`` because
+    ``delta perp 1`` and ``1`` spans the null space of ``L_s``. Raises ``ValueError``
+    if the digraph is not balanced (the statement needs ``1^T L = 0``). Dense.
+    """
+    Ls = mirror_laplacian(adjacency)
+    if Ls.shape[0] < 2:
+        raise ValueError("lambda_2 needs at least 2 agents")
+    return float(sla.eigvalsh(Ls)[1])
+
+
+def laplacian_eigenvalues(
+    adjacency: ArrayLike | Matrix, *, require_spanning_tree: bool = True
+) -> NDArray[np.complex128]:
+    """The non-zero-mode eigenvalues ``lambda_2, ..., lambda_n`` of ``L`` (sorted by real part).
+
+    These are the eigenvalues of the reduced Laplacian (``spec(L) = {0} U spec(Lbar)``,
+    Fan et al., eq. (4-1)), i.e. the ``lambda`` of the decoupled consensus-error modes
+    ``x' = A x - lambda B K x(t - tau)`` (:mod:`consensus_verify.delay`). Complex for a
+    digraph; real for an undirected graph. Raises ``ValueError`` if the graph has no
+    directed spanning tree (then ``0`` is a repeated eigenvalue and no protocol of this
+    form reaches consensus), unless ``require_spanning_tree=False``.
+    """
+    adj = validate_adjacency(adjacency)
+    dense = adj.toarray() if _is_sparse(adj) else np.asarray(adj, dtype=float)
+    if dense.shape[0] < 2:
+        raise ValueError("a network needs at least 2 agents")
+    if require_spanning_tree and not has_spanning_tree(dense):
+        raise ValueError(
+            "the graph has no directed spanning tree: 0 is a repeated Laplacian eigenvalue and "
+            "no consensus protocol u_i = K sum_j a_ij (x_j - x_i) reaches consensus"
+        )
+    ev = np.linalg.eigvals(reduced_laplacian(laplacian(dense)))
+    out: NDArray[np.complex128] = np.asarray(ev, dtype=np.complex128)
+    return out[np.lexsort((out.imag, out.real))]
