@@ -12,11 +12,22 @@ feasibility.
 solver and solve time, and raises :class:`SynthesisError` for any status other
 than ``optimal`` (``optimal_inaccurate`` included) unless the caller opts in to
 inspecting inaccurate solutions, which then must still pass the certificate.
+
+Verified margins (issue 13).  The float check is not a proof: neither the assembly
+of an inequality nor the eigenvalue carries a checked rounding bound.  A certify
+function may therefore attach a *verifier* to its certificate
+(:meth:`Certificate.set_verifier`); it runs on demand (:meth:`Certificate.verify`,
+:attr:`Certificate.proved`, :meth:`Certificate.as_record`) and records, for every
+matrix check and every scalar condition, a :class:`Verification`: the rigorous
+lower bound of the margin computed in enclosure arithmetic with Rump's verified
+Cholesky test (:mod:`consensus_verify.verified`), or the reason why the item is not
+proved.  The float margins and ``valid`` are unchanged by it; ``proved`` is true
+only when every item is verified.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -29,6 +40,8 @@ __all__ = [
     "InequalityCheck",
     "Certificate",
     "SolveReport",
+    "Verification",
+    "NOT_ENCLOSED",
     "check_definite",
     "solve_checked",
     "DEFAULT_MARGIN",
@@ -119,6 +132,36 @@ def check_definite(
     return InequalityCheck(name, sense, extreme, margin, tol, M.shape[0])
 
 
+VerificationStatus = Literal["proved", "disproved", "undecided", "not-enclosed"]
+
+
+@dataclass(frozen=True)
+class Verification:
+    """The rigorous verdict on one certificate item (issue 13).
+
+    ``verified`` is true iff the inequality is proved (``status == "proved"``);
+    ``margin`` is a rigorous lower bound of the item's margin in the same units as
+    the float margin (``None`` when nothing could be enclosed); ``method`` names
+    the enclosure and test used; ``reason`` says why an item is not proved (or
+    states a caveat of a proved one).
+    """
+
+    status: VerificationStatus
+    margin: float | None = None
+    method: str = ""
+    reason: str = ""
+
+    @property
+    def verified(self) -> bool:
+        return self.status == "proved"
+
+
+#: The verification of an item nobody enclosed.
+NOT_ENCLOSED = Verification(
+    "not-enclosed", None, "", "no rigorous enclosure of this inequality was computed"
+)
+
+
 @dataclass
 class Certificate:
     """The solver-independent evidence for a synthesis result.
@@ -130,6 +173,11 @@ class Certificate:
 
     checks: list[InequalityCheck] = field(default_factory=list)
     scalars: list[tuple[str, float, float, bool]] = field(default_factory=list)
+    check_verifications: dict[int, Verification] = field(default_factory=dict, compare=False, repr=False)
+    scalar_verifications: dict[int, Verification] = field(default_factory=dict, compare=False, repr=False)
+    _verifier: Callable[[Certificate], None] | None = field(default=None, compare=False, repr=False)
+    _verified_done: bool = field(default=False, compare=False, repr=False)
+    _less_scalars: set[int] = field(default_factory=set, compare=False, repr=False)
 
     def add(self, check: InequalityCheck) -> InequalityCheck:
         self.checks.append(check)
@@ -142,6 +190,8 @@ class Certificate:
         """Record the scalar condition ``value > threshold`` (or ``<`` if not ``greater``)."""
         passed = bool(value > threshold) if greater else bool(value < threshold)
         self.scalars.append((name, float(value), float(threshold), passed))
+        if not greater:
+            self._less_scalars.add(len(self.scalars) - 1)
         return passed
 
     @property
@@ -166,6 +216,105 @@ class Certificate:
             f"certificate {state}: {len(self.checks)} matrix checks, min margin "
             f"{self.min_margin:.3e}; {len(self.scalars)} scalar conditions"
         )
+
+    # ------------------------------------------------------------------ verification
+    def set_verifier(self, verifier: Callable[[Certificate], None]) -> None:
+        """Attach the function that fills the verifications (run once, on demand)."""
+        self._verifier = verifier
+        self._verified_done = False
+
+    def set_check_verification(self, index: int, verification: Verification) -> None:
+        if not 0 <= index < len(self.checks):
+            raise IndexError(f"no matrix check {index} (certificate has {len(self.checks)})")
+        self.check_verifications[index] = verification
+
+    def set_scalar_verification(self, index: int, verification: Verification) -> None:
+        if not 0 <= index < len(self.scalars):
+            raise IndexError(f"no scalar condition {index} (certificate has {len(self.scalars)})")
+        self.scalar_verifications[index] = verification
+
+    def verify(self) -> Certificate:
+        """Run the verifier (once); an item it leaves out stays :data:`NOT_ENCLOSED`.
+
+        A verifier that raises leaves every item it did not reach not enclosed, with
+        the exception as the reason (a failed enclosure is never a proof).
+        """
+        if self._verifier is not None and not self._verified_done:
+            self._verified_done = True
+            try:
+                self._verifier(self)
+            except Exception as exc:  # noqa: BLE001 - recorded as the reason, never a proof
+                why = f"the verification raised {type(exc).__name__}: {exc}"
+                for i in range(len(self.checks)):
+                    self.check_verifications.setdefault(i, Verification("not-enclosed", None, "", why))
+                for i in range(len(self.scalars)):
+                    self.scalar_verifications.setdefault(i, Verification("not-enclosed", None, "", why))
+        return self
+
+    def check_verification(self, index: int) -> Verification:
+        self.verify()
+        return self.check_verifications.get(index, NOT_ENCLOSED)
+
+    def scalar_verification(self, index: int) -> Verification:
+        self.verify()
+        return self.scalar_verifications.get(index, NOT_ENCLOSED)
+
+    @property
+    def proved(self) -> bool:
+        """True iff the certificate has items and every one is verified (rigorously proved).
+
+        Independent of the float ``tol``: a rigorous margin ``> 0`` proves the strict
+        inequality whatever the float margin was.
+        """
+        self.verify()
+        if not (self.checks or self.scalars):
+            return False
+        return all(self.check_verification(i).verified for i in range(len(self.checks))) and all(
+            self.scalar_verification(i).verified for i in range(len(self.scalars))
+        )
+
+    def unproved(self) -> list[str]:
+        """``"name: reason"`` for every item that is not verified."""
+        self.verify()
+        out = []
+        for i, c in enumerate(self.checks):
+            v = self.check_verification(i)
+            if not v.verified:
+                out.append(f"{c.name}: {v.status} ({v.reason})")
+        for i, sc in enumerate(self.scalars):
+            v = self.scalar_verification(i)
+            if not v.verified:
+                out.append(f"{sc[0]}: {v.status} ({v.reason})")
+        return out
+
+    @property
+    def min_verified_margin(self) -> float:
+        """Smallest rigorous margin over the matrix checks (``nan`` if any is not enclosed)."""
+        self.verify()
+        ms = [self.check_verification(i).margin for i in range(len(self.checks))]
+        if not ms or any(m is None for m in ms):
+            return float("nan")
+        return min(float(m) for m in ms if m is not None)
+
+    def as_record(self) -> dict[str, Any]:
+        """``{"proved", "inequalities": [{"name", "float_margin", "verified_margin", "verified", ...}]}``.
+
+        One entry per matrix check (``float_margin`` = the eigenvalue margin) and per
+        scalar condition (``float_margin = value - threshold``, or ``threshold -
+        value`` for a ``<`` condition, as recorded); further keys ``kind``,
+        ``status``, ``method``, ``reason``.  ``verified_margin`` is ``None`` when not
+        enclosed.  Deterministic (no timings).
+        """
+        self.verify()
+        items: list[dict[str, Any]] = []
+        for i, c in enumerate(self.checks):
+            v = self.check_verification(i)
+            items.append(_record_item(c.name, "matrix", c.margin, v))
+        for i, (name, value, thr, _ok) in enumerate(self.scalars):
+            v = self.scalar_verification(i)
+            fm = thr - value if i in self._less_scalars else value - thr
+            items.append(_record_item(name, "scalar", fm, v))
+        return {"proved": self.proved, "inequalities": items}
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -231,3 +380,23 @@ def solve_checked(
     if status in _INACCURATE and accept_inaccurate and status == "optimal_inaccurate":
         return report
     raise SynthesisError(f"{what}: solver {solver} returned status {status!r}, not 'optimal'")
+
+
+def _finite_or_none(x: float | None) -> float | None:
+    if x is None:
+        return None
+    xf = float(x)
+    return xf if np.isfinite(xf) else None
+
+
+def _record_item(name: str, kind: str, float_margin: float, v: Verification) -> dict[str, Any]:
+    return {
+        "name": name,
+        "kind": kind,
+        "float_margin": _finite_or_none(float_margin),
+        "verified_margin": _finite_or_none(v.margin),
+        "verified": v.verified,
+        "status": v.status,
+        "method": v.method,
+        "reason": v.reason,
+    }
