@@ -157,11 +157,28 @@ def _unit_ball_F(rng: np.random.Generator, q: int, r: int) -> np.ndarray:
     return U @ S @ V.T
 
 
+def _schur_pform(psi: np.ndarray, Gt: np.ndarray, Ct: np.ndarray, P: np.ndarray, a: float, gamma: float,
+                 s: float) -> np.ndarray:
+    """The Schur form of (E.1) that Petersen's lemma robustifies (assembled here, not in the library)."""
+    N, q = psi.shape[0], Gt.shape[1]
+    top = np.zeros((N + q, N + q))
+    top[:N, :N] = -(a * P - s * Ct.T @ Ct)
+    top[N:, N:] = -s * gamma**2 * np.eye(q)
+    PB = P @ np.hstack([psi, Gt])
+    M = np.block([[top, PB.T], [PB, -P]])
+    return (M + M.T) / 2
+
+
 @pytest.mark.properties
 @pytest.mark.paper("fan")
-@given(seed=st.integers(0, 2**32 - 1), delta=st.sampled_from([0.02, 0.05, 0.1]))
+@given(seed=st.integers(0, 2**32 - 1), delta=st.sampled_from([0.02, 0.1, 0.3, 1.0]))
 def test_petersen_form_implies_inequality_for_every_F(seed: int, delta: float) -> None:
-    """Lemma 1 (Petersen): the eps-form < 0 implies (E.1) < 0 for random F^T F <= I and at the vertices."""
+    """Lemma 1 (Petersen): lambda_max of the eps-form bounds lambda_max of the Schur form at every F^T F <= I.
+
+    Checked as numbers for every eps of a grid (not only the sign at the best eps), at random F
+    in the unit ball and at its vertices: ``U F V + (U F V)^T <= eps U U^T + V^T V / eps``.  The
+    uncertainty scale reaches delta = 1, where the robust term dominates, so a weakened bound
+    (a dropped term, eps in the wrong place) exceeds the true value somewhere."""
     rng = np.random.default_rng(seed)
     N, q, r = int(rng.integers(1, 4)), int(rng.integers(1, 3)), int(rng.integers(1, 3))
     Q, _ = np.linalg.qr(rng.standard_normal((N, N)))
@@ -170,16 +187,16 @@ def test_petersen_form_implies_inequality_for_every_F(seed: int, delta: float) -
     P = _spd(rng, N, 3.0)
     a, gamma, s = 1.2, 3.0, 0.5
     Db, Eb = delta * rng.standard_normal((N, q)), delta * rng.standard_normal((r, N))
-    best = min(
-        (_lmax(petersen_pform(psi, Db, Eb, Gt, Ct, P, a, gamma, s, e)), e) for e in np.geomspace(1e-3, 1e3, 61)
-    )
-    assume(best[0] < -SING)
-    for _ in range(20):
-        F = _unit_ball_F(rng, q, r)
-        assert _lmax(pform_inequality(psi + Db @ F @ Eb, Gt, Ct, P, a, gamma, s)) < 0
+    eps_grid = np.geomspace(1e-3, 1e3, 25)
+    bounds = np.array([_lmax(petersen_pform(psi, Db, Eb, Gt, Ct, P, a, gamma, s, e)) for e in eps_grid])
+    Fs = [_unit_ball_F(rng, q, r) for _ in range(10)]
     if q == r:
-        for signs in np.array(np.meshgrid(*[[-1.0, 1.0]] * q)).reshape(q, -1).T:
-            F = np.diag(signs)
+        Fs += [np.diag(signs) for signs in np.array(np.meshgrid(*[[-1.0, 1.0]] * q)).reshape(q, -1).T]
+    scale = 1.0 + float(np.abs(bounds).max())
+    for F in Fs:
+        true = _lmax(_schur_pform(psi + Db @ F @ Eb, Gt, Ct, P, a, gamma, s))
+        assert true <= bounds.min() + 1e-12 * scale
+        if bounds.min() < -SING:  # and so (E.1) itself holds at this F
             assert _lmax(pform_inequality(psi + Db @ F @ Eb, Gt, Ct, P, a, gamma, s)) < 0
 
 
@@ -430,3 +447,249 @@ def test_certify_needs_alpha_2_in_ads_mode(robot_a: tuple) -> None:
 
 def test_synthesis_error_is_not_accepted_silently() -> None:
     assert issubclass(InfeasibleError, SynthesisError)
+
+
+# ---------------------------------------------------------------------------------------------
+# the certificate at its boundaries (every inequality, every scalar condition, each layer alone)
+# ---------------------------------------------------------------------------------------------
+
+
+def _by_name(cert: object) -> dict[str, float]:
+    return {c.name: c.margin for c in cert.checks}  # type: ignore[attr-defined]
+
+
+def _independent_margins(problem: SampledConsensusProblem, K: np.ndarray, P: np.ndarray, gamma: float,
+                         a1: float, a2: float, tau: float) -> tuple[float, float, float]:
+    """P > 0, S1 at tau and S2 margins computed here from the closed-loop modes and (E.1).
+
+    Same normalisation as the certificate states in its docstring: input-normalised coordinates
+    (``W_c`` from :func:`input_normalisation`), divided by ``T ||P_hat||_2``.
+    """
+    from consensus_verify.synthesis.sampled_hinf import input_normalisation
+
+    _, Wc = input_normalisation(problem)
+    Wi = np.linalg.inv(Wc)
+    Ph = Wi.T @ P @ Wi
+    ev = np.linalg.eigvalsh((Ph + Ph.T) / 2)
+    p_margin = ev[0] / ev[-1]  # lambda_min / lambda_max: normalised by the LARGEST eigenvalue
+    scale = ev[-1] * problem.T
+    md = problem.modes(K, tau)
+    Gt, Ct = Wc @ md.Gtil, md.Ctil @ Wi
+    s = problem.T / scale
+
+    def phi(psi: np.ndarray, a: float) -> float:
+        return -_lmax(pform_inequality(Wc @ psi @ Wi, Gt, Ct, Ph / scale, a**-2, gamma, s))
+
+    return p_margin, phi(md.psi1, a1), phi(md.psi2, a2)
+
+
+# eigvalsh on these 5x5 / 7x7 matrices with entries O(1): round-off ~1e-15; the margins are
+# ~1e-4..1e-2, so 1e-10 absolute is a safe, still discriminating comparison
+MARGIN_ATOL = 1e-10
+
+
+@pytest.mark.paper("fan")
+def test_certificate_margins_are_the_independent_eigenvalues(robot_a: tuple) -> None:
+    """Each margin of certify() is the number (E.1) gives when assembled here: P > 0, S1 at both
+    ends of the delay range, S2 from the LOST-event mode psi2 (not psi1)."""
+    bld, sol = robot_a
+    prob = bld.problem
+    cert = certify(prob, sol.K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=11)
+    m = _by_name(cert)
+    lo, hi = prob.frac_range
+    p0, s1_lo, s2 = _independent_margins(prob, sol.K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, lo)
+    _, s1_hi, _ = _independent_margins(prob, sol.K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, hi)
+    assert m["P > 0"] == pytest.approx(p0, abs=MARGIN_ATOL)
+    assert m[f"S1 dissipation (E.1), tau'={lo:.6g}"] == pytest.approx(s1_lo, abs=MARGIN_ATOL)
+    assert m[f"S1 dissipation (E.1), tau'={hi:.6g}"] == pytest.approx(s1_hi, abs=MARGIN_ATOL)
+    assert m["S2 dissipation (E.1)"] == pytest.approx(s2, abs=MARGIN_ATOL)
+    assert abs(s2 - s1_lo) > 1e-6  # psi1 and psi2 give different numbers: the test tells them apart
+    scal = {n: (v, t, ok) for n, v, t, ok in cert.scalars}
+    rate = scal["alpha_1^eta alpha_2^(1-eta) (eq. (16))"]
+    assert rate[0] == pytest.approx(sol.alpha_1**ROBOT_ETA * sol.alpha_2 ** (1 - ROBOT_ETA), rel=1e-14)
+    assert rate[1] == 1.0
+    nF = scal["max ||F(tau)|| on the grid"]
+    assert nF[0] <= 1.0 + 1e-9 and nF[1] == pytest.approx(1.0, abs=1e-8)
+
+
+@pytest.mark.paper("fan")
+def test_rate_condition_16_at_its_boundary(robot_a: tuple) -> None:
+    """eq. (16): alpha_1 placed so that alpha_1^eta alpha_2^(1-eta) = 1 +- 1e-9; only (16) decides.
+
+    Lowering alpha_1 below the solved one only relaxes the S1 and Petersen inequalities, so the
+    matrix checks all pass and exactly the scalar (16) is reported just outside."""
+    bld, sol = robot_a
+    eta = ROBOT_ETA
+    a1_edge = sol.alpha_2 ** (-(1 - eta) / eta)
+    for rel, ok in [(1 + 1e-9, True), (1 - 1e-9, False)]:
+        a1 = a1_edge * rel
+        cert = certify(bld.problem, sol.K, sol.P, sol.gamma, a1, sol.alpha_2, n_grid=5)
+        assert all(c.passed for c in cert.checks)
+        assert cert.valid is ok, cert.failures()
+        if not ok:
+            assert len(cert.failures()) == 1 and cert.failures()[0].startswith("alpha_1^eta alpha_2^(1-eta)")
+        value = dict((n, v) for n, v, _, _ in cert.scalars)["alpha_1^eta alpha_2^(1-eta) (eq. (16))"]
+        assert value == pytest.approx(rel**eta, abs=1e-14)
+
+
+@pytest.mark.paper("fan")
+def test_tolerance_boundary_reports_exactly_the_checks_below_it(robot_a: tuple) -> None:
+    """tol just below the smallest margin: valid; just above: exactly that inequality fails.
+
+    tol just above the smallest S1 grid margin: exactly {Petersen, that S1 point} fail.  A
+    certificate that accepted margins slightly below its tolerance, or used margin 0, passes
+    these cases where it must fail."""
+    bld, sol = robot_a
+    args = (bld.problem, sol.K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2)
+    m = _by_name(certify(*args, n_grid=11))
+    order = sorted(m, key=m.get)  # type: ignore[arg-type]
+    worst, second = order[0], order[1]
+    assert "Petersen" in worst and "S1" in second  # the robust bound is the most conservative
+    assert certify(*args, n_grid=11, tol=m[worst] * (1 - 1e-9)).valid
+    just_out = certify(*args, n_grid=11, tol=m[worst] * (1 + 1e-9))
+    assert [c.name for c in just_out.checks if not c.passed] == [worst]
+    two = certify(*args, n_grid=11, tol=m[second] * (1 + 1e-9))
+    assert {c.name for c in two.checks if not c.passed} == {worst, second}
+    assert certify(*args, n_grid=11, tol=0.0).valid
+
+
+@pytest.mark.paper("fan")
+def test_only_the_all_delays_bound_fails(robot_a: tuple) -> None:
+    """Grid passes, Petersen alone fails: (i) a multiplier eps far from the best; (ii) a gain
+    moved along a direction until the robust margin (the smallest) crosses zero while every one of
+    101 grid delays still passes.  The certificate must be invalid in both cases."""
+    bld, sol = robot_a
+    prob = bld.problem
+    args = (sol.P, sol.gamma, sol.alpha_1, sol.alpha_2)
+    bad_eps = certify(prob, sol.K, *args, n_grid=21, epsilon=1e-4)
+    fails = [c.name for c in bad_eps.checks if not c.passed]
+    assert len(fails) == 1 and "Petersen, eps=0.0001" in fails[0] and not bad_eps.valid
+    good = certify(prob, sol.K, *args, n_grid=21)
+    rob_good = next(c for c in good.checks if "Petersen" in c.name)
+    rob_bad = next(c for c in bad_eps.checks if "Petersen" in c.name)
+    assert rob_bad.margin < 0 < rob_good.margin
+    # (ii) bisection on the step along dK for the first s at which the robust margin is < 0
+    dK = np.random.default_rng(3).standard_normal(sol.K.shape)
+    dK *= np.linalg.norm(sol.K) / np.linalg.norm(dK)
+
+    def robust_and_grid(s: float) -> tuple[float, float]:
+        c = certify(prob, sol.K + s * dK, *args, n_grid=101)
+        rob = next(x.margin for x in c.checks if "Petersen" in x.name)
+        grid = min(x.margin for x in c.checks if x.name.startswith("S1 dissipation"))
+        return rob, grid
+
+    lo, hi = 0.0, 0.5
+    assert robust_and_grid(hi)[0] < 0
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if robust_and_grid(mid)[0] > 0 else (lo, mid)
+    rob, grid = robust_and_grid(hi)
+    assert rob < 0 and grid > DEFAULT_MARGIN_TEST
+    cert = certify(prob, sol.K + hi * dK, *args, n_grid=101)
+    assert [c.name for c in cert.checks if not c.passed] == [next(c.name for c in cert.checks if "Petersen" in c.name)]
+    assert not cert.valid
+
+
+DEFAULT_MARGIN_TEST = 1e-7  # the certificate's default tol (consensus_verify.certificate.DEFAULT_MARGIN)
+
+
+@pytest.mark.paper("fan")
+def test_grid_layer_reports_the_failing_delays(robot_a: tuple) -> None:
+    """Converse: a gain failing at the long-delay end; the S1 grid reports exactly the delays at
+    which (E.1), assembled independently, has margin <= tol -- the Petersen layer cannot mask it."""
+    bld, sol = robot_a
+    prob = bld.problem
+    dK = np.random.default_rng(11).standard_normal(sol.K.shape)
+    dK *= np.linalg.norm(sol.K) / np.linalg.norm(dK)
+    taus = prob.tau_grid(11)
+
+    def grid_min(s: float) -> float:
+        c = certify(prob, sol.K + s * dK, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=11)
+        return min(x.margin for x in c.checks if x.name.startswith("S1 dissipation"))
+
+    lo, hi = 0.0, 1.0
+    assert grid_min(hi) < 0
+    for _ in range(25):  # the step at which the first grid delay reaches the margin
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if grid_min(mid) > DEFAULT_MARGIN_TEST else (lo, mid)
+    K = sol.K + 1.02 * hi * dK  # just past it: some delays fail, the others pass
+    cert = certify(prob, K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=11)
+    failing = {c.name for c in cert.checks if not c.passed and c.name.startswith("S1 dissipation")}
+    expected = {
+        f"S1 dissipation (E.1), tau'={t:.6g}"
+        for t in taus
+        if _independent_margins(prob, K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, t)[1] <= DEFAULT_MARGIN_TEST
+    }
+    assert failing == expected
+    assert not cert.valid
+    assert failing and len(failing) < len(taus)  # some delays fail and some pass: the grid is read
+
+
+def _schur_margin(problem: SampledConsensusProblem, K: np.ndarray, P: np.ndarray, gamma: float, a1: float,
+                  tau: float) -> float:
+    """-lambda_max of the Schur form of (E.1) for S1 at the TRUE delay tau (normalised as certify).
+
+    ``[[-diag(a P - s C^T C, s gamma^2 I), [Psi, G]^T P], [P [Psi, G], -P]]``: the matrix whose
+    robust version over all ``F^T F <= I`` Petersen's lemma bounds, here at ``Psi = Psi1(tau)``."""
+    from consensus_verify.synthesis.sampled_hinf import input_normalisation
+
+    _, Wc = input_normalisation(problem)
+    Wi = np.linalg.inv(Wc)
+    Ph = Wi.T @ P @ Wi
+    Ph = (Ph + Ph.T) / 2
+    scale = float(np.linalg.eigvalsh(Ph)[-1]) * problem.T
+    Pn, sn = Ph / scale, problem.T / scale
+    md = problem.modes(K, tau)
+    Gt, Ct, Psi = Wc @ md.Gtil, md.Ctil @ Wi, Wc @ md.psi1 @ Wi
+    N, q = Psi.shape[0], Gt.shape[1]
+    top = np.zeros((N + q, N + q))
+    top[:N, :N] = -(a1**-2 * Pn - sn * Ct.T @ Ct)
+    top[N:, N:] = -sn * gamma**2 * np.eye(q)
+    PB = Pn @ np.hstack([Psi, Gt])
+    M = np.block([[top, PB.T], [PB, -Pn]])
+    return -_lmax((M + M.T) / 2)
+
+
+@pytest.mark.paper("fan")
+def test_petersen_margin_bounds_every_delay(robot_a: tuple) -> None:
+    """The robust (all-delays) margin never exceeds the margin of the same Schur-form inequality at
+    the true Psi1(tau) of any delay of a fine grid, for every multiplier eps: Petersen's bound
+    ``U F V + (U F V)^T <= eps U U^T + V^T V / eps``.  A weakened robust form (a dropped term, a
+    missing square in ||F||, the wrong mode) exceeds some of them; compared as numbers."""
+    bld, sol = robot_a
+    prob = bld.problem
+    rng = np.random.default_rng(5)
+    taus = prob.tau_grid(21)
+    for s in (0.0, 0.05, 0.3):
+        dK = rng.standard_normal(sol.K.shape)
+        K = sol.K + s * np.linalg.norm(sol.K) * dK / np.linalg.norm(dK)
+        true = [_schur_margin(prob, K, sol.P, sol.gamma, sol.alpha_1, t) for t in taus]
+        for eps in (None, 0.3, 3.0, 30.0):
+            cert = certify(prob, K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=3, epsilon=eps)
+            rob = next(c.margin for c in cert.checks if "Petersen" in c.name)
+            assert rob <= min(true) + 1e-12, (s, eps, rob, min(true))
+        if s == 0.0:  # not vacuous: at the certified gain, with the best eps, within 3x of the truth
+            best = certify(prob, K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=3)
+            rob = next(c.margin for c in best.checks if "Petersen" in c.name)
+            assert 0 < rob and min(true) < 3 * rob, (rob, min(true))
+
+
+@pytest.mark.paper("fan")
+def test_p_not_positive_definite_is_reported(robot_a: tuple) -> None:
+    """P > 0 at its boundary: P_hat shifted so that lambda_min(P_hat)/lambda_max(P_hat) = tol (1 +- 1e-3)."""
+    from consensus_verify.synthesis.sampled_hinf import input_normalisation
+
+    bld, sol = robot_a
+    _, Wc = input_normalisation(bld.problem)
+    Wi = np.linalg.inv(Wc)
+    Ph = Wi.T @ sol.P @ Wi
+    w, V = np.linalg.eigh((Ph + Ph.T) / 2)
+    tol = 1e-3
+    for rel, ok in [(1 + 1e-3, True), (1 - 1e-3, False)]:
+        w2 = w.copy()
+        w2[0] = tol * rel * w[-1]
+        P2 = Wc.T @ (V @ np.diag(w2) @ V.T) @ Wc
+        cert = certify(bld.problem, sol.K, P2, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=3, tol=tol)
+        pc = next(c for c in cert.checks if c.name == "P > 0")
+        assert pc.margin == pytest.approx(tol * rel, rel=1e-9)
+        assert pc.passed is ok
