@@ -226,3 +226,20 @@ def fresh(session: nox.Session) -> None:
     to the script, e.g. ``nox -s fresh -- --python /usr/bin/python3 --keep /tmp/fresh``.
     """
     session.run(sys.executable, ".ci/fresh.py", *session.posargs, external=True)
+
+
+@nox.session
+def mutants(session: nox.Session) -> None:
+    """Mutation testing (mutmut 3) of the numerical library: kill rate per module, survivors listed.
+
+    Runs tests/mutants_run.py: each group of tests/mutants.toml (certificate, sampled_hinf,
+    observer_consensus, uncertainty, ads, sampled, closed_loop, triggering, sim) is mutated in
+    a snapshot under .cache/mutants/ against its own test files; equivalent mutants are read
+    from tests/mutants_equivalent.toml.  Writes reports/mutants.json and reports/mutants.html.
+    ``nox -s mutants -- --quick`` is the CI subset (the certificate module, a few minutes);
+    ``-- --group ads --group sampled`` runs chosen groups (merged into the report); without
+    arguments every group runs (hours on 2 cores: nightly/bench).
+    """
+    install_locked(session)
+    session.install("mutmut==3.10.0")  # not in the lock: only this session needs it
+    session.run("python", "tests/mutants_run.py", *session.posargs)
