@@ -345,14 +345,64 @@ def discover_papers(root: str | Path) -> dict[str, PaperSpec]:
     return papers
 
 
+#: Keys of an edge-list graph table under ``[inputs]`` (see :func:`load_inputs`).
+EDGE_TABLE_KEYS = frozenset({"edges", "direction", "nodes", "base"})
+
+
+def _edge_tables_to_adjacency(table: dict[str, Any], where: str) -> dict[str, Any]:
+    """Replace every sub-table with an ``edges`` key by its dense adjacency (receive convention)."""
+    from .graphs import adjacency_from_edges
+
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        name = f"{where}.{key}"
+        if isinstance(value, dict) and "edges" in value:
+            extra = set(value) - EDGE_TABLE_KEYS
+            if extra:
+                raise ValueError(
+                    f"{name}: an edge-list graph takes only {sorted(EDGE_TABLE_KEYS)}, got {sorted(extra)}"
+                )
+            if "direction" not in value:
+                raise ValueError(
+                    f"{name}: an edge list needs direction = 'receives-from' (pair (i, j): i receives "
+                    "from j), 'sends-to' (i sends to j) or 'undirected'"
+                )
+            try:
+                adj = adjacency_from_edges(
+                    value["edges"], direction=value["direction"], n=value.get("nodes"),
+                    base=value.get("base", 1),
+                )
+            except ValueError as exc:
+                raise ValueError(f"{name}: {exc}") from exc
+            out[key] = adj.tolist()
+        elif isinstance(value, dict):
+            out[key] = _edge_tables_to_adjacency(value, name)
+        else:
+            out[key] = value
+    return out
+
+
 def load_inputs(spec: PaperSpec) -> dict[str, Any]:
-    """The ``[inputs]`` table of ``<paper dir>/published.toml`` (empty if there is none)."""
+    """The ``[inputs]`` table of ``<paper dir>/published.toml`` (empty if there is none).
+
+    A graph may be given as a dense adjacency (``a_ij > 0``: agent ``i`` receives from ``j``)
+    or as an edge-list table, which is returned as that dense adjacency (a list of rows)::
+
+        [inputs.graph]
+        edges = [[1, 2], [2, 3, 0.5]]   # (i, j) or (i, j, weight)
+        direction = "sends-to"          # or "receives-from" or "undirected"; required
+        nodes = 3                       # optional (default: the largest label)
+        base = 1                        # optional: labels start at 1 (default) or 0
+
+    (:func:`consensus_verify.graphs.adjacency_from_edges`). A malformed edge list is a
+    ``ValueError`` naming the table.
+    """
     path = spec.directory / "published.toml"
     data = tomllib.loads(path.read_text(encoding="utf-8"))
     inputs = data.get("inputs", {})
     if not isinstance(inputs, dict):
         raise ValueError(f"{path}: [inputs] must be a table")
-    return inputs
+    return _edge_tables_to_adjacency(inputs, f"{path}: inputs")
 
 
 def import_paper_module(directory: Path, name: str, *, reload: bool = False) -> ModuleType:

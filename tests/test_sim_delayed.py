@@ -1,0 +1,163 @@
+"""Tests of consensus_verify.sim.delayed: the exact method of steps for (S.1) and its metrics.
+
+Oracles: the closed-form solution of ``x' = -c x(t - tau)`` with constant history, the
+exact delay margin of :mod:`consensus_verify.delay` (computed by a different route: the
+decoupled modes, not the network), the characteristic roots (rate and frequency), and the
+mirror-graph rate of balanced digraphs (Olfati-Saber & Murray 2004).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from consensus_verify import delay, graphs
+from consensus_verify.sim.delayed import fitted_decay_rate, oscillation_frequency, simulate
+from consensus_verify.testing.balanced import balanced_digraphs
+from consensus_verify.testing.strategies import digraphs
+
+DOUBLE_A = np.array([[0.0, 1.0], [0.0, 0.0]])
+DOUBLE_B = np.array([[0.0], [1.0]])
+# Distance from the margin for the simulation: the rightmost root then sits ~ 5e-2 tau* |ds/dtau|
+# off the axis, so over the horizon the disagreement changes by a factor >> its transient.
+SIM_STEP = 0.05
+
+
+def _steps_solution(c: float, tau: float, t: np.ndarray) -> np.ndarray:
+    """x' = -c x(t - tau), x = 1 on [-tau, 0]: x(t) = sum_{k=0}^{floor(t/tau)+1} (-c)^k (t-(k-1)tau)^k / k!."""
+    out = np.zeros_like(t)
+    for i, ti in enumerate(t):
+        kmax = int(math.floor(ti / tau + 1e-12)) + 1
+        out[i] = sum((-c) ** k * (ti - (k - 1) * tau) ** k / math.factorial(k) for k in range(kmax + 1) if ti - (k - 1) * tau >= 0)
+    return out
+
+
+@pytest.mark.parametrize(("c", "tau"), [(2.0, 0.3), (1.0, 1.2), (3.0, 0.45)])
+def test_exact_against_the_closed_form(c, tau):
+    """Two agents, x1 - x2 obeys d' = -2 a d(t - tau): the simulation equals the piecewise-polynomial solution to rounding."""
+    a = c / 2.0  # Laplacian eigenvalue of the 2-agent undirected graph with weight a is 2a
+    res = simulate([[0.0]], [[1.0]], [[1.0]], [[0, a], [a, 0]], [[1.0], [0.0]], tau, 6 * tau)
+    d = res.x[:, 0, 0] - res.x[:, 1, 0]
+    exact = _steps_solution(c, tau, res.t)
+    # the closed form sums terms up to (c t)^k / k!, cancelling: its own rounding ~ e^{c t} eps
+    tol = 50 * np.finfo(float).eps * math.exp(c * res.t[-1])
+    assert np.max(np.abs(d - exact)) <= tol
+
+
+def test_zero_input_history_starts_the_protocol_at_tau():
+    res = simulate([[0.0]], [[1.0]], [[1.0]], [[0, 1], [1, 0]], [[1.0], [0.0]], 0.5, 1.0, history="zero-input")
+    before = res.t <= 0.5 + 1e-12
+    assert np.allclose(res.x[before, 0, 0], 1.0) and np.allclose(res.x[before, 1, 0], 0.0)
+    assert res.x[-1, 0, 0] < 1.0  # it acts after tau
+
+
+@pytest.mark.properties
+@settings(max_examples=max(5, settings().max_examples // 5))
+@given(
+    balanced_digraphs(min_nodes=2, max_nodes=4, weighted=True),
+    st.sampled_from([(1.0, 2.0), (0.5, 1.0), (2.0, 3.0)]),
+    st.integers(0, 2**31 - 1),
+)
+def test_margin_agrees_with_simulation_below_and_above(adjacency, gains, seed):
+    """Double integrators on a balanced digraph: the simulated disagreement decays at 0.95 tau* and grows at 1.05 tau*."""
+    K = np.array([gains])
+    lams = graphs.laplacian_eigenvalues(adjacency)
+    tau_star = delay.delay_margin(DOUBLE_A, DOUBLE_B, K, lams)
+    x0 = np.random.default_rng(seed).normal(size=(adjacency.shape[0], 2))
+    for factor, sign in ((1 - SIM_STEP, 1.0), (1 + SIM_STEP, -1.0)):
+        tau = factor * tau_star
+        sa = delay.spectral_abscissa(DOUBLE_A, DOUBLE_B, K, lams, tau)
+        horizon = min(400.0, max(40 * tau, 12.0 / abs(sa)))  # >= 12 e-folds of the slowest mode
+        res = simulate(DOUBLE_A, DOUBLE_B, K, adjacency, x0, tau, horizon)
+        rate = fitted_decay_rate(res.t, res.disagreement(), t_start=horizon / 2)
+        assert sign * rate > 0
+        # and the fitted rate is the rightmost root's (the envelope of its oscillation)
+        assert rate == pytest.approx(-sa, rel=0.05, abs=1e-3)
+
+
+@pytest.mark.properties
+@settings(max_examples=max(5, settings().max_examples // 3))
+@given(digraphs(min_nodes=2, max_nodes=5, kind="undirected", weighted=True))
+def test_undirected_single_integrators_lose_consensus_at_pi_over_2_lambda_max(adjacency):
+    """Single integrators, undirected graph: consensus at 0.95 pi/(2 lambda_max), none at 1.05 pi/(2 lambda_max) (Olfati-Saber & Murray 2004, Thm. 10)."""
+    lmax = float(np.max(np.linalg.eigvalsh(np.asarray(graphs.laplacian(adjacency)))))
+    tau_star = math.pi / (2 * lmax)
+    n = adjacency.shape[0]
+    x0 = np.linspace(-1.0, 1.0, n)[:, None] + 0.1 * np.cos(np.arange(n))[:, None]
+    for factor, sign in ((1 - SIM_STEP, 1.0), (1 + SIM_STEP, -1.0)):
+        res = simulate([[0.0]], [[1.0]], [[1.0]], adjacency, x0, factor * tau_star, 120 * tau_star)
+        rate = fitted_decay_rate(res.t, res.disagreement(), t_start=60 * tau_star)
+        assert sign * rate > 0
+
+
+@pytest.mark.properties
+@given(balanced_digraphs(min_nodes=2, max_nodes=6, weighted=True), st.integers(0, 2**31 - 1))
+def test_balanced_disagreement_decays_at_least_at_mirror_lambda2(adjacency, seed):
+    """Balanced digraph, tau = 0: |delta(t)| <= exp(-lambda_2((L+L^T)/2) t) |delta(0)| (Olfati-Saber & Murray 2004, mirror graph)."""
+    lam2 = graphs.mirror_lambda2(adjacency)
+    x0 = np.random.default_rng(seed).normal(size=(adjacency.shape[0], 1))
+    res = simulate([[0.0]], [[1.0]], [[1.0]], adjacency, x0, 0.0, 3.0 / lam2, max_step=0.01 / lam2)
+    dn = res.disagreement_norm()
+    bound = np.exp(-lam2 * res.t) * dn[0]
+    # exp of a small matrix: relative error ~ 1e-14 per step, 300 steps
+    assert np.all(dn <= bound * (1 + 1e-10) + 1e-13)
+    # the average is invariant on a balanced digraph (1^T L = 0)
+    assert np.allclose(res.x.mean(axis=1), x0.mean(), atol=1e-12)
+
+
+def test_mirror_rate_is_tight_and_fails_just_above():
+    """Undirected ring, delta(0) the Fiedler vector: the bound holds at lambda_2 and fails at 1.001 lambda_2."""
+    ring = np.roll(np.eye(5), 1, axis=1) + np.roll(np.eye(5), -1, axis=1)
+    Ls = graphs.mirror_laplacian(ring)
+    w, V = np.linalg.eigh(Ls)
+    lam2 = w[1]
+    res = simulate([[0.0]], [[1.0]], [[1.0]], ring, V[:, 1:2], 0.0, 5.0, max_step=0.01)
+    dn = res.disagreement_norm()
+    assert np.all(dn <= np.exp(-lam2 * res.t) * dn[0] * (1 + 1e-10))
+    assert dn[-1] > np.exp(-1.001 * lam2 * res.t[-1]) * dn[0]
+
+
+def test_rate_and_frequency_match_the_rightmost_root():
+    """Fitted rate = -Re s and oscillation frequency = Im s of the rightmost root (double integrators, directed ring)."""
+    ring = np.roll(np.eye(3), 1, axis=1)
+    K = np.array([[1.0, 2.0]])
+    lams = graphs.laplacian_eigenvalues(ring)
+    tau = 0.9 * delay.delay_margin(DOUBLE_A, DOUBLE_B, K, lams)  # the oscillatory root is rightmost
+    roots = [delay.characteristic_roots(DOUBLE_A, DOUBLE_B, K, lam, tau, n_roots=1)[0] for lam in lams]
+    s = max(roots, key=lambda r: r.real)
+    res = simulate(DOUBLE_A, DOUBLE_B, K, ring, [[1.0, 0.0], [0.0, 0.0], [-0.5, 0.3]], tau, 12.0 / -s.real)
+    dis = res.disagreement()
+    assert fitted_decay_rate(res.t, dis, t_start=res.t[-1] / 2) == pytest.approx(-s.real, rel=0.02)
+    assert oscillation_frequency(res.t, dis, t_start=res.t[-1] / 2) == pytest.approx(abs(s.imag), rel=0.02)
+
+
+def test_metrics_on_a_known_signal():
+    t = np.linspace(0, 20, 4001)
+    y = np.exp(-0.3 * t) * np.cos(2.0 * t + 0.4)
+    assert fitted_decay_rate(t, y) == pytest.approx(0.3, rel=1e-3)
+    assert oscillation_frequency(t, y) == pytest.approx(2.0, rel=1e-3)
+    assert math.isnan(oscillation_frequency(t, np.exp(-t)))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"tau": -0.1}, "tau must be >= 0"),
+        ({"x0": [[np.nan], [0.0]]}, "NaN"),
+        ({"x0": [[1.0, 2.0], [0.0, 0.0]]}, "x0 must have 1 columns"),
+        ({"adjacency": [[0, 0], [0, 0]]}, "spanning tree"),
+        ({"horizon": 0.0}, "horizon must be > 0"),
+        ({"B": [[1.0], [0.0]]}, "B must have 1 rows"),
+        ({"history": "linear"}, "history"),
+    ],
+)
+def test_bad_input_is_named(kwargs, match):
+    args = {"A": [[0.0]], "B": [[1.0]], "K": [[1.0]], "adjacency": [[0, 1], [1, 0]],
+            "x0": [[1.0], [0.0]], "tau": 0.1, "horizon": 1.0}
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        simulate(**args)
