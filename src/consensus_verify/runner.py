@@ -489,6 +489,24 @@ def _first_doc_line(obj: Any) -> str:
     return ""
 
 
+def _guard_markers(item: Any) -> dict[str, Any]:
+    """What a property guards, from its markers (shown grouped on the report).
+
+    ``@pytest.mark.guards("Fan et al., eq. (4-1)", claims=["claim-id", ...])`` names the
+    equation or proof step and the claims it supports; ``@pytest.mark.exhibits_flaw("claim-id")``
+    marks a test that passes because it exhibits a flaw of the paper (its claims are added).
+    """
+    guards_mark = item.get_closest_marker("guards")
+    flaw_mark = item.get_closest_marker("exhibits_flaw")
+    guards = str(guards_mark.args[0]) if guards_mark is not None and guards_mark.args else ""
+    claims: list[str] = []
+    if guards_mark is not None:
+        claims += [str(c) for c in guards_mark.kwargs.get("claims", ())]
+    if flaw_mark is not None:
+        claims += [str(c) for c in flaw_mark.args if str(c) not in claims]
+    return {"guards": guards, "claims": tuple(claims), "exhibits_flaw": flaw_mark is not None}
+
+
 class _PropertyRecorder:
     """A pytest plugin: keep tests marked ``paper(<id>)`` for the wanted ids, record outcomes."""
 
@@ -512,6 +530,7 @@ class _PropertyRecorder:
                     "outcome": "not run",
                     "duration": 0.0,
                     "examples": None,
+                    **_guard_markers(item),
                 }
             else:
                 drop.append(item)
@@ -631,6 +650,9 @@ def run_properties(
             outcome=entry["outcome"],
             examples=entry["examples"],
             duration=round(float(entry["duration"]), 4),
+            guards=entry["guards"],
+            claims=entry["claims"],
+            exhibits_flaw=entry["exhibits_flaw"],
         )
         for paper in entry["papers"]:
             checks[paper].append(check)
