@@ -772,6 +772,7 @@ def simulate(
     n_eval: int = 501,
     lyapunov: LyapunovSpec | None = None,
     max_events: int = 1_000_000,
+    engine: str = "global",
 ) -> EventTriggeredResult:
     """Simulate the event-triggered closed loop (Arsal et al. (2024), eqs. (1), (3), (6), (7), (16)).
 
@@ -812,6 +813,16 @@ def simulate(
         Optional :class:`LyapunovSpec` to record ``W(t)``.
     max_events:
         Abort with :class:`TooManyEventsError` beyond this many events.
+    engine:
+        ``"global"`` (default): the whole network's step restarts at every event
+        (described here).  ``"local"``: the event-local engine of
+        :func:`consensus_verify.sim.batched.simulate_batch` (a batch of one):
+        only the triggering agent's segment and its out-neighbours' trigger
+        polynomials are recomputed at an event, so the cost grows with the
+        events and the edges they touch, not with ``N`` per event; the same
+        exactness on the interpolant, a different step grid (the two engines
+        agree to the integration error).  It supports dynamic and static
+        triggers with the ``"quartic"`` event state and no ``lyapunov``.
 
     Notes
     -----
@@ -828,6 +839,20 @@ def simulate(
     time (cause ``"switch"``).  Events of several agents within ``xtol`` of each
     other are applied together.
     """
+    if engine not in ("global", "local"):
+        raise ValueError(f"engine must be 'global' or 'local', got {engine!r}")
+    if engine == "local":
+        if lyapunov is not None or event_state != "quartic" or isinstance(rule, PeriodicSampler):
+            raise ValueError(
+                "engine='local' supports dynamic and static triggers with event_state='quartic' "
+                "and no lyapunov; use engine='global'"
+            )
+        from consensus_verify.sim.batched import simulate_batch
+
+        return simulate_batch(
+            [network], rule, x0, xhat0, t_final, dt=dt, xtol=xtol, t_eval=t_eval, n_eval=n_eval,
+            max_events=max_events,
+        )[0]
     setup = _prepare(network, rule, x0, xhat0, t_final, t_eval, n_eval, lyapunov, max_events)
     dt = check_positive(dt, "dt")
     xtol = check_positive(xtol, "xtol")
@@ -1446,3 +1471,12 @@ def simulate_reference(
     if W0 is not None:
         stats["W_initial"] = W0
     return rec.result(f"solve_ivp-{method}", 4 * float(np.finfo(float).eps), stats)
+
+
+def __getattr__(name: str) -> object:
+    """``simulate_batch`` lives in :mod:`consensus_verify.sim.batched` (imported on first use)."""
+    if name == "simulate_batch":
+        from consensus_verify.sim.batched import simulate_batch
+
+        return simulate_batch
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
