@@ -386,7 +386,11 @@ def test_condition14_feasible_iff_U_below_hinf_bound(case: tuple) -> None:
 
 @pytest.mark.paper("arsal2024")
 def test_condition14_bisection_auv_published() -> None:
-    """Published L_ob: LMI bisection on U for (14) stops at 1/||(sI-A_c)^-1 H||_inf = 0.5939."""
+    """Published L_ob: LMI bisection on U for (14) stops at 1/||(sI-A_c)^-1 H||_inf (frequency sweep here)."""
+    Ac = AUV_A - PUBLISHED_LOB @ AUV_C
+    w = np.linspace(0.0, 5.0, 50001)  # the peak lies near the imaginary part of eig(A_c), ~1 rad/s
+    sweep = max(float(np.linalg.norm(np.linalg.solve(1j * wk * np.eye(6) - Ac, AUV_H), 2)) for wk in w)
+    u_sup = 1.0 / sweep  # grid step 1e-4 at a smooth peak: relative error ~1e-8
     lo, hi = 0.3, 0.9
     for _ in range(12):
         mid = (lo + hi) / 2
@@ -395,8 +399,8 @@ def test_condition14_bisection_auv_published() -> None:
             lo = mid
         except SynthesisError:
             hi = mid
-    # bracket width 0.6 / 2^12 = 1.5e-4
-    assert lo == pytest.approx(0.59391, abs=2e-4) and hi == pytest.approx(0.59391, abs=2e-4)
+    # bracket width 0.6 / 2^12 = 1.5e-4; the LMI margin (1e-6) moves the boundary far less
+    assert lo <= u_sup * (1 + 1e-6) and hi >= u_sup * (1 - 2e-4) and hi - lo < 1.5e-4
 
 
 @pytest.mark.properties
@@ -510,8 +514,12 @@ def test_obstruction_agrees_with_solver(case: tuple) -> None:
             return
         try:
             des = synthesize_controller(A, B, H, d, 0.1, check_obstruction=False)
-        except SynthesisError:
-            return  # infeasible for another reason, or inaccurate: the test is only necessary
+        except InfeasibleError as exc:
+            # infeasible for a reason the analytic test does not cover: legitimate (the test is
+            # only sufficient), but the error must say that no analytic reason was found
+            assert "no analytic reason found" in str(exc), str(exc)
+            return
+    # any other SynthesisError (inaccurate solve, failed certificate) is a failure of this test
     assert des.certificate.valid and des.theorem1_holds
 
 
@@ -568,13 +576,20 @@ PUBLISHED_MU = 0.0869
 
 @pytest.mark.paper("arsal2024")
 def test_auv_published_observer_gain() -> None:
-    """Published L_ob: A - L_ob C Hurwitz (-0.48 +- 1.047j), ||(sI-A_c)^-1 H||_inf = 1.6838, so U < 0.5939."""
+    """Published L_ob: A - L_ob C Hurwitz, its spectrum that of s^2 + l1 s + l2 per axis (couplings
+    3e-4..8e-4 aside), ||(sI-A_c)^-1 H||_inf from a frequency sweep, U_sup its reciprocal."""
     an = analyze_observer_gain(AUV_A, AUV_C, AUV_H, PUBLISHED_LOB)
     assert an.hurwitz
-    np.testing.assert_allclose(np.sort(an.eigenvalues.real), -0.4816 * np.ones(6), atol=5e-4)
-    np.testing.assert_allclose(np.abs(an.eigenvalues.imag), 1.047 * np.ones(6), atol=1e-3)
-    assert an.hinf == pytest.approx(1.6838, abs=5e-5)
-    assert an.U_sup == pytest.approx(0.5939, abs=5e-5)
+    l1, l2 = 0.9631, 1.3280
+    roots = np.roots([1.0, l1, l2])  # the decoupled per-axis observer error dynamics
+    # the off-diagonal couplings (<= 8e-4) move the eigenvalues by O(1e-3) (non-defective pairs)
+    np.testing.assert_allclose(np.sort(an.eigenvalues.real), np.full(6, roots.real.max()), atol=2e-3)
+    np.testing.assert_allclose(np.sort(np.abs(an.eigenvalues.imag)), np.full(6, abs(roots.imag).max()), atol=2e-3)
+    Ac = AUV_A - PUBLISHED_LOB @ AUV_C
+    w = np.linspace(0.0, 5.0, 50001)
+    sweep = max(float(np.linalg.norm(np.linalg.solve(1j * wk * np.eye(6) - Ac, AUV_H), 2)) for wk in w)
+    assert an.hinf == pytest.approx(sweep, rel=1e-6)  # grid step 1e-4 at a smooth peak
+    assert an.U_sup == 1.0 / an.hinf
     # the per-axis formula |[1, jw + l1]| / |l2 - w^2 + j l1 w| without the couplings
     l1, l2 = 0.9631, 1.3280
     w = np.linspace(0, 5, 200001)
@@ -587,10 +602,18 @@ def test_auv_published_gain_infeasible_with_reason(auv_graph: np.ndarray) -> Non
     """(45)/(15) are infeasible for the AUV example: kappa << zeta_M (Lambda + 1) on the velocity directions."""
     L = graphs.laplacian(auv_graph)
     const = theorem1_constants(L, PUBLISHED_MU, PUBLISHED_LOB, AUV_C)
-    assert const.zeta_max == pytest.approx(7 / 12, rel=1e-12)
-    assert const.zeta_min == pytest.approx(3 / 12, rel=1e-12)
-    assert const.norm_L == pytest.approx(5.0823, abs=5e-5)
-    assert const.a == pytest.approx(0.83863, abs=5e-6)
+    # independent: the left null vector from scipy's null space, unit 2-norm, made positive
+    z = sla.null_space(L.T)[:, 0]
+    z = z / np.linalg.norm(z) * np.sign(z.sum())
+    assert const.zeta_max == pytest.approx(z.max(), rel=1e-12)
+    assert const.zeta_min == pytest.approx(z.min(), rel=1e-12)
+    assert const.norm_L == pytest.approx(float(np.linalg.norm(L, 2)), rel=1e-12)
+    # general algebraic connectivity (Yu et al. 2010): min over x ⟂ zeta of
+    # x^T (Xi L + L^T Xi) x / (2 x^T Xi x), Xi = diag(zeta) -- a generalised eigenvalue problem
+    Xi = np.diag(z)
+    W = sla.null_space(z[None, :])
+    a_ind = float(sla.eigh(W.T @ (Xi @ L + L.T @ Xi) @ W / 2, W.T @ Xi @ W, eigvals_only=True)[0])
+    assert const.a == pytest.approx(a_ind, rel=1e-9)
     assert 0 < const.kappa < const.kappa_opt < 0.05
     for U in (0.3, 0.5939):
         d = const.lmi_data(U)
@@ -671,7 +694,12 @@ def test_auv_published_K_factorisation(auv_graph: np.ndarray) -> None:
     assert np.linalg.eigvalsh(P)[0] > 0
     np.testing.assert_allclose(PUBLISHED_MU * AUV_B.T @ P, PUBLISHED_K, atol=1e-14)
     L = graphs.laplacian(auv_graph)
-    assert consensus_spectral_abscissa(AUV_A, AUV_B, PUBLISHED_K, L) == pytest.approx(-0.2173, abs=5e-4)
+    # independent: the disagreement modes A - lambda_i B K over the nonzero Laplacian eigenvalues
+    lam = np.linalg.eigvals(L)
+    lam = lam[np.abs(lam) > 1e-9]
+    absc = max(float(np.linalg.eigvals(AUV_A - li * AUV_B @ PUBLISHED_K).real.max()) for li in lam)
+    assert consensus_spectral_abscissa(AUV_A, AUV_B, PUBLISHED_K, L) == pytest.approx(absc, abs=1e-9)
+    assert absc < 0
     # and no P at all satisfies (15): the obstruction is independent of P
     const = theorem1_constants(L, PUBLISHED_MU, PUBLISHED_LOB, AUV_C)
     c15 = check_condition15(AUV_A, AUV_B, AUV_H, P, 1e-3, const.lmi_data(0.3))
@@ -803,3 +831,165 @@ def test_matrix_bad_input() -> None:
         consensus_spectral_abscissa(AUV_A, AUV_B, PUBLISHED_K, np.zeros((3, 3)))
     with pytest.raises(ValueError, match="objective"):
         synthesize_observer(AUV_A, AUV_C, AUV_H, 0.1, objective="max")  # type: ignore[arg-type]
+
+
+# ------------------------------------------------------------------ the checks at their boundaries
+#
+# Each check of (14)/(15)/(45) is pushed across its margin alone: a parameter that enters only
+# that inequality is moved until its eigenvalue margin is tol (1 +- 1e-3); and for each
+# definiteness/scalar side condition an input is built in which it alone fails while the main
+# inequality holds (so a certificate that dropped the side condition would accept it).
+
+TOL = 1e-4  # a tolerance well above round-off (entries O(1): ~1e-15) so the boundary is resolved
+
+
+def _names_failing(cert: object) -> list[str]:
+    out = [c.name for c in cert.checks if not c.passed]  # type: ignore[attr-defined]
+    return out + [n for n, _, _, ok in cert.scalars if not ok]  # type: ignore[attr-defined]
+
+
+def _obs_example() -> tuple:
+    """AUV-like double integrator with a placed observer gain and its Riccati certificate."""
+    Lob = np.vstack([2.0 * I3, 1.5 * I3])
+    an = analyze_observer_gain(AUV_A, AUV_C, AUV_H, Lob)
+    U = 0.5 * an.U_sup
+    d = bounded_real_certificate(AUV_A, AUV_C, AUV_H, Lob, U)
+    return Lob, d.Gamma, d.Q, d.eps, U
+
+
+def test_condition14_margin_boundary_in_U() -> None:
+    """(14) alone at its margin: U enters only (14) (eps U^2 I, monotone), bisected to margin tol."""
+    Lob, G, Q, eps, U0 = _obs_example()
+
+    def margin(U: float) -> float:
+        return -_lmax(condition14_matrix(AUV_A, AUV_C, AUV_H, Lob, G, Q, eps, U))
+
+    lo, hi = U0, 10 * U0
+    assert margin(lo) > TOL > margin(hi)
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if margin(mid) > TOL else (lo, mid)
+    c_in = check_condition14(AUV_A, AUV_C, AUV_H, Lob, G, Q, eps, lo, tol=TOL)
+    c_out = check_condition14(AUV_A, AUV_C, AUV_H, Lob, G, Q, eps, hi * (1 + 1e-6), tol=TOL)
+    assert c_in.valid, c_in.failures()
+    assert _names_failing(c_out) == ["(14)"]
+    m = {c.name: c.margin for c in c_in.checks}
+    assert m["(14)"] == pytest.approx(TOL, rel=1e-6)
+    assert m["Gamma > 0"] == pytest.approx(float(np.linalg.eigvalsh(G)[0]), rel=1e-12)
+    assert m["Q > 0"] == pytest.approx(float(np.linalg.eigvalsh(Q)[0]), rel=1e-12)
+    assert m["Q - I > 0 (unstated in Thm 1; needed by proof step (40))"] == pytest.approx(
+        float(np.linalg.eigvalsh(Q)[0]) - 1.0, rel=1e-12
+    )
+
+
+def test_gamma_positive_is_checked_on_its_own() -> None:
+    """(14) can hold with Gamma < 0 when A - L_ob C is anti-stable; only 'Gamma > 0' then fails."""
+    A, C, H = 2.0 * np.eye(2), np.eye(2), 0.3 * np.eye(2)
+    Lob = np.eye(2)  # A_c = +I
+    Q = 1.2 * np.eye(2)
+    G_bad = -2.0 * np.eye(2)
+    cert = check_condition14(A, C, H, Lob, G_bad, Q, 1.0, 0.5)
+    assert -_lmax(condition14_matrix(A, C, H, Lob, G_bad, Q, 1.0, 0.5)) > 0.1  # (14) itself holds
+    assert _names_failing(cert) == ["Gamma > 0"]
+    assert not cert.valid
+
+
+@pytest.mark.parametrize("rel, ok", [(1 + 1e-3, True), (1 - 1e-3, False)])
+def test_gamma_positive_boundary(rel: float, ok: bool) -> None:
+    """Gamma's smallest eigenvalue at tol (1 +- 1e-3) on a decoupled coordinate where (14) has room
+    (A_c = -2 I, U = 0, Q small there): exactly 'Gamma > 0' is decided by rel."""
+    A, C, H = -2.0 * np.eye(2), np.eye(2), 0.1 * np.eye(2)
+    G = np.diag([1.0, TOL * rel])
+    Q = np.diag([1.5, 2.0 * TOL])  # row 2 of (14): -4 tol rel + 2 tol: margin ~2 tol
+    cert = check_condition14(A, C, H, np.zeros((2, 2)), G, Q, 1.0, 0.0, require_q_above_identity=False,
+                             tol=TOL)  # fmt: skip
+    m = {c.name: c.margin for c in cert.checks}
+    assert m["Gamma > 0"] == pytest.approx(TOL * rel, rel=1e-12)
+    assert _names_failing(cert) == ([] if ok else ["Gamma > 0"]), m
+
+
+def test_q_checks_on_their_own() -> None:
+    """Q indefinite with (14) holding: 'Q > 0' fails; Q = 0.5 I: only the unstated 'Q > I' fails;
+    Q = (1 + tol (1 +- 1e-3)) I: the Q > I check at its boundary."""
+    A, C, H = -np.eye(2), np.eye(2), 0.1 * np.eye(2)
+    Lob, G = np.zeros((2, 2)), np.eye(2)
+    bad = check_condition14(A, C, H, Lob, G, np.diag([0.5, -TOL]), 1.0, 0.1, require_q_above_identity=False)
+    assert _names_failing(bad) == ["Q > 0"]
+    half = check_condition14(A, C, H, Lob, G, 0.5 * np.eye(2), 1.0, 0.1)
+    assert _names_failing(half) == ["Q - I > 0 (unstated in Thm 1; needed by proof step (40))"]
+    assert check_condition14(A, C, H, Lob, G, 0.5 * np.eye(2), 1.0, 0.1, require_q_above_identity=False).valid
+    for rel, ok in [(1 + 1e-3, True), (1 - 1e-3, False)]:
+        c = check_condition14(A, C, H, Lob, G, (1 + TOL * rel) * np.eye(2), 1.0, 0.1, tol=TOL)
+        assert c.valid is ok and _names_failing(c) == ([] if ok else [
+            "Q - I > 0 (unstated in Thm 1; needed by proof step (40))"])  # fmt: skip
+
+
+def test_eps_scalar_recorded() -> None:
+    """eps > 0 is recorded as a strict scalar condition with its value (eps = 0 fails it)."""
+    A, C, H = -np.eye(2), np.eye(2), 0.1 * np.eye(2)
+    c = check_condition14(A, C, H, np.zeros((2, 2)), np.eye(2), 0.5 * np.eye(2), 0.0, 0.1,
+                          require_q_above_identity=False)  # fmt: skip
+    assert ("eps > 0", 0.0, 0.0, False) in c.scalars and not c.valid
+
+
+def _c15_example() -> tuple:
+    A = np.array([[0.0, 1.0], [-1.0, -1.0]])
+    B = np.array([[0.0], [1.0]])
+    d = ControllerLMIData(kappa=5.0, zeta_max=0.5, zeta_min=0.3, Lambda=0.1, U=0.2)
+    des = synthesize_controller(A, B, B, d, mu=0.2)
+    return A, B, d, des
+
+
+def test_condition15_margin_boundary_in_theta() -> None:
+    """(15) alone at its margin: theta enters only LHS + theta I, whose margin is -lambda_max(LHS) - theta."""
+    A, B, d, des = _c15_example()
+    lam = _lmax(condition15_matrix(A, B, B, des.P, d))
+    assert lam < -10 * TOL
+    for rel, ok in [(1 + 1e-3, True), (1 - 1e-3, False)]:
+        theta = -lam - TOL * rel
+        cert = check_condition15(A, B, B, des.P, theta, d, tol=TOL)
+        m = {c.name: c.margin for c in cert.checks}
+        assert m["(15) LHS + theta I"] == pytest.approx(TOL * rel, rel=1e-6)
+        assert m["P > 0"] == pytest.approx(float(np.linalg.eigvalsh(des.P)[0]), rel=1e-12)
+        assert cert.valid is ok and _names_failing(cert) == ([] if ok else ["(15) LHS + theta I"])
+
+
+def test_condition15_side_conditions_on_their_own() -> None:
+    """P < 0 with A anti-stable satisfies LHS + theta I < 0: only 'P > 0' fails; theta = -1e-3
+    with a very negative LHS: only 'theta > 0' fails (theta = +1e-3 passes)."""
+    A, B, H = np.eye(2), np.eye(2), 0.1 * np.eye(2)
+    d = ControllerLMIData(kappa=0.0, zeta_max=0.5, zeta_min=0.3, Lambda=0.1, U=0.2)
+    P = -np.eye(2)
+    assert _lmax(condition15_matrix(A, B, H, P, d)) < -1.0
+    assert _names_failing(check_condition15(A, B, H, P, 0.1, d)) == ["P > 0"]
+    A2 = -3.0 * np.eye(2)
+    for theta, ok in [(-1e-3, False), (1e-3, True)]:
+        c = check_condition15(A2, B, H, np.eye(2), theta, d)
+        assert c.valid is ok and _names_failing(c) == ([] if ok else ["theta > 0"])
+
+
+def test_controller_certificate_numbers() -> None:
+    """(45) and S > 0 margins of synthesize_controller equal the eigenvalues assembled here; the
+    (15) check at P = S^-1 uses the tolerance scaled by ||S||^2 (never below 1e-12 ||LHS||)."""
+    A, B, d, des = _c15_example()
+    m = {c.name: c for c in des.certificate.checks}
+    lmi = lmi45_matrix(A, B, B, des.S, des.theta_bar, d)
+    assert m["(45) congruence"].margin == pytest.approx(-_lmax(lmi), rel=1e-9)
+    assert m["S > 0"].margin == pytest.approx(float(np.linalg.eigvalsh(des.S)[0]), rel=1e-9)
+    c15 = m["(15) LHS + theta I"]
+    lhs = condition15_matrix(A, B, B, des.P, d)
+    expected_tol = max(1e-7 / max(1.0, float(np.linalg.norm(des.S, 2))) ** 2,
+                       1e-12 * max(1.0, float(np.linalg.norm(lhs, 2))))  # fmt: skip
+    assert c15.tol == pytest.approx(expected_tol, rel=1e-12)
+    assert c15.margin == pytest.approx(-_lmax(lhs) - des.theta, rel=1e-9)
+    assert ("theta_bar > 0", des.theta_bar, 0.0, True) in des.certificate.scalars
+    assert des.theta == pytest.approx(1.0 / des.theta_bar, rel=1e-15)
+
+
+def test_observer_certificate_numbers() -> None:
+    """synthesize_observer: the (14) margin is -lambda_max of (14) at L_ob = Gamma^-1 Y (assembled here)."""
+    des = synthesize_observer(AUV_A, AUV_C, AUV_H, 0.2)
+    m = {c.name: c.margin for c in des.certificate.checks}
+    M = condition14_matrix(AUV_A, AUV_C, AUV_H, np.linalg.solve(des.Gamma, des.Y), des.Gamma, des.Q, des.eps, 0.2)
+    assert m["(14)"] == pytest.approx(-_lmax(M), rel=1e-6)
+    assert m["(14)"] > 1e-7 and des.certificate.valid
