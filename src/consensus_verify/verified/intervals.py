@@ -411,6 +411,35 @@ class IMat:
         )
         return IMat(m, r)
 
+    def scale_each(self, lo: ArrayLike, hi: ArrayLike) -> IMat:
+        """``s_k A_k`` for a stack: ``s_k`` in ``[lo_k, hi_k]`` (arrays over the leading dimensions)."""
+        lo_, hi_ = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        if np.any(lo_ > hi_):
+            raise ValueError("empty scalar interval")
+        sm = np.clip(0.5 * lo_ + 0.5 * hi_, lo_, hi_)
+        sr = np.maximum(up(hi_ - sm), up(sm - lo_))
+        sm_, sr_ = sm[..., None, None], sr[..., None, None]
+        m = sm_ * self.mid
+        r = _add_up(
+            up(np.abs(sm_) * self.rad),
+            up(sr_ * _add_up(np.abs(self.mid), self.rad)),
+            up(U * np.abs(m)),
+            ETA,
+        )
+        return IMat(m, r)
+
+    def emul(self, o: IMat | ArrayLike) -> IMat:
+        """Entrywise product (every ``a_ij b_ij`` of members)."""
+        b = o if isinstance(o, IMat) else IMat(o)
+        m = self.mid * b.mid
+        r = _add_up(
+            up(np.abs(self.mid) * b.rad),
+            up(self.rad * _add_up(np.abs(b.mid), b.rad)),
+            up(U * np.abs(m)),
+            ETA,
+        )
+        return IMat(m, r)
+
     def __matmul__(self, o: IMat | ArrayLike) -> IMat:
         b = o if isinstance(o, IMat) else IMat(o)
         k = self.mid.shape[-1]

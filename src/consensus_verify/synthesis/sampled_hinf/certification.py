@@ -21,6 +21,7 @@ from ...certificate import (
     Certificate,
     check_definite,
 )
+from ...verified.sampled import sampled_certificate_verifier
 from .inequalities import _sym, ms_pform_inequality, petersen_pform, pform_inequality
 from .problem import Mode, SampledConsensusProblem, input_normalisation
 
@@ -170,4 +171,11 @@ def certify(
         cert.add_scalar("alpha_1^eta alpha_2^(1-eta) (eq. (16))", rate, 1.0)
     else:
         cert.add_scalar("mean-square rate alpha_ms", a1, 1.0)
+    # rigorous margins on demand (cert.verify(), cert.proved, cert.as_record()): issue 13
+    cert.set_verifier(
+        sampled_certificate_verifier(
+            problem, Km, Pm, g, a1, a2 if mode == "ADS" else None, mode=mode, supply_scale=s,
+            taus=taus, epsilon=eps_best, input_scale=su, Wc=Wc, pnorm=pnorm, scale=scale, ucl=ucl,
+        )
+    )
     return cert
