@@ -20,6 +20,15 @@ The function must be importable by the workers (a module-level function) and
 have the signature ``func(params: dict, seed: int) -> dict`` returning
 JSON-serialisable scalars or lists.
 
+* **Batches.**  ``batch=batch_func`` (with ``batch_size``, default 64) runs the
+  points in groups: ``batch_func(params_list, seeds) -> list[dict]`` must give
+  the same rows as ``func`` point by point (e.g. one vectorised simulation of
+  many networks, :func:`consensus_verify.sim.batched.simulate_batch`).  Points
+  are grouped by ``shape_key(params)`` (default: one group) so that a batch only
+  holds points of one shape; each batch is one joblib or Dask task.  Seeds and
+  cache entries are per point, exactly as without ``batch`` (``func``'s name
+  keys the cache), so batched and unbatched runs share their cache.
+
 >>> from consensus_verify.sweep import grid, run_sweep          # doctest: +SKIP
 >>> res = run_sweep(my_func, grid(eta=[0.8, 0.9], tau_max=[0.005, 0.01]), seed=1)
 >>> res.column("alpha")                                          # doctest: +SKIP
@@ -41,9 +50,10 @@ import numpy as np
 
 from .claims import to_jsonable
 
-__all__ = ["Task", "SweepResult", "grid", "random_points", "make_tasks", "run_sweep"]
+__all__ = ["Task", "SweepResult", "grid", "random_points", "make_tasks", "make_batches", "run_sweep"]
 
 SweepFunc = Callable[[dict[str, Any], int], Mapping[str, Any]]
+BatchFunc = Callable[[list[dict[str, Any]], list[int]], Sequence[Mapping[str, Any]]]
 
 
 @dataclass(frozen=True)
@@ -144,6 +154,33 @@ def _run_task(func: SweepFunc, task: Task) -> tuple[int, dict[str, Any]]:
     return task.index, to_jsonable(dict(out))
 
 
+def _run_batch(batch: BatchFunc, tasks: list[Task]) -> list[tuple[int, dict[str, Any]]]:
+    outs = batch([dict(t.params) for t in tasks], [t.seed for t in tasks])
+    if isinstance(outs, Mapping) or not isinstance(outs, Sequence):
+        raise TypeError(f"batch function must return a list of mappings, got {type(outs).__name__}")
+    if len(outs) != len(tasks):
+        raise ValueError(f"batch function returned {len(outs)} rows for {len(tasks)} points")
+    res = []
+    for t, out in zip(tasks, outs, strict=True):
+        if not isinstance(out, Mapping):
+            raise TypeError(f"batch function must return mappings, got {type(out).__name__}")
+        res.append((t.index, to_jsonable(dict(out))))
+    return res
+
+
+def make_batches(
+    tasks: Sequence[Task], batch_size: int, shape_key: Callable[[dict[str, Any]], Any] | None = None
+) -> list[list[Task]]:
+    """Group tasks by ``shape_key(params)`` (first-seen order) and cut each group into batches."""
+    if not isinstance(batch_size, int) or batch_size < 1:
+        raise ValueError(f"batch_size must be a positive integer, got {batch_size!r}")
+    groups: dict[str, list[Task]] = {}
+    for t in tasks:
+        key = json.dumps(to_jsonable(shape_key(dict(t.params))) if shape_key else None, sort_keys=True)
+        groups.setdefault(key, []).append(t)
+    return [g[i : i + batch_size] for g in groups.values() for i in range(0, len(g), batch_size)]
+
+
 def _progress(done: int, total: int, start: float, enabled: bool) -> None:
     if enabled:
         print(f"\r  sweep: {done}/{total} points, {time.perf_counter() - start:6.1f} s", end="",
@@ -160,8 +197,15 @@ def run_sweep(
     n_jobs: int = -1,
     scheduler: Any = None,
     progress: bool = True,
+    batch: BatchFunc | None = None,
+    batch_size: int = 64,
+    shape_key: Callable[[dict[str, Any]], Any] | None = None,
 ) -> SweepResult:
     """Map ``func(params, seed)`` over ``points``; return the tidy table in point order.
+
+    With ``batch`` the points run in batches of at most ``batch_size`` points of one
+    ``shape_key`` through ``batch(params_list, seeds)`` (module docstring); the
+    table is the same as ``func``'s.
 
     ``scheduler`` (an address like ``"tcp://127.0.0.1:8786"`` or a
     ``distributed.Client``) selects the Dask backend.  Finished points are
@@ -198,8 +242,14 @@ def run_sweep(
             tmp.replace(cache / f"{t.key(name)}.json")  # atomic: no half-written cache entries
         _progress(len(results), len(tasks), start, progress)
 
-    for index, out in _execute(func, todo, backend=backend, n_jobs=n_jobs, scheduler=scheduler):
-        store(index, out)
+    if batch is not None:
+        batches = make_batches(todo, batch_size, shape_key)
+        for part in _execute_batches(batch, batches, backend=backend, n_jobs=n_jobs, scheduler=scheduler):
+            for index, out in part:
+                store(index, out)
+    else:
+        for index, out in _execute(func, todo, backend=backend, n_jobs=n_jobs, scheduler=scheduler):
+            store(index, out)
     if progress and todo:
         print(file=sys.stderr)
     rows = [{**t.params, "seed": t.seed, **results[t.index]} for t in tasks]
@@ -209,8 +259,41 @@ def run_sweep(
         cached=n_cached,
         wall_time=time.perf_counter() - start,
         backend=backend,
-        meta={"function": name, "seed": seed, "points": len(tasks)},
+        meta={
+            "function": name, "seed": seed, "points": len(tasks),
+            **({"batch_function": _func_name(batch), "batch_size": batch_size} if batch is not None else {}),
+        },
     )
+
+
+def _execute_batches(
+    batch: BatchFunc, batches: list[list[Task]], *, backend: str, n_jobs: int, scheduler: Any
+) -> Iterator[list[tuple[int, dict[str, Any]]]]:
+    """One task per batch, on the same backends as :func:`_execute`."""
+    if not batches:
+        return
+    if backend == "serial":
+        for b in batches:
+            yield _run_batch(batch, b)
+    elif backend == "joblib":
+        from joblib import Parallel, delayed
+
+        parallel = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
+        yield from parallel(delayed(_run_batch)(batch, b) for b in batches)
+    elif backend == "dask":
+        from distributed import Client, as_completed
+
+        own = not isinstance(scheduler, Client)
+        client = Client(scheduler) if own else scheduler
+        try:
+            futures = [client.submit(_run_batch, batch, b, pure=False) for b in batches]
+            for fut in as_completed(futures):
+                yield fut.result()
+        finally:
+            if own:
+                client.close()
+    else:
+        raise ValueError(f"backend must be 'joblib', 'serial' or 'dask', got {backend!r}")
 
 
 def _execute(
