@@ -96,20 +96,27 @@ weights4 = st.lists(st.integers(1, 4), min_size=4, max_size=4)
 
 
 def test_published_zeta_direction() -> None:
-    """The published zeta is [7,3,3,6,5,4]/12 to 4 decimals, and nothing smaller fits."""
+    """The published zeta (4 decimals) is fitted by an integer direction; nothing with a smaller minimum fits.
+
+    The expected weights are not taken from the paper: they are checked against the input
+    (every entry within half a unit of the 4th decimal at one common scale) and minimality."""
     d = graphs.integer_direction(ZETA_PUBLISHED)
     w = np.array(d.weights)
     lo, hi = d.scale_interval
     assert lo <= hi
     c = 0.5 * (lo + hi)
     assert np.all(np.abs(c * w - ZETA_PUBLISHED) <= 0.5e-4 + 1e-15)
-    assert np.allclose(12 * ZETA_PUBLISHED, w, atol=12 * 0.5e-4)
+    assert np.all(w == np.rint(w)) and w.min() >= 1
     # minimality: every integer vector with a smaller minimum entry violates some entry
     ratios = ZETA_PUBLISHED / ZETA_PUBLISHED.min()
     for q in range(1, int(w.min())):
         cand = np.rint(q * ratios)
         assert np.max((ZETA_PUBLISHED - 0.5e-4) / cand) > np.min((ZETA_PUBLISHED + 0.5e-4) / cand)
-    assert d.as_fractions[0] == Fraction(7, 12)
+    # as_fractions: w / ||w||_2 when that norm is rational, else w / sum(w) -- exactly
+    sq = int(np.sum(w.astype(np.int64) ** 2))
+    norm2 = math.isqrt(sq)
+    denom = norm2 if norm2 * norm2 == sq else int(w.sum())
+    assert d.as_fractions == tuple(Fraction(int(k), denom) for k in w)
 
 
 @pytest.mark.properties

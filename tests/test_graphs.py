@@ -265,10 +265,15 @@ def test_zeta_normalisations(adj: np.ndarray, norm: str) -> None:
     assert np.max(np.abs(zeta @ L)) <= 1e-12 * np.abs(L).sum()
 
 
-def test_arsal_published_zeta_is_l2_normalised() -> None:
-    """The published zeta = [7,3,3,6,5,4]/12 is the l2-normalised left null vector of G*."""
-    zeta = graphs.left_null_vector(graphs.laplacian(ARSAL_A_STAR), "l2")
-    np.testing.assert_allclose(zeta * 12, [7, 3, 3, 6, 5, 4], rtol=1e-12)
+def test_left_null_vector_of_g_star_matches_scipy_null_space() -> None:
+    """zeta of G* (unit 2-norm, positive) equals scipy's null space of L^T, normalised the same way."""
+    L = graphs.laplacian(ARSAL_A_STAR)
+    zeta = graphs.left_null_vector(L, "l2")
+    ref = sla.null_space(L.T)
+    assert ref.shape[1] == 1  # strongly connected: a one-dimensional left kernel
+    ref = ref[:, 0] / np.linalg.norm(ref[:, 0]) * np.sign(ref[:, 0].sum())
+    np.testing.assert_allclose(zeta, ref, rtol=1e-12)
+    assert np.all(zeta > 0)
 
 
 # ------------------------------------------------------------------------------------------

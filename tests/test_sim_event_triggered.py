@@ -247,9 +247,9 @@ def test_inter_event_times_exceed_corrected_zeno_bound(adj: np.ndarray, seed: in
     assert res.W is not None
     # The bound needs W(t) <= W_initial and the slope bound U on the visited
     # region.  Both are measured on a 1 ms grid; between grid points W and |v|
-    # change by at most ~|f''| (1 ms)^2 / 8 relative ~1e-5, so 5% covers them.
-    W_sup = 1.05 * float(res.W.max())
-    vmax = 1.05 * float(max(np.abs(res.x[..., 3:6]).max(), np.abs(res.xhat[..., 3:6]).max()))
+    # change by at most ~|f''| (1 ms)^2 / 8 relative ~1e-5; 1e-4 (10x that) covers them.
+    W_sup = (1 + 1e-4) * float(res.W.max())
+    vmax = (1 + 1e-4) * float(max(np.abs(res.x[..., 3:6]).max(), np.abs(res.xhat[..., 3:6]).max()))
     U = 3 * K_DRAG * vmax**2  # slope bound of -k v^3 on |v| <= vmax (Assumption 3)
     zb = zeno_bound(
         rule, W_initial=W_sup, zeta=zeta, P=P_AUV, Gamma=Gamma, A=A_AUV, B=B_AUV, C=C_AUV,
