@@ -396,3 +396,77 @@ def test_bad_input() -> None:
     with pytest.raises(ValueError, match="sequence of modes"):
         best_alphas(I2, I2)  # type: ignore[arg-type]
     assert spectral_radius(np.array([[0.0, 2.0], [-2.0, 0.0]])) == pytest.approx(2.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# lemma2_certificate at its boundaries
+# ---------------------------------------------------------------------------------------------
+
+L2_TOL = 1e-4  # far above the round-off (~1e-16) of these 2x2 diagonal examples
+
+
+def _mode_margin(psi: np.ndarray, P: np.ndarray, alpha: float) -> float:
+    """-lambda_max(Psi^T P Psi - alpha^-2 P) / lambda_max(P), assembled here."""
+    M = psi.T @ P @ psi - alpha**-2 * P
+    return -float(np.linalg.eigvalsh((M + M.T) / 2)[-1]) / float(np.linalg.eigvalsh(P)[-1])
+
+
+@pytest.mark.parametrize("rel, ok", [(1 + 1e-3, True), (1 - 1e-3, False)])
+def test_lemma2_certificate_mode_inequality_boundary(rel: float, ok: bool) -> None:
+    """Mode 1 placed at margin tol (1 +- 1e-3), mode 2 far inside: exactly mode 1 is decided.
+
+    P = diag(1, 4) and diagonal modes make the margin a closed form, normalised by the LARGEST
+    eigenvalue of P (4): min(a^-2 - p1^2, 4 (a^-2 - p2^2)) / 4; a normalisation by lambda_min
+    (1) would give 4x the number."""
+    P = np.diag([1.0, 4.0])
+    p1, p2 = 0.9, 0.5
+    psi1 = np.diag([p1, p2])
+    # the binding row is the first: a^-2 - p1^2 = 4 tol rel (row 2: 4 (a^-2 - p2^2) is larger)
+    a1 = (p1**2 + 4 * L2_TOL * rel) ** -0.5
+    psi2 = 0.5 * np.eye(2)
+    cert = lemma2_certificate([psi1, psi2], P, [a1, 1.5], [0.5, 0.5], tol=L2_TOL)
+    m = {c.name: c.margin for c in cert.checks}
+    assert m["Psi^T P Psi - alpha^-2 P (mode 1)"] == pytest.approx(L2_TOL * rel, rel=1e-9)
+    assert m["Psi^T P Psi - alpha^-2 P (mode 1)"] == pytest.approx(_mode_margin(psi1, P, a1), rel=1e-12)
+    assert m["Psi^T P Psi - alpha^-2 P (mode 2)"] == pytest.approx(_mode_margin(psi2, P, 1.5), rel=1e-12)
+    failing = [c.name for c in cert.checks if not c.passed]
+    assert failing == ([] if ok else ["Psi^T P Psi - alpha^-2 P (mode 1)"])
+    assert cert.valid is ok
+
+
+def test_lemma2_certificate_reports_the_failing_family_member() -> None:
+    """A family (a mode over a delay grid): only the member that violates its inequality is named."""
+    P = np.eye(2)
+    fam = np.array([0.5 * np.eye(2), np.diag([0.5, 0.95]), 0.6 * np.eye(2)])
+    cert = lemma2_certificate([fam, 0.5 * np.eye(2)], P, [1 / 0.9, 1.5], [0.5, 0.5])
+    assert [c.name for c in cert.checks if not c.passed] == ["Psi^T P Psi - alpha^-2 P (mode 1 member 1)"]
+    m = {c.name: c.margin for c in cert.checks}
+    assert m["Psi^T P Psi - alpha^-2 P (mode 1 member 1)"] == pytest.approx(0.81 - 0.95**2, rel=1e-12)
+    assert m["Psi^T P Psi - alpha^-2 P (mode 1 member 0)"] == pytest.approx(0.81 - 0.25, rel=1e-12)
+
+
+@pytest.mark.parametrize("rel, ok", [(1 + 1e-9, True), (1 - 1e-9, False)])
+def test_lemma2_certificate_rate_boundaries(rel: float, ok: bool) -> None:
+    """prod alpha_s^r_s > 1 (alpha=None) and > alpha (given), each at its boundary; alpha > 1 strict."""
+    P = np.eye(2)
+    modes = [0.5 * np.eye(2), 0.5 * np.eye(2)]  # both far inside any alpha < 2
+    r = [0.9, 0.1]
+    a2 = 0.9
+    a1 = (rel * a2 ** -0.1) ** (1 / 0.9)  # rate a1^0.9 a2^0.1 = rel
+    c = lemma2_certificate(modes, P, [a1, a2], r)
+    assert all(x.passed for x in c.checks)
+    (name, value, thr, passed), = c.scalars
+    assert name == "prod alpha_s^r_s > 1" and thr == 1.0 and value == pytest.approx(rel, abs=1e-14)
+    assert passed is ok and c.valid is ok
+    # with a target alpha: rate = 1.01 rel against alpha = 1.01
+    a1b = (1.01 * rel * a2 ** -0.1) ** (1 / 0.9)
+    cb = lemma2_certificate(modes, P, [a1b, a2], r, alpha=1.01)
+    got = {n: (v, t, p) for n, v, t, p in cb.scalars}
+    assert got["prod alpha_s^r_s > alpha"][1] == 1.01
+    assert got["prod alpha_s^r_s > alpha"][2] is ok and got["alpha > 1"][2] is True
+    assert cb.valid is ok
+    # alpha exactly 1 is not > 1, whatever the rate
+    c1 = lemma2_certificate(modes, P, [1.5, 1.5], r, alpha=1.0)
+    assert [n for n, _, _, p in c1.scalars if not p] == ["alpha > 1"]
+    c1b = lemma2_certificate(modes, P, [1.5, 1.5], r, alpha=1.0 + 1e-12)
+    assert c1b.valid
