@@ -75,6 +75,7 @@ from ._validation import (
     check_probability,
 )
 from .certificate import DEFAULT_MARGIN, Certificate, check_definite
+from .verified.assembly import lemma2_rate_verification, lemma2_verifier
 
 __all__ = [
     "CorollaryBound",
@@ -310,15 +311,16 @@ def lemma2_certificate(
             M = (Psi.T @ Ps @ Psi - a[s] ** -2 * Ps) / pscale
             label = f"mode {s + 1}" + (f" member {k}" if fam.shape[0] > 1 else "")
             cert.add(
-                check_definite(0.5 * (M + M.T), f"Psi^T P Psi - alpha^-2 P ({label})", tol=tol)
+                check_definite(0.5 * (M + M.T), f"Psi^T P Psi - alpha^-2 P ({label})", tol=tol,
+                               verifier=lemma2_verifier(Psi, Ps, float(a[s]), pscale))
             )
     rate = lemma2_rate(a, r)
     if alpha is None:
-        cert.add_scalar("prod alpha_s^r_s > 1", rate, 1.0)
+        cert.add_scalar("prod alpha_s^r_s > 1", rate, 1.0, verification=lambda: lemma2_rate_verification(a, r, None))
     else:
         al = check_finite_scalar(alpha, "alpha")
-        cert.add_scalar("prod alpha_s^r_s > alpha", rate, al)
-        cert.add_scalar("alpha > 1", al, 1.0)
+        cert.add_scalar("prod alpha_s^r_s > alpha", rate, al, verification=lambda: lemma2_rate_verification(a, r, al))
+        cert.add_scalar("alpha > 1", al, 1.0, exact=True)
     return cert
 
 

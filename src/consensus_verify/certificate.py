@@ -42,7 +42,9 @@ __all__ = [
     "SolveReport",
     "Verification",
     "NOT_ENCLOSED",
+    "ScalarCondition",
     "check_definite",
+    "exact_comparison",
     "solve_checked",
     "DEFAULT_MARGIN",
 ]
@@ -80,6 +82,9 @@ class InequalityCheck:
     margin: float
     tol: float
     size: int
+    #: lazy rigorous verification (issue 13): returns the :class:`Verification` of this
+    #: inequality; travels with the check when it is copied into another certificate
+    verifier: Callable[[], Verification] | None = field(default=None, compare=False, repr=False)
 
     @property
     def passed(self) -> bool:
@@ -104,12 +109,25 @@ def check_definite(
     sense: Literal["neg", "pos"] = "neg",
     tol: float = DEFAULT_MARGIN,
     symmetry_tol: float = 1e-8,
+    enclosure: Callable[[], Any] | None = None,
+    margin_scale: float = 1.0,
+    verifier: Callable[[], Verification] | None = None,
 ) -> InequalityCheck:
     """Re-check ``matrix < 0`` (``sense="neg"``) or ``matrix > 0`` without a solver.
 
     The matrix must be symmetric to ``symmetry_tol`` relative to its norm (an
     asymmetric "LMI" is an assembly bug, reported as ``ValueError``); it is
     symmetrised and its extreme eigenvalue computed with ``numpy.linalg.eigvalsh``.
+
+    ``enclosure`` (issue 13): a function returning a
+    :class:`consensus_verify.verified.IMat` that contains the *exact* matrix of the
+    inequality assembled from the data (rounding bounded); it is called only when the
+    check's :class:`Verification` is asked for, and tested with the verified Cholesky
+    criterion.  ``margin_scale > 0``: the float margin is that of ``matrix``, which the
+    caller may have divided by ``margin_scale`` relative to the enclosed one; the
+    rigorous margin is reported in the float margin's units (divided, rounded down).
+    ``verifier``: instead of ``enclosure``, a function returning the
+    :class:`Verification` itself.
     """
     M = np.asarray(matrix, dtype=float)
     if M.ndim != 2 or M.shape[0] != M.shape[1]:
@@ -129,7 +147,69 @@ def check_definite(
         margin = extreme
     else:  # pragma: no cover - guarded by the Literal type
         raise ValueError(f"sense must be 'neg' or 'pos', got {sense!r}")
-    return InequalityCheck(name, sense, extreme, margin, tol, M.shape[0])
+    if enclosure is not None and verifier is not None:
+        raise ValueError("give either enclosure or verifier, not both")
+    ver = verifier if enclosure is None else _enclosure_verifier(enclosure, sense, float(margin_scale), margin)
+    return InequalityCheck(name, sense, extreme, margin, tol, M.shape[0], ver)
+
+
+def _enclosure_verifier(
+    enclosure: Callable[[], Any], sense: Literal["neg", "pos"], scale: float, float_margin: float
+) -> Callable[[], Verification]:
+    if not scale > 0:
+        raise ValueError(f"scale must be > 0, got {scale}")
+
+    def run() -> Verification:
+        from .verified.checks import definite_verification
+        from .verified.definite import verify_positive_definite
+
+        enc = enclosure()
+        if sense == "neg":
+            enc = -enc
+        # the float margin (times the scale) estimates lambda_min of the enclosed matrix: it only
+        # chooses the Cholesky shift, the bound does not rely on it
+        res = verify_positive_definite(enc.sym(), estimate=[float_margin * scale])[0]
+        v = definite_verification(res)
+        if scale != 1.0 and v.margin is not None:
+            m = float(np.nextafter(v.margin / scale, -np.inf))
+            v = Verification(v.status, m, v.method, v.reason)
+        return v
+
+    return run
+
+
+class ScalarCondition(tuple):  # type: ignore[type-arg]
+    """A scalar condition ``(name, value, threshold, passed)`` (a plain 4-tuple to every reader).
+
+    Carries its :class:`Verification` (or a function computing it) as the attribute
+    ``verification`` so that it survives copying into another certificate.
+    """
+
+    verification: Verification | Callable[[], Verification] | None
+
+    def __new__(
+        cls,
+        name: str,
+        value: float,
+        threshold: float,
+        passed: bool,
+        verification: Verification | Callable[[], Verification] | None = None,
+    ) -> ScalarCondition:
+        obj = super().__new__(cls, (name, value, threshold, passed))
+        obj.verification = verification
+        return obj
+
+
+def exact_comparison(value: float, threshold: float, *, greater: bool = True) -> Verification:
+    """Verification of ``value > threshold`` (or ``<``) for values that are exact data (floats as given).
+
+    The float comparison is then exact; the margin ``value - threshold`` is rounded down.
+    """
+    d = value - threshold if greater else threshold - value  # one rounding: its predecessor is a lower bound
+    m = float(np.nextafter(d, -np.inf)) if d != 0 else 0.0
+    if d > 0:
+        return Verification("proved", m, "exact comparison of given floats")
+    return Verification("disproved", m, "exact comparison of given floats", "the condition fails for the given values")
 
 
 VerificationStatus = Literal["proved", "disproved", "undecided", "not-enclosed"]
@@ -186,10 +266,26 @@ class Certificate:
     def extend(self, checks: Iterable[InequalityCheck]) -> None:
         self.checks.extend(checks)
 
-    def add_scalar(self, name: str, value: float, threshold: float, *, greater: bool = True) -> bool:
-        """Record the scalar condition ``value > threshold`` (or ``<`` if not ``greater``)."""
+    def add_scalar(
+        self,
+        name: str,
+        value: float,
+        threshold: float,
+        *,
+        greater: bool = True,
+        exact: bool = False,
+        verification: Verification | Callable[[], Verification] | None = None,
+    ) -> bool:
+        """Record the scalar condition ``value > threshold`` (or ``<`` if not ``greater``).
+
+        ``exact=True``: ``value`` and ``threshold`` are exact data (not computed), so
+        the comparison itself is the proof (:func:`exact_comparison`).  Otherwise a
+        ``verification`` (or a function returning it) may be given.
+        """
         passed = bool(value > threshold) if greater else bool(value < threshold)
-        self.scalars.append((name, float(value), float(threshold), passed))
+        if exact and verification is None:
+            verification = exact_comparison(float(value), float(threshold), greater=greater)
+        self.scalars.append(ScalarCondition(name, float(value), float(threshold), passed, verification))
         if not greater:
             self._less_scalars.add(len(self.scalars) - 1)
         return passed
@@ -252,12 +348,28 @@ class Certificate:
         return self
 
     def check_verification(self, index: int) -> Verification:
+        """The verification of matrix check ``index`` (the certificate's verifier, else the check's own)."""
         self.verify()
-        return self.check_verifications.get(index, NOT_ENCLOSED)
+        v = self.check_verifications.get(index)
+        if v is None:
+            own = self.checks[index].verifier
+            if own is None:
+                return NOT_ENCLOSED
+            v = _run_safely(own)
+            self.check_verifications[index] = v
+        return v
 
     def scalar_verification(self, index: int) -> Verification:
+        """The verification of scalar condition ``index`` (the verifier's, else the condition's own)."""
         self.verify()
-        return self.scalar_verifications.get(index, NOT_ENCLOSED)
+        v = self.scalar_verifications.get(index)
+        if v is None:
+            own = getattr(self.scalars[index], "verification", None)
+            if own is None:
+                return NOT_ENCLOSED
+            v = own if isinstance(own, Verification) else _run_safely(own)
+            self.scalar_verifications[index] = v
+        return v
 
     @property
     def proved(self) -> bool:
@@ -380,6 +492,13 @@ def solve_checked(
     if status in _INACCURATE and accept_inaccurate and status == "optimal_inaccurate":
         return report
     raise SynthesisError(f"{what}: solver {solver} returned status {status!r}, not 'optimal'")
+
+
+def _run_safely(f: Callable[[], Verification]) -> Verification:
+    try:
+        return f()
+    except Exception as exc:  # noqa: BLE001 - a failed enclosure is never a proof
+        return Verification("not-enclosed", None, "", f"the verification raised {type(exc).__name__}: {exc}")
 
 
 def _finite_or_none(x: float | None) -> float | None:

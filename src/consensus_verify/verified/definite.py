@@ -107,28 +107,23 @@ def float_cholesky(At: np.ndarray) -> tuple[np.ndarray | None, bool]:
     A = np.asarray(At, dtype=float)
     n = A.shape[-1]
     R = np.zeros_like(A)
+    NUM = np.zeros_like(A)  # every radicand and numerator, checked for range at the end
     ok = np.ones(A.shape[:-2], dtype=bool)
-    range_ok = True
-
-    def in_range(x: np.ndarray) -> bool:
-        a = np.abs(x[np.isfinite(x)])
-        a = a[a != 0]
-        return bool(np.all((a >= _LO) & (a <= _HI)))
-
-    range_ok &= in_range(A)
     for j in range(n):
         col = R[..., :j, j]
         s = A[..., j, j] - np.einsum("...k,...k->...", col, col)
-        range_ok &= in_range(s)
+        NUM[..., j, j] = s
         good = s > 0
         ok &= good
         rjj = np.sqrt(np.where(good, s, 1.0))
         R[..., j, j] = rjj
         if j + 1 < n:
             num = A[..., j, j + 1 :] - np.einsum("...k,...ki->...i", col, R[..., :j, j + 1 :])
-            range_ok &= in_range(num)
+            NUM[..., j, j + 1 :] = num
             R[..., j, j + 1 :] = num / rjj[..., None]
-    range_ok &= in_range(R)
+    allv = np.abs(np.concatenate([A.ravel(), R.ravel(), NUM.ravel()]))
+    allv = allv[(allv != 0) & np.isfinite(allv)]
+    range_ok = bool(allv.size == 0 or (allv.min() >= _LO and allv.max() <= _HI))
     R[~ok] = np.nan
     return R, range_ok
 

@@ -31,6 +31,7 @@ squaring, all in :class:`IMat` arithmetic).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -98,6 +99,7 @@ def float_down(x: Fraction) -> float:
     return f
 
 
+@functools.lru_cache(maxsize=4096)
 def gamma(k: int) -> float:
     """A float upper bound of ``gamma_k = k u / (1 - k u)`` (requires ``k u < 1/2``)."""
     if k < 0 or k * U >= 0.5:
@@ -106,6 +108,7 @@ def gamma(k: int) -> float:
     return float_up(ku / (1 - ku))
 
 
+@functools.lru_cache(maxsize=4096)
 def _inv_one_minus_gamma(k: int) -> float:
     g = Fraction(k) * Fraction(U) / (1 - Fraction(k) * Fraction(U))
     return float_up(1 / (1 - g))
@@ -350,13 +353,24 @@ class IMat:
 
     def __init__(self, mid: ArrayLike, rad: ArrayLike | None = None) -> None:
         m = np.array(mid, dtype=float)
-        r = np.zeros_like(m) if rad is None else np.array(np.broadcast_to(rad, m.shape), dtype=float)
-        if not (np.all(np.isfinite(m)) and np.all(np.isfinite(r))):
+        if not np.isfinite(m).all():
             raise ValueError("enclosure with NaN or inf")
-        if np.any(r < 0):
-            raise ValueError("negative radius")
+        if rad is None:
+            r = np.zeros_like(m)
+        else:
+            r = np.array(np.broadcast_to(rad, m.shape), dtype=float)
+            if not np.isfinite(r).all() or (r < 0).any():
+                raise ValueError("enclosure radius with NaN, inf or a negative entry")
         self.mid = m
         self.rad = r
+
+    @classmethod
+    def _mk(cls, mid: np.ndarray, rad: np.ndarray) -> IMat:
+        """Internal constructor without the checks (arguments already float arrays, ``rad >= 0``)."""
+        obj = cls.__new__(cls)
+        obj.mid = mid
+        obj.rad = rad
+        return obj
 
     # ---------------------------------------------------------------- helpers
     @property
@@ -365,7 +379,7 @@ class IMat:
 
     @property
     def T(self) -> IMat:
-        return IMat(np.swapaxes(self.mid, -1, -2), np.swapaxes(self.rad, -1, -2))
+        return IMat._mk(np.swapaxes(self.mid, -1, -2), np.swapaxes(self.rad, -1, -2))
 
     def abs_up(self) -> np.ndarray:
         """Upper bound of ``|A|`` over the enclosure."""
@@ -376,17 +390,17 @@ class IMat:
         return norm2_up(self.abs_up())
 
     def __getitem__(self, key: object) -> IMat:
-        return IMat(self.mid[key], self.rad[key])  # type: ignore[index,call-overload,unused-ignore]
+        return IMat._mk(self.mid[key], self.rad[key])  # type: ignore[index,call-overload,unused-ignore]
 
     def __neg__(self) -> IMat:
-        return IMat(-self.mid, self.rad)
+        return IMat._mk(-self.mid, self.rad)
 
     def __add__(self, o: IMat | ArrayLike) -> IMat:
         b = o if isinstance(o, IMat) else IMat(o)
         m = self.mid + b.mid
         # |fl(a + b) - (a + b)| <= u |fl(a + b)| (rounding to nearest; exact if subnormal)
         r = _add_up(up(self.rad + b.rad), up(U * np.abs(m)))
-        return IMat(m, r)
+        return IMat._mk(m, r)
 
     __radd__ = __add__
 
@@ -409,7 +423,7 @@ class IMat:
             up(U * np.abs(m)),
             ETA,
         )
-        return IMat(m, r)
+        return IMat._mk(m, r)
 
     def scale_each(self, lo: ArrayLike, hi: ArrayLike) -> IMat:
         """``s_k A_k`` for a stack: ``s_k`` in ``[lo_k, hi_k]`` (arrays over the leading dimensions)."""
@@ -426,7 +440,7 @@ class IMat:
             up(U * np.abs(m)),
             ETA,
         )
-        return IMat(m, r)
+        return IMat._mk(m, r)
 
     def emul(self, o: IMat | ArrayLike) -> IMat:
         """Entrywise product (every ``a_ij b_ij`` of members)."""
@@ -438,7 +452,7 @@ class IMat:
             up(U * np.abs(m)),
             ETA,
         )
-        return IMat(m, r)
+        return IMat._mk(m, r)
 
     def __matmul__(self, o: IMat | ArrayLike) -> IMat:
         b = o if isinstance(o, IMat) else IMat(o)
@@ -453,7 +467,7 @@ class IMat:
         if np.any(self.rad):
             r = _add_up(r, mm_up(self.rad, _add_up(bm, b.rad)))
         r = _add_up(r, k * ETA)
-        return IMat(m, r)
+        return IMat._mk(m, r)
 
     def __rmatmul__(self, o: ArrayLike) -> IMat:
         return IMat(o) @ self

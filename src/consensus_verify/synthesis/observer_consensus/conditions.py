@@ -20,8 +20,10 @@ from ...certificate import (
     DEFAULT_MARGIN,
     Certificate,
     InequalityCheck,
+    Verification,
     check_definite,
 )
+from ...verified.assembly import condition14_enclosure, condition15_enclosure, sym_enclosure
 from .common import Form, _check_form, _plant_AHC, _sym, check_observable
 
 
@@ -236,6 +238,7 @@ def check_q_above_identity(Q: ArrayLike, *, tol: float = DEFAULT_MARGIN) -> Ineq
         "Q - I > 0 (unstated in Thm 1; needed by proof step (40))",
         sense="pos",
         tol=tol,
+        enclosure=lambda: sym_enclosure(Q_, 1.0),
     )
 
 
@@ -261,10 +264,13 @@ def check_condition14(
     """
     M = condition14_matrix(A, C, H, L_ob, Gamma, Q, eps, U)
     cert = Certificate()
-    cert.add(check_definite(M, "(14)", sense="neg", tol=tol))
-    cert.add(check_definite(_sym(np.asarray(Gamma, dtype=float)), "Gamma > 0", sense="pos", tol=tol))
-    cert.add(check_definite(_sym(np.asarray(Q, dtype=float)), "Q > 0", sense="pos", tol=tol))
-    cert.add_scalar("eps > 0", float(eps), 0.0)
+    cert.add(check_definite(M, "(14)", sense="neg", tol=tol,
+                            enclosure=lambda: condition14_enclosure(A, C, H, L_ob, Gamma, Q, eps, U)))
+    cert.add(check_definite(_sym(np.asarray(Gamma, dtype=float)), "Gamma > 0", sense="pos", tol=tol,
+                            enclosure=lambda: sym_enclosure(Gamma)))
+    cert.add(check_definite(_sym(np.asarray(Q, dtype=float)), "Q > 0", sense="pos", tol=tol,
+                            enclosure=lambda: sym_enclosure(Q)))
+    cert.add_scalar("eps > 0", float(eps), 0.0, exact=True)
     if require_q_above_identity:
         cert.add(check_q_above_identity(Q, tol=tol))
     return cert
@@ -318,9 +324,14 @@ def check_condition15(
     M = condition15_matrix(A, B, H, P, data)
     th = check_finite_scalar(theta, "theta")
     cert = Certificate()
-    cert.add(check_definite(M + th * np.eye(M.shape[0]), "(15) LHS + theta I", sense="neg", tol=tol))
-    cert.add(check_definite(_sym(np.asarray(P, dtype=float)), "P > 0", sense="pos", tol=tol))
-    cert.add_scalar("theta > 0", th, 0.0)
+    d = data
+    cert.add(check_definite(
+        M + th * np.eye(M.shape[0]), "(15) LHS + theta I", sense="neg", tol=tol,
+        enclosure=lambda: condition15_enclosure(A, B, H, P, th, d.kappa, d.zeta_max, d.zeta_min, d.Lambda, d.U),
+    ))
+    cert.add(check_definite(_sym(np.asarray(P, dtype=float)), "P > 0", sense="pos", tol=tol,
+                            enclosure=lambda: sym_enclosure(P)))
+    cert.add_scalar("theta > 0", th, 0.0, exact=True)
     return cert
 
 
@@ -426,5 +437,9 @@ def check_theorem1(
     c15 = check_condition15(A, B, H, P, theta, const.lmi_data(U), tol=tol)
     cert.extend(c15.checks)
     cert.scalars.extend(c15.scalars)
-    cert.add_scalar("kappa > 0", const.kappa, 0.0)
+    cert.add_scalar("kappa > 0", const.kappa, 0.0, verification=Verification(
+        "not-enclosed", None, "",
+        "kappa = 2 mu a - mu^2 zeta_M ||L||^2 (and Lambda, zeta, used in (15)) are computed in floating "
+        "point from the graph; no enclosure of a(L), ||L|| -- (15) is proved for the computed constants only",
+    ))
     return cert

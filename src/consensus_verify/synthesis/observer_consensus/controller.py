@@ -21,6 +21,7 @@ from ...certificate import (
     check_definite,
     solve_checked,
 )
+from ...verified.assembly import lmi45_enclosure, sym_enclosure
 from .common import LMI_MARGIN, Form, _check_form, _plant_AHC, _sym
 from .conditions import ControllerLMIData, check_condition15, condition15_matrix, lmi45_matrix
 from .obstruction import controller_lmi_obstruction
@@ -129,10 +130,15 @@ def synthesize_controller(
     tbv = float(np.asarray(tb.value))
     cert = Certificate()
     cert.add(
-        check_definite(lmi45_matrix(A_, B_, H_, Sv, tbv, d, form=form), f"(45) {form}", tol=tol)
+        check_definite(
+            lmi45_matrix(A_, B_, H_, Sv, tbv, d, form=form), f"(45) {form}", tol=tol,
+            enclosure=lambda: lmi45_enclosure(
+                A_, B_, H_, Sv, tbv, d.kappa, d.zeta_max, d.zeta_min, d.Lambda, d.U, form=form
+            ),
+        )
     )
-    cert.add(check_definite(Sv, "S > 0", sense="pos", tol=tol))
-    cert.add_scalar("theta_bar > 0", tbv, 0.0)
+    cert.add(check_definite(Sv, "S > 0", sense="pos", tol=tol, enclosure=lambda: sym_enclosure(Sv)))
+    cert.add_scalar("theta_bar > 0", tbv, 0.0, exact=True)
     P = _sym(np.asarray(np.linalg.inv(Sv), dtype=float))
     # (15) is checked at its own scale: (45) bounds S (LHS + theta I) S, so the margin
     # of LHS + theta I is ~ margin / ||S||^2 and tol is scaled accordingly -- but never
