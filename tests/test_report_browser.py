@@ -1,8 +1,18 @@
-"""The generated report renders in a real browser (headless Chromium), from disk.
+"""The generated reports render and read well in a real browser (headless Chromium), from disk.
 
-Generates the reports of every paper into ``tmp_path`` (quick, without properties), opens each
-page with ``file://`` in headless Chromium, checks the rendered DOM (claims table, one row per
-claim, SVG figures) and takes a 1280x1600 screenshot of each page, saved under ``tmp_path`` and
+Two sets of pages are checked: the reports of every paper (``reproduce --quick`` without
+properties, into ``tmp_path``) and the synthetic ``demo`` report of ``tests/test_report.py``
+(every part of a page, fast).  Each page is opened with ``file://``; a copy of it with a
+small measuring script (the reports themselves have none) reports, after layout:
+
+* the findings (``#summary``) end within the first 1000 px at 1400 px width;
+* every in-page link (table of contents, figure thumbnails, back links) names an existing id,
+  and every image (figure thumbnails) loaded;
+* every claim card has a non-empty headline;
+* with every ``<details>`` collapsed, a paper page is at most 8000 px tall at 1400 px;
+* at 1024 px no page scrolls horizontally.
+
+A screenshot of the first screen (1400 x 1000) of each page is saved under ``tmp_path`` and
 copied to ``reports/screenshots/`` when that folder is writable (to look at them).
 
 Skipped -- with the reason -- only if no Chromium binary exists.
@@ -10,10 +20,13 @@ Skipped -- with the reason -- only if no Chromium binary exists.
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 import matplotlib.image
@@ -37,7 +50,9 @@ FLAGS = [
     "--disable-sync",
     "--hide-scrollbars",
 ]
-WIDTH, HEIGHT = 1280, 1600
+WIDE, NARROW, SCREEN = 1400, 1024, 1000
+MAX_PAPER_HEIGHT = 8000
+SUMMARY_WITHIN = 1000
 
 
 def find_browser() -> str | None:
@@ -66,6 +81,39 @@ pytestmark = [
     ),
 ]
 
+#: Injected into a copy of a page: collapse every <details>, measure, write the result as JSON.
+MEASURE = """<script>
+window.addEventListener("load", () => {
+  document.querySelectorAll("details").forEach((d) => { d.open = false; });
+  const de = document.documentElement;
+  const ids = (sel) => [...document.querySelectorAll(sel)];
+  const summary = document.getElementById("summary");
+  const r = {
+    height: Math.max(de.scrollHeight, document.body.scrollHeight),
+    scrollWidth: de.scrollWidth,
+    clientWidth: de.clientWidth,
+    summaryBottom: summary ? summary.getBoundingClientRect().bottom + window.scrollY : null,
+    tocLinks: ids("nav.toc a").length,
+    badAnchors: ids('a[href^="#"]').map((a) => a.getAttribute("href").slice(1))
+      .filter((id) => id && !document.getElementById(decodeURIComponent(id))),
+    claims: ids("article.claim").length,
+    noHeadline: ids("article.claim").filter((a) => {
+      const h = a.querySelector(".headline");
+      return !(h && h.textContent.trim());
+    }).map((a) => a.id),
+    images: ids("img").length,
+    brokenImages: ids("img").filter((i) => !(i.complete && i.naturalWidth > 0))
+      .map((i) => i.getAttribute("src")),
+    wide: ids("body *").filter((e) => e.getBoundingClientRect().right > de.clientWidth + 1)
+      .slice(0, 5).map((e) => e.tagName + "." + e.className),
+  };
+  const pre = document.createElement("pre");
+  pre.id = "__metrics";
+  pre.textContent = JSON.stringify(r);
+  document.body.appendChild(pre);
+});
+</script>"""
+
 
 def chromium(args: list[str], profile: Path) -> subprocess.CompletedProcess[str]:
     assert BROWSER is not None
@@ -79,8 +127,34 @@ def chromium(args: list[str], profile: Path) -> subprocess.CompletedProcess[str]
     )
 
 
+def measure(page: Path, width: int, profile: Path) -> dict[str, Any]:
+    """Lay ``page`` out at ``width`` px in Chromium and return the measurements of MEASURE."""
+    probe = page.with_name(f".measure-{width}-{page.name}")
+    html = page.read_text(encoding="utf-8")
+    probe.write_text(html.replace("</body>", MEASURE + "</body>"), encoding="utf-8")
+    try:
+        result = chromium(
+            [f"--window-size={width},{SCREEN}", "--virtual-time-budget=15000", "--dump-dom",
+             probe.as_uri()],
+            profile,
+        )
+    finally:
+        probe.unlink()
+    m = re.search(r'<pre id="__metrics">(.*?)</pre>', result.stdout, re.S)
+    assert m, f"{page}: no measurement; stderr: {result.stderr[-2000:]}"
+    data: dict[str, Any] = json.loads(m.group(1).replace("&amp;", "&").replace("&lt;", "<")
+                                      .replace("&gt;", ">").replace("&quot;", '"'))
+    return data
+
+
+def pages(report_dir: Path, papers: list[str]) -> list[tuple[str, Path]]:
+    found = [("index", report_dir / "index.html"), ("performance", report_dir / "performance.html")]
+    found += [(p, report_dir / p / "index.html") for p in papers]
+    return found
+
+
 @pytest.fixture(scope="module")
-def report_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def paper_reports(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("browser") / "reports"
     runs = reproduce(root=REPO, out=out, quick=True, properties=False, progress=lambda m: None)
     errors = {r.spec.id: r.error for r in runs if r.error}
@@ -88,36 +162,65 @@ def report_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def pages(report_dir: Path) -> list[tuple[str, Path]]:
-    found = [("index", report_dir / "index.html"), ("performance", report_dir / "performance.html")]
-    found += [(p, report_dir / p / "index.html") for p in discover_papers(REPO)]
-    return found
+@pytest.fixture(scope="module")
+def demo_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from test_report import make_report
+
+    return make_report(tmp_path_factory.mktemp("demo"))
 
 
-def test_pages_render_with_claims_table_and_figures(report_dir: Path, tmp_path: Path) -> None:
-    papers = discover_papers(REPO)
-    for name, page in pages(report_dir):
-        result = chromium(["--dump-dom", page.as_uri()], tmp_path / f"profile-{name}")
-        dom = result.stdout
-        assert "</html>" in dom, f"{name}: no DOM dumped; stderr: {result.stderr[-2000:]}"
-        assert "ERR_FILE_NOT_FOUND" not in dom and "This site can" not in dom
-        if name == "index":
-            assert 'id="papers-table"' in dom
-            for pid in papers:
-                assert f'href="{pid}/index.html"' in dom
-        elif name == "performance":
-            assert "Performance" in dom
-        else:
-            spec = papers[name]
-            assert 'id="claims-table"' in dom
-            assert dom.count('class="claim-row"') == len(spec.claims)
-            for claim in spec.claims:
-                assert f'id="claim-{claim.id}"' in dom
-            figures = (report_dir / name / "figures").glob("*.svg")
-            n_fig = len(list(figures))
-            assert dom.count("<svg") >= n_fig
-            assert dom.count('class="figure"') == n_fig
-            assert 'id="provenance"' in dom and 'id="reconstruction-table"' in dom
+def check_pages(report_dir: Path, papers: list[str], tmp_path: Path, tag: str) -> None:
+    problems: list[str] = []
+    for name, page in pages(report_dir, papers):
+        wide = measure(page, WIDE, tmp_path / f"profile-{tag}-{name}")
+        narrow = measure(page, NARROW, tmp_path / f"profile-{tag}-{name}-n")
+        if wide["badAnchors"]:
+            problems.append(f"{name}: links to missing anchors {wide['badAnchors'][:5]}")
+        if wide["brokenImages"]:
+            problems.append(f"{name}: images that do not load {wide['brokenImages'][:5]}")
+        if narrow["scrollWidth"] > narrow["clientWidth"]:
+            problems.append(
+                f"{name}: scrolls horizontally at {NARROW} px ({narrow['scrollWidth']} > "
+                f"{narrow['clientWidth']}; widest: {narrow['wide']})"
+            )
+        if name in papers:
+            if wide["summaryBottom"] is None or wide["summaryBottom"] > SUMMARY_WITHIN:
+                problems.append(f"{name}: the findings end at {wide['summaryBottom']} px")
+            if wide["tocLinks"] < 5:
+                problems.append(f"{name}: table of contents has {wide['tocLinks']} links")
+            if wide["noHeadline"] or wide["claims"] == 0:
+                problems.append(f"{name}: claims without headline {wide['noHeadline']}")
+            if wide["height"] > MAX_PAPER_HEIGHT:
+                problems.append(f"{name}: {wide['height']} px tall at {WIDE} px (collapsed)")
+            print(f"{tag}/{name}: {wide['height']} px tall at {WIDE} px, {narrow['height']} px at "
+                  f"{NARROW} px; findings end at {wide['summaryBottom']:.0f} px; "
+                  f"{wide['claims']} claims, {wide['images']} images")
+    assert not problems, "\n".join(problems)
+
+
+def screenshots(report_dir: Path, papers: list[str], tmp_path: Path, tag: str) -> None:
+    shots = tmp_path / "screenshots"
+    shots.mkdir(exist_ok=True)
+    for name, page in pages(report_dir, papers):
+        png = shots / f"{tag}-{name}.png"
+        result = chromium(
+            [f"--screenshot={png}", f"--window-size={WIDE},{SCREEN}", page.as_uri()],
+            tmp_path / f"profile-shot-{tag}-{name}",
+        )
+        assert png.is_file(), f"{name}: no screenshot; stderr: {result.stderr[-2000:]}"
+        assert _png_size(png) == (WIDE, SCREEN)
+        pixels = matplotlib.image.imread(png)[..., :3]
+        # a rendered page has text and borders: not a single colour
+        assert float(np.std(pixels)) > 0.02, f"{name}: screenshot looks blank"
+        dark = float(np.mean(pixels.mean(axis=-1) < 0.5))
+        assert dark > 0.002, f"{name}: almost no dark pixels (no text?)"
+    keep = REPO / "reports" / "screenshots"
+    try:
+        keep.mkdir(parents=True, exist_ok=True)
+        for png in shots.glob(f"{tag}-*.png"):
+            shutil.copy2(png, keep / png.name)
+    except OSError:
+        pass  # a read-only checkout: the screenshots stay under tmp_path
 
 
 def _png_size(path: Path) -> tuple[int, int]:
@@ -126,26 +229,16 @@ def _png_size(path: Path) -> tuple[int, int]:
     return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
 
 
-def test_screenshots_are_not_blank(report_dir: Path, tmp_path: Path) -> None:
-    shots = tmp_path / "screenshots"
-    shots.mkdir()
-    for name, page in pages(report_dir):
-        png = shots / f"{name}.png"
-        result = chromium(
-            [f"--screenshot={png}", f"--window-size={WIDTH},{HEIGHT}", page.as_uri()],
-            tmp_path / f"profile-shot-{name}",
-        )
-        assert png.is_file(), f"{name}: no screenshot; stderr: {result.stderr[-2000:]}"
-        assert _png_size(png) == (WIDTH, HEIGHT)
-        pixels = matplotlib.image.imread(png)[..., :3]
-        # a rendered page has text and table borders: not a single colour
-        assert float(np.std(pixels)) > 0.02, f"{name}: screenshot looks blank"
-        dark = float(np.mean(pixels.mean(axis=-1) < 0.5))
-        assert dark > 0.002, f"{name}: almost no dark pixels (no text?)"
-    keep = REPO / "reports" / "screenshots"
-    try:
-        keep.mkdir(parents=True, exist_ok=True)
-        for png in shots.glob("*.png"):
-            shutil.copy2(png, keep / png.name)
-    except OSError:
-        pass  # a read-only checkout: the screenshots stay under tmp_path
+def test_demo_pages_read_well(demo_report: Path, tmp_path: Path) -> None:
+    check_pages(demo_report, ["demo"], tmp_path, "demo")
+    screenshots(demo_report, ["demo"], tmp_path, "demo")
+
+
+def test_paper_pages_read_well(paper_reports: Path, tmp_path: Path) -> None:
+    papers = list(discover_papers(REPO))
+    for pid in papers:
+        spec = discover_papers(REPO)[pid]
+        html = (paper_reports / pid / "index.html").read_text(encoding="utf-8")
+        assert html.count('<article class="claim"') == len(spec.claims), pid
+    check_pages(paper_reports, papers, tmp_path, "paper")
+    screenshots(paper_reports, papers, tmp_path, "paper")

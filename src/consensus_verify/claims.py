@@ -41,6 +41,7 @@ never written in library code.  The layout::
     statement = "The eigenvalues of the reduced Laplacian are all equal to 5."
     published = { value = [5, 5, 5, 5], units = "", quote = "lambda2 = ... = lambda5 = 5" }
     covers = ["F5.3"]           # ids of reproductions/<paper>/inventory.toml
+    main = true                 # optional: one of the main numbers (summary table of the report)
 
     [[reconstruction]]
     item = "eq. (10), Psi_1"
@@ -404,6 +405,7 @@ class ClaimSpec:
     statement: str
     published: Published | None = None
     covers: tuple[str, ...] = ()
+    main: bool = False  # one of the paper's main numbers: shown in the report's summary table
 
 
 Kind = Literal["compare", "check", "not_checked"]
@@ -862,7 +864,10 @@ def load_paper_spec(directory: str | Path) -> PaperSpec:
                 raise ValueError(
                     f"{path}: claim {cid!r} covers {unknown}, which are not items of {inv_path.name}"
                 )
-        claims.append(ClaimSpec(cid, paper_id, where, statement, published, covers_t))
+        main = raw.get("main", False)
+        if not isinstance(main, bool):
+            raise ValueError(f"{path}: claim {cid!r}: main must be true or false")
+        claims.append(ClaimSpec(cid, paper_id, where, statement, published, covers_t, main))
     recon: list[ReconstructionItem] = []
     for i, raw in enumerate(data.get("reconstruction", [])):
         try:
@@ -1033,9 +1038,23 @@ class Ledger:
 
     # -- figures, properties ------------------------------------------------------------
     def add_figure(self, name: str, figure: Any, caption: str) -> Figure:
-        """Store a figure (a matplotlib Figure, closed afterwards, or an SVG string)."""
+        """Store a figure (a matplotlib Figure, closed afterwards, or an SVG string).
+
+        A matplotlib Figure is checked first (:func:`consensus_verify.figure_lint.figure_problems`:
+        legend over data, axis without units, no title, text under 10 px, unexplained inf/NaN);
+        a figure with problems is refused with a ``ValueError`` listing them.
+        """
         if name in self.figures:
             raise ValueError(f"figure {name!r} added twice")
+        if not isinstance(figure, str):
+            from .figure_lint import figure_problems
+
+            problems = figure_problems(figure, caption)
+            if problems:
+                import matplotlib.pyplot as plt
+
+                plt.close(figure)
+                raise ValueError(f"figure {name!r} is refused: " + "; ".join(problems))
         svg = figure if isinstance(figure, str) else _figure_to_svg(figure)
         fig = Figure(name, caption, svg)
         self.figures[name] = fig

@@ -1,0 +1,133 @@
+"""The performance page: the last benchmark results, with their date and machine.
+
+Benchmark results (``pytest-benchmark --benchmark-json``) are shown on
+``performance.html``.  A benchmark states a speed target through its
+``extra_info``: ``ratio`` (measured), ``target`` and optionally ``comparison``
+(``">="``, the default: the ratio must reach the target, or ``"<="``) and
+``description``; ``versions`` (a dict) at the top level of the JSON, or in
+``extra_info``, is shown as well.
+
+The page is never empty: without benchmark files next to the report it shows
+the ones of the repository's ``reports/`` folder (the last ``nox -s bench``), and
+without any it says so and how to run them.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["find_benchmarks", "load_benchmarks", "render_performance", "write_performance"]
+
+_PATTERN = "benchmark*.json"
+
+
+def find_benchmarks(out_dir: str | Path, root: str | Path | None = None) -> list[Path]:
+    """Benchmark files: ``<out_dir>/benchmark*.json``, else ``<root>/reports/benchmark*.json``.
+
+    ``root`` defaults to the repository around the working directory (if any).
+    """
+    found = sorted(Path(out_dir).glob(_PATTERN))
+    if found:
+        return found
+    if root is None:
+        from .runner import find_root
+
+        try:
+            root = find_root()
+        except ValueError:
+            return []
+    return sorted((Path(root) / "reports").glob(_PATTERN))
+
+
+def load_benchmarks(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
+    """Read pytest-benchmark JSON files into the rows of the performance page.
+
+    Raises ``ValueError`` naming the file if it is not valid benchmark JSON.
+    """
+    runs = []
+    for path in paths:
+        p = Path(path)
+        try:
+            data = json.loads(p.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{p} is not valid JSON: {exc}") from exc
+        if not isinstance(data, dict) or not isinstance(data.get("benchmarks"), list):
+            raise ValueError(f"{p} is not pytest-benchmark JSON (no 'benchmarks' list)")
+        machine = data.get("machine_info", {}) or {}
+        cpu = machine.get("cpu", {}) or {}
+        commit = data.get("commit_info", {}) or {}
+        versions = dict(data.get("versions", {}) or {})
+        rows = []
+        for b in data["benchmarks"]:
+            stats = b.get("stats", {}) or {}
+            extra = dict(b.get("extra_info", {}) or {})
+            versions.update(extra.pop("versions", {}) or {})
+            ratio, target = extra.pop("ratio", None), extra.pop("target", None)
+            comparison = str(extra.pop("comparison", ">="))
+            meets = None
+            if isinstance(ratio, int | float) and isinstance(target, int | float):
+                meets = ratio >= target if comparison == ">=" else ratio <= target
+            rows.append(
+                {
+                    "name": b.get("fullname") or b.get("name", "?"),
+                    "group": b.get("group"),
+                    "description": extra.pop("description", ""),
+                    "mean": stats.get("mean"),
+                    "median": stats.get("median"),
+                    "min": stats.get("min"),
+                    "rounds": stats.get("rounds"),
+                    "ratio": ratio,
+                    "target": target,
+                    "comparison": comparison,
+                    "meets": meets,
+                    "extra": extra,
+                }
+            )
+        runs.append(
+            {
+                "file": p.name,  # the name only: a report never shows an absolute path
+                "datetime": data.get("datetime"),
+                "machine": {
+                    "node": machine.get("node"),
+                    "processor": cpu.get("brand_raw") or machine.get("processor"),
+                    "cpu_count": cpu.get("count"),
+                    "system": " ".join(
+                        str(machine.get(k, "")) for k in ("system", "release", "machine")
+                    ).strip(),
+                    "python": " ".join(
+                        str(machine.get(k, "")) for k in ("python_implementation", "python_version")
+                    ).strip(),
+                },
+                "commit": {"id": commit.get("id"), "dirty": commit.get("dirty")},
+                "pytest_benchmark": data.get("version"),
+                "versions": versions,
+                "benchmarks": rows,
+            }
+        )
+    return runs
+
+
+def render_performance(runs: Sequence[Mapping[str, Any]]) -> str:
+    """The performance page (a string) for the output of :func:`load_benchmarks`."""
+    from .report import _env
+
+    return _env().get_template("performance.html.j2").render(runs=list(runs))
+
+
+def write_performance(
+    out_dir: str | Path, bench: Sequence[str | Path] = (), *, root: str | Path | None = None
+) -> Path:
+    """Write ``<out_dir>/performance.html``.
+
+    Shows the benchmark JSON files ``bench``; without any, those :func:`find_benchmarks`
+    finds; with none, "no benchmark run yet" and how to run them.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [Path(b) for b in bench] or find_benchmarks(out, root)
+    page = out / "performance.html"
+    page.write_text(render_performance(load_benchmarks(paths)), encoding="utf-8")
+    return page
