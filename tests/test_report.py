@@ -376,13 +376,13 @@ def test_each_claim_has_a_headline_badges_and_collapsed_evidence(written: tuple[
     eigs = card(html, "eigs")
     assert "adjacency: verbatim" in eigs and ">independent<" in eigs
     assert "<details>" in eigs and "<summary>Evidence</summary>" in eigs
-    assert "reproduced: [5, 5, 5, 5] 1/s computed vs [5, 5, 5, 5] published" in eigs
+    assert ">[5, 5, 5, 5] 1/s computed vs [5, 5, 5, 5] published<" in eigs
     assert "not independent: fitted" in card(html, "theta")
     robust = card(html, "intervals-shrink")
     assert "pi: guess" in robust and "robust 3/8 (38 %)" in robust
     assert "consistent" in robust and "pi in [0.5, 2]" in robust
     assert "proved certificate" in card(html, "lmi-44")
-    assert "not-checked: needs the simulator" in card(html, "never-recorded")
+    assert ">needs the simulator<" in card(html, "never-recorded")
 
 
 def test_figures_sit_beside_their_claims_and_link_back(written: tuple[Path, str]) -> None:
@@ -440,7 +440,7 @@ def test_unrecorded_claim_and_error_are_visible(tmp_path: Path) -> None:
     page = write_paper_report(ledger, make_provenance(), tmp_path / "out", error="RuntimeError: x")
     html = page.read_text(encoding="utf-8")
     assert 'id="error"' in html and "RuntimeError: x" in html
-    assert "not recorded: the reproduction stopped" in card(html, "never-recorded")
+    assert ">the reproduction stopped before this claim<" in card(html, "never-recorded")
 
 
 def test_claims_json_is_the_object_of_the_spec(written: tuple[Path, str], tmp_path: Path) -> None:
