@@ -4,15 +4,22 @@ constraints based on asynchronous dynamics".
 Run with ``consensus-verify reproduce fan``.  The published values and the paper's inputs are in
 ``published.toml`` next to this file (``ctx.inputs``); this script only computes.
 
-To add a claim: add its ``[[claims]]`` entry to ``published.toml``, write a function
-``claim_<something>(ledger, ctx, shared)`` below that computes it with the library and records it
-(``ledger.compare`` for a number, ``ledger.record`` otherwise), and append it to ``CLAIMS``.
-Expensive results (the syntheses, the Monte Carlo simulations) are computed once, on first use,
-by :class:`Shared` and reused by every claim that needs them.
+To add a claim: add its ``[[claims]]`` entry to ``published.toml`` (with ``covers``, the ids of
+``inventory.toml`` it settles), write a function ``claim_<something>(ledger, ctx, shared)`` that
+computes it with the library and records it -- ``ledger.compare`` for a number,
+``ledger.check`` with a :class:`~consensus_verify.claims.Predicate` (and a
+:class:`~consensus_verify.claims.Witness` for a flaw) for an inequality, criterion or existence
+statement, ``ledger.not_checked`` otherwise -- with the ``inputs`` it rests on, ``fitted`` if an
+input was chosen from the published value, and a ``Robustness`` record for guessed inputs; then
+append it to ``CLAIMS``.  The verdict is computed by the ledger, never set here.  Expensive
+results (the syntheses, the Monte Carlo simulations, the robustness sweeps) are computed once, on
+first use, by :class:`Shared` and reused by every claim that needs them.
 
 Helper modules of this folder (loaded by path, under private names): ``robot.py`` (the plant
 from [inputs.robot]), ``analysis.py`` (mean-trajectory convergence times, Lyapunov exponents,
-the paper's Theorem-2 structure), ``figures.py`` (matplotlib).
+loss-burst energies, complex subsystems), ``checks.py`` (the claims on the paper's modelling and
+proof steps, scope and the H-infinity bound), ``sweeps.py`` (the sweeps), ``figures.py``
+(matplotlib).  The mathematics behind every claim is in ``derivations.md``.
 """
 
 from __future__ import annotations
@@ -37,7 +44,7 @@ from consensus_verify.ads import (
     ms_loss_threshold,
 )
 from consensus_verify.certificate import SynthesisError
-from consensus_verify.claims import Evidence, Ledger, Tolerance
+from consensus_verify.claims import Evidence, Ledger, Predicate, Robustness, Tolerance, Witness
 from consensus_verify.graphs import laplacian, reduced_laplacian
 from consensus_verify.plants import open_loop_limit
 from consensus_verify.runner import Context, import_paper_module
@@ -66,6 +73,7 @@ def _load(name: str) -> ModuleType:
 robot_mod = _load("robot")
 analysis = _load("analysis")
 figs = _load("figures")
+sweeps_mod = _load("sweeps")
 
 COORDS = ("v", "theta", "omega")
 #: (case, which eta) of each convergence-time figure of the paper.
@@ -101,6 +109,12 @@ class Shared:
         self._builders: dict[tuple[str, str], SampledHinfSynthesis] = {}
         self._sims: dict[tuple[str, float, str, bool], Any] = {}
         self._mean_times: dict[tuple[str, float, float], np.ndarray] = {}
+        self.ctx_spec: Any = None  # set by reproduce() (the PaperSpec: comparison targets, ranges)
+        n_robots = 2 if self.quick else 6
+        self.robot_sweep_bg = _BackgroundSweep(
+            ctx, "robot-range", sweeps_mod.robot_point,
+            sweeps_mod.robot_points(n_robots, seed=ctx.seed("robot-range-points"), quick=self.quick),
+        )
 
     def _timed(self, key: str, t0: float) -> None:
         self.timings[key] = self.timings.get(key, 0.0) + time.perf_counter() - t0
@@ -371,8 +385,6 @@ class Shared:
         assert spec.published is not None
         return [float(v) for v in spec.published.value]
 
-    ctx_spec: Any = None  # set by reproduce() (the PaperSpec, to read comparison targets)
-
     # -- stability ----------------------------------------------------------------------------
     def modes_family(self, case: str, K: np.ndarray | None = None, n: int = 21) -> tuple[np.ndarray, np.ndarray]:
         prob = self.problem(case)
@@ -408,6 +420,92 @@ class Shared:
         return out
 
 
+    # -- robustness over the guessed inputs -----------------------------------------------------
+    delay_loss_bg: Any = None  # set by reproduce() (None under --quick)
+
+    @cached_property
+    def robot_sweep(self) -> Any:
+        """The ``robot-range`` sweep (sweeps.robot_point over [ranges] of the robot): waits for it."""
+        self.ctx.progress("waiting for the robot-range sweep")
+        t0 = time.perf_counter()
+        res = self.robot_sweep_bg.result()
+        self._timed("sweep robot-range: waiting", t0)
+        return res
+
+    def varied(self, *names: str) -> dict[str, str]:
+        """``{input: its plausible range in words}`` from published.toml ``[ranges]``."""
+        rng = self.ctx_spec.ranges
+        missing = [n for n in names if n not in rng]
+        if missing:
+            raise ValueError(f"published.toml lacks [ranges.{missing[0]}]")
+        return {n: rng[n].describe() for n in names}
+
+    ROBOT_GUESSES = ("M", "I_v", "I_w", "r", "l", "disturbance")
+
+    def robot_robustness(self, column: str, reading: str, **extra: str) -> Robustness:
+        """Robustness of a claim over the guessed robot (column ``column`` of the robot-range sweep).
+
+        ``extra`` names further guessed inputs and how the sweep treats them (e.g. an input that
+        does not enter the swept quantity).
+        """
+        return Robustness.from_sweep(self.robot_sweep, column, {**self.varied(*self.ROBOT_GUESSES), **extra},
+                                     reading=reading)
+
+    def robot_inputs(self, **extra: str) -> dict[str, str]:
+        """The inputs of a claim that rests on the example's robot (statuses of published.toml)."""
+        return {"robot parameters M, I_v, I_w, r, l (garbled)": "guess", "noise input G (unreadable)": "guess",
+                "yaw damping b (from the consensus azimuth 2.3)": "reconstructed",
+                "robot structure (32)-(33)": "reconstructed", "T, delay ranges, eta": "structure", **extra}
+
+    @cached_property
+    def noise_sweep(self) -> Any:
+        """The noise readings (q over [ranges.noise_intensity], both G readings), exact and serial."""
+        from consensus_verify.sweep import grid, run_sweep
+
+        rq = self.ctx_spec.ranges["noise_intensity"]
+        qs = [rq.low, float(np.sqrt(rq.low * rq.high)), rq.high]
+        pub = self.ctx_spec.claim("consensus-values").published.value
+        pts = grid(q=qs, disturbance=list(self.ctx_spec.ranges["disturbance"].values))
+        for p in pts:
+            p.update(K=self.gain("A").round(12).tolist(), horizon=float(self.inp["noise"]["paper_horizon"]),
+                     published=float(pub[1]))
+        t0 = time.perf_counter()
+        res = run_sweep(sweeps_mod.noise_point, pts, seed=self.ctx.seed("sweep-noise"), backend="serial",
+                        progress=False, cache_dir=self.ctx.cache_dir / "noise")
+        self._timed("sweep noise (serial, exact)", t0)
+        return res
+
+    @cached_property
+    def same_triple(self) -> dict[str, Any]:
+        """Case B's certified (gamma, alpha_1, alpha_2), solved and certified for case A as well."""
+        b = self.synth_b
+        a2 = float(b.alpha_2)
+        t0 = time.perf_counter()
+        out: dict[str, Any] = {"triple": (b.gamma, b.alpha_1, a2), "case_b_margin": b.certificate.min_margin}
+        try:
+            sol = self.builder("A").solve(b.alpha_1, a2)
+            cert = certify(self.problem("A"), sol.K, sol.P, b.gamma, b.alpha_1, a2,
+                           n_grid=41 if self.quick else int(self.inp["synthesis"]["n_grid"]))
+            out.update(case_a_margin=cert.min_margin, case_a_valid=cert.valid, case_a_gamma_min=sol.gamma_min,
+                       certificate=cert)
+        except SynthesisError as exc:
+            out.update(case_a_margin=float("-inf"), case_a_valid=False, error=str(exc))
+        self._timed("synthesis A: case B's triple", t0)
+        return out
+
+    @cached_property
+    def synth_ms(self) -> SynthesisResult:
+        """Mean-square mode (derivations.md, A gamma of the right kind), case A: certified gamma_ms."""
+        self.ctx.progress("case A, mean-square mode: rate, gamma, certificate")
+        t0 = time.perf_counter()
+        bld = SampledHinfSynthesis(self.problem("A"), mode="MS")
+        amax = max_certifiable_alpha1(bld, None, rtol=self.rtol)
+        res = synthesize(self.problem("A"), alphas=math.sqrt(amax), mode="MS", builder=bld,
+                         n_grid=41 if self.quick else int(self.inp["synthesis"]["n_grid"]))
+        self._timed("synthesis A: mean-square mode", t0)
+        return res
+
+
 # =============================================================================================
 # claims
 # =============================================================================================
@@ -428,23 +526,24 @@ def claim_reduced_laplacian_eigenvalues(ledger: Ledger, ctx: Context, sh: Shared
     eig_l = np.linalg.eigvals(lap)
     order = np.argsort(eig_bar.real)
     reproduced = eig_bar.real[order]
-    # sigma(L) = {0} u sigma(Lbar) (notes, Sec. A): the spectrum of L without one zero.
+    # sigma(L) = {0} u sigma(Lbar) (derivations.md, The reduction): the spectrum of L without one zero.
     rest = np.delete(eig_l, np.argmin(np.abs(eig_l)))
     spectrum_gap = float(
         np.max(np.abs(np.sort_complex(rest) - np.sort_complex(eig_bar.astype(complex))))
     )
 
-    fig, ax = plt.subplots(figsize=(4.8, 3.4))
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
     ax.axhline(0, color="0.7", lw=0.8)
     ax.axvline(0, color="0.7", lw=0.8)
-    ax.plot(eig_l.real, eig_l.imag, "o", ms=11, mfc="none", mew=1.5, label="eig(L)")
-    ax.plot(eig_bar.real, eig_bar.imag, "x", ms=8, mew=1.5, label=r"eig($\bar L$)")
-    ax.set_xlabel("Re")
-    ax.set_ylabel("Im")
+    ax.plot(eig_l.real, eig_l.imag, "o", ms=13, mfc="none", mew=1.8, label="eig(L)")
+    ax.plot(eig_bar.real, eig_bar.imag, "x", ms=10, mew=1.8, label=r"eig($\bar L$)")
+    ax.set_xlabel("Re $\\lambda$ [1] (dimensionless: a_ij = 1)")
+    ax.set_ylabel("Im $\\lambda$ [1]")
     ax.set_xlim(-0.5, float(np.max(eig_l.real)) + 1)
     ax.set_ylim(-1, 1)
-    ax.legend(loc="upper left")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     ax.set_title(f"Laplacian spectra, {adjacency.shape[0]} agents")
+    fig.tight_layout()
     ledger.add_figure(
         "laplacian-spectra",
         fig,
@@ -459,6 +558,7 @@ def claim_reduced_laplacian_eigenvalues(ledger: Ledger, ctx: Context, sh: Shared
         # Lbar = n I has integer entries, so LAPACK returns n up to a few ulps (backward error
         # ~ n * eps * ||Lbar|| ~ 1e-14); 1e-12 leaves room for that and nothing else.
         tolerance=Tolerance(1e-12, "abs", "integer matrix; floating-point round-off only"),
+        inputs={"adjacency of the complete graph (Sec. 5, Fig. 4 text)": "verbatim"},
         evidence=Evidence(
             numbers={
                 "max_abs_imag_part": float(np.max(np.abs(eig_bar.imag))),
@@ -550,6 +650,8 @@ def claim_consensus_values(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         "with noise, predicted std sqrt(k w^T Wd w / N) at the end of case A": _r(sqrt(var_step * sh.horizon("A") / sh.T), 4),
         "with noise, predicted std at the paper's horizon (300 s)": _r(std_paper, 4),
         "with noise, probability that theta_inf rounds to the published value at 300 s": _r(p_round, 4),
+        "the same probability across [ranges.noise_intensity] (q: p)": {
+            f"q={row['q']:g}, G={row['disturbance']}": _r(row["p_round"], 4) for row in sh.noise_sweep.rows},
     }
     ledger.add_figure(
         "consensus-azimuth",
@@ -571,7 +673,16 @@ def claim_consensus_values(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         [float(v) for v in reproduced],
         method="consensus_verify.sim.networked.simulate_network + consensus_verify.plants.open_loop_limit",
         tolerance=Tolerance(1, "rounding", "the paper prints 0, 2.3 and 0 to one decimal"),
+        inputs={"initial states (Sec. 5)": "verbatim", "yaw damping b": "reconstructed",
+                "gain K (the suite's certified gain; the paper's is garbled)": "reconstructed"},
+        fitted="the yaw damping b = 16/15 was solved from the published consensus azimuth 2.3 "
+               "(theta_inf = mean theta0 + mean omega0 / b), so theta -> 2.3 holds by construction",
+        headline=f"theta_inf = {reproduced[1]:.4f} by construction of b (v, omega -> 0 for any stabilising gain); "
+                 f"per-node events give {min(indep['A'].min(), indep['B'].min()):.3f}-"
+                 f"{max(indep['A'].max(), indep['B'].max()):.3f}",
         explanation=(
+            "Not reproducible from what the paper gives: to check theta -> 2.3 independently the paper would "
+            "have to print the robot's friction and inertia (its b = 2 c l^2/(I_v r^2 + 2 I_w l^2)). "
             "v -> 0 and omega -> 0 hold for any stabilising gain because a, b > 0. theta -> 2.3 is NOT an "
             "independent confirmation: the yaw damping b = 16/15 was chosen from this very number "
             "(published.toml [inputs.robot]). What the computation does show: 2.3 = mean(theta0) + "
@@ -628,28 +739,32 @@ def claim_convergence_times(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                 if e2 != eta:
                     r2 = sh.sim(case, e2, noisy=True)
                     numbers[f"ours at the other reading eta = {e2:g}: median [s]"] = _r(np.median(r2.settling_time, axis=0), 4)
+        ratio = np.asarray(pub) / med
         expl = (
-            f"Deviates by a factor {np.min(np.asarray(pub) / med):.2g}-{np.max(np.asarray(pub) / med):.2g}: our "
-            f"certified gain (claim theorem-{'1' if case == 'A' else '2'}-corrected) converges in seconds. "
-            "The paper's gain K is unreadable, so the same gain cannot be used. Cause, quantified with the "
-            "exact expected-trajectory model: scaling our gain by s = "
-            f"{s:.3g} reproduces the published azimuth time ({imp[case].times[1]:.0f} s at eta 0.9), i.e. the "
-            "paper's loop behaves like a gain ~"
-            f"{1 / s:.0f}x smaller (nothing in Theorems 1-2 asks for speed: they certify a rate alpha > 1 only; "
-            f"the published azimuth time corresponds to a decay of ln(50)/{pub[1]:g} s = {math.log(1 / sf) / pub[1]:.3f} 1/s, "
-            f"alpha ~ {math.exp(math.log(1 / sf) / pub[1] * sh.T):.5f} per step). "
-            "One scale cannot explain all three numbers: at s K the v time is "
-            f"{at_s[0]:.1f} s (published {pub[0]:g} s) -- v decays at least at the open-loop rate a = {a:.2f} 1/s of "
-            f"our guessed plant, while the published {pub[0]:g} s needs a <= {math.log(1 / sf) / pub[0]:.2f} 1/s -- "
-            f"and omega takes {at_s[2]:.0f} s (published {pub[2]:g} s). So the paper's robot parameters "
-            "(mass/friction, unreadable) also differ from ours, and the times are not reproducible from what "
-            "the paper gives."
+            "Not reproducible from what the paper gives: it would have to print its gain K, the robot's "
+            "seven parameters, the noise input G and intensity, and say how it measures a convergence time "
+            "(all garbled or absent; inventory F5.3, F5.4, F5.20). What was computed with the suite's own "
+            f"certified gain (claim theorem-{'1' if case == 'A' else '2'}-corrected) on the guessed robot: "
+            f"the published times are {np.min(ratio):.2g}-{np.max(ratio):.2g} times ours. Scaling our gain by "
+            f"s = {s:.3g} reproduces the published azimuth time ({imp[case].times[1]:.0f} s at eta 0.9), i.e. "
+            f"the paper's loop behaves like a gain ~{1 / s:.0f}x smaller (nothing in Theorems 1-2 asks for "
+            f"speed; the published azimuth time corresponds to a decay of ln(50)/{pub[1]:g} s = "
+            f"{math.log(1 / sf) / pub[1]:.3f} 1/s). At s K the v time is {at_s[0]:.1f} s (published {pub[0]:g} s): "
+            f"v decays at least at the open-loop rate a = {a:.2f} 1/s of the guessed robot, which depends only on "
+            "the guessed mass, wheel inertia and radius -- so these numbers say nothing about the paper's robot."
         )
         ledger.compare(
             f"convergence-times-{fig}",
             [float(v) for v in med],
             method="consensus_verify.sim.networked.simulate_network (settling_time)",
             tolerance=Tolerance(0.1, "rel", "the paper reads 'about 11s' off its figures: 10 %"),
+            inputs={"the paper's gain K": "unrecoverable", "robot parameters": "unrecoverable",
+                    "noise input G and intensity": "unrecoverable",
+                    "definition of the convergence time (2 % settling)": "guess",
+                    "initial states": "verbatim", "T, delay range, eta": "structure",
+                    **({"second loss rate": "unrecoverable"} if which == "second" else {})},
+            headline=(f"not reproducible: K, robot and noise are garbled; the suite's gain gives "
+                      f"{', '.join(f'{t:.3g}' for t in med)} s vs {', '.join(f'{t:g}' for t in pub)} s"),
             explanation=expl,
             evidence=Evidence(numbers=numbers, figures=[f"{fig}-states", "implied-gain"]),
         )
@@ -664,21 +779,21 @@ def claim_convergence_times(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         figs.svg(figs.implied_gain_figure(curves, {"A": sh._published_time("fig6"), "B": sh._published_time("fig8")},
                                           {c: imp[c].scale for c in ("A", "B")})),
         "Convergence times (2 % settling of the expected disagreement, eta = 0.9) when our certified gain "
-        "is scaled by s; dotted lines: the published times of Figs. 6 (A) and 8 (B). Only a ~100x smaller "
-        "gain gives the paper's azimuth times, and no scale gives its line-velocity times.",
+        "is scaled by s; dotted lines: the published times of Figs. 6 (A) and 8 (B). On the guessed robot only "
+        "a ~100x smaller gain gives the paper's azimuth times, and no scale gives its line-velocity times.",
     )
 
 
 def claim_longer_delay_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     """Case B (longer delay) converges more slowly than case A."""
     rows: dict[str, Any] = {}
-    ok = True
+    gaps = []
     for eta in sh.etas:
         ta = np.median(sh.sim("A", eta, noisy=True).settling_time, axis=0)
         tb = np.median(sh.sim("B", eta, noisy=True).settling_time, axis=0)
         rows[f"eta={eta:g}: case A median (v, theta, omega) [s]"] = _r(ta, 4)
         rows[f"eta={eta:g}: case B median [s]"] = _r(tb, 4)
-        ok = ok and bool(np.all(tb > ta))
+        gaps.append(float(np.min(tb - ta)))
     # the same gain in both delay ranges isolates the delay's effect
     KB = sh.gain("B")
     same_a = sh.mean_times("B", sh.eta, K=KB, problem_case="A")
@@ -696,19 +811,33 @@ def claim_longer_delay_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     rows["||K_A||, ||K_B||"] = _r([gA, gB], 4)
     same_ok = bool(np.all(same_b > same_a))
     rows["paper: Fig. 8 / Fig. 6 times"] = _r(np.asarray(sh._published_time("fig8")) / np.asarray(sh._published_time("fig6")), 4)
-    ledger.record(
+    slack = min(gaps)
+    ok = slack > 0
+    ledger.check(
         "longer-delay-slower",
+        predicate=Predicate("every case-B median convergence time exceeds the case-A one (v, theta, omega; "
+                            "every loss rate; each case with its own theorem's gain)", slack, strict=True),
         method="simulate_network medians (own gains) + mean-trajectory times (same gain)",
-        reproduced="case B slower in v, theta and omega at every loss rate" if ok else "not in every coordinate",
-        verdict="reproduced" if ok else "deviates",
-        tolerance=Tolerance(0, "abs", "criterion: every case-B median exceeds the case-A median (all coordinates, all loss rates), each case with its own theorem's gain as in the paper's Figs. 6 vs 8"),
+        inputs=sh.robot_inputs(**{"gain K (the suite's certified gains; the paper's are garbled)": "reconstructed",
+                                  "noise intensity q": "guess", "definition of the convergence time": "guess"}),
+        robustness=sh.robot_robustness(
+            "longer_delay_slower", "the expected-trajectory times of case B exceed those of case A in every "
+            "coordinate at every loss rate (each case with the gain certified for that robot)",
+            **{"noise intensity q": "does not enter the expected trajectory (zero-mean noise)",
+               "definition of the convergence time": sh.varied("settle_fraction")["settle_fraction"]}),
+        computed={"smallest case-B minus case-A median [s]": slack},
+        headline=(f"case B slower by at least {slack:.2g} s; with one and the same gain the longer delay "
+                  f"{'also slows' if same_ok else 'does not slow'} the loop" if ok else
+                  f"not every case-B time exceeds case A's (smallest difference {slack:.2g} s)"),
         explanation=(
-            ("Reproduced as the paper states it (each case with the gain of its own theorem). " if ok else
+            ("Holds as the paper states it (each case with the gain of its own theorem). " if ok else
              "Not every case-B time exceeds its case-A time. ")
             + "The cause, measured: the certifiable rate shrinks with the longer delay, so Theorem 2's gain is "
             f"{gA / gB:.1f}x smaller than Theorem 1's. "
             + ("With one and the same gain the longer delay alone hardly matters -- it even converges slightly "
-               "faster here (same-gain rows) -- so the slowdown comes from the design, not from the delay."
+               "faster here (same-gain rows) -- so the slowdown comes from the design, not from the delay: the "
+               "paper's causal reading ('the time delay is longer, so the convergence time is longer') is not "
+               "supported, only the figure-to-figure observation."
                if not same_ok else
                "With one and the same gain the longer delay also slows the loop (same-gain rows).")
         ),
@@ -719,15 +848,18 @@ def claim_longer_delay_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
 def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     """Higher loss rate -> slower; paired Monte Carlo differences (coupled events)."""
     rows: dict[str, Any] = {}
-    signs_ok = True
+    slacks = []
+    indep_slacks = []
     for case in ("A", "B"):
-        base = sh.sim(case, sh.eta, noisy=True).settling_time
-        for e2 in sh.second_etas:
-            d = sh.sim(case, e2, noisy=True).settling_time - base
-            mean, se = d.mean(axis=0), d.std(axis=0, ddof=1) / math.sqrt(d.shape[0])
-            rows[f"case {case}, eta {sh.eta:g} -> {e2:g}: paired mean change (v, theta, omega) [s]"] = _r(mean, 3)
-            rows[f"case {case}, eta {sh.eta:g} -> {e2:g}: standard error [s]"] = _r(se, 3)
-            signs_ok = signs_ok and bool(np.all(mean > 2 * se))
+        for kind, acc in (("common", slacks), ("independent", indep_slacks)):
+            base = sh.sim(case, sh.eta, noisy=True, kind=kind).settling_time
+            for e2 in sh.second_etas if kind == "common" else [sh.eta_of("second")]:
+                d = sh.sim(case, e2, noisy=True, kind=kind).settling_time - base
+                mean, se = d.mean(axis=0), d.std(axis=0, ddof=1) / math.sqrt(d.shape[0])
+                tag = "" if kind == "common" else " (per-node events)"
+                rows[f"case {case}{tag}, eta {sh.eta:g} -> {e2:g}: paired mean change (v, theta, omega) [s]"] = _r(mean, 3)
+                rows[f"case {case}{tag}, eta {sh.eta:g} -> {e2:g}: standard error [s]"] = _r(se, 3)
+                acc.append(float(np.min(mean - 2 * se)))
         s = sh.implied[case].scale
         t9 = sh.mean_times(case, sh.eta, scale=s)
         for e2 in sh.second_etas:
@@ -736,20 +868,37 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     pub = {f: sh._published_time(f) for f in FIGURE_CONFIG}
     rows["published: Fig. 7 / Fig. 6"] = _r(np.asarray(pub["fig7"]) / np.asarray(pub["fig6"]), 4)
     rows["published: Fig. 9 / Fig. 8"] = _r(np.asarray(pub["fig9"]) / np.asarray(pub["fig8"]), 4)
-    ledger.record(
+    slack = min(slacks)
+    ok = slack > 0
+    ledger.check(
         "more-loss-slower",
+        predicate=Predicate("a higher loss rate lengthens every convergence time: paired mean change > 2 "
+                            "standard errors (every coordinate, both cases, both readings of the second rate)",
+                            slack, strict=True),
         method="simulate_network with coupled events (same seed: a packet lost at eta 0.9 is lost at 0.85 too)",
-        reproduced="slower at every higher loss" if signs_ok else "no consistent slowdown",
-        verdict="reproduced" if signs_ok else "deviates",
-        tolerance=Tolerance(0, "abs", "criterion: the paired mean change is > 2 standard errors for every coordinate, case and second rate"),
-        explanation="" if signs_ok else (
-            "With our certified gains a higher loss rate changes the convergence times by hundredths of a "
-            "second, not consistently in one direction (paired differences below): a lost packet only "
-            "holds the previous input for one more period, which barely matters when the loop is well inside "
-            "its mean-square stability region. Even at the paper-like speed (our gain scaled to the paper's "
-            "azimuth time) the expected-trajectory model gives ratios near 1, far below the published "
-            "+5-13 %. A slowdown of that size points to something the paper's theory does not model -- "
-            "e.g. its per-node TrueTime network (independent losses) -- or to different gains per rate."
+        inputs=sh.robot_inputs(**{"gain K (the suite's certified gains; the paper's are garbled)": "reconstructed",
+                                  "second loss rate": "guess", "noise intensity q": "guess",
+                                  "definition of the convergence time": "guess"}),
+        robustness=sh.robot_robustness(
+            "more_loss_slower", "the expected-trajectory times at both second rates exceed those at eta = 0.9 "
+            "in every coordinate, both cases (each with the gain certified for that robot)",
+            **{"second loss rate": sh.varied("second_eta")["second_eta"],
+               "noise intensity q": "does not enter the expected trajectory (zero-mean noise)",
+               "definition of the convergence time": sh.varied("settle_fraction")["settle_fraction"]}),
+        computed={"smallest paired change minus 2 standard errors [s]": slack,
+                  "the same with per-node events [s]": min(indep_slacks)},
+        headline=("a higher loss rate slows every coordinate" if ok else
+                  f"no consistent slowdown: paired changes of hundredths of a second (slack {slack:.2g} s; "
+                  f"per-node events {min(indep_slacks):.2g} s) against the published +5-13 %"),
+        explanation="" if ok else (
+            "With the certified gains a higher loss rate changes the convergence times by hundredths of a "
+            "second, and not towards slower (paired differences below): a lost packet only holds the previous "
+            "input for one more period, which barely matters when the loop is well inside its mean-square "
+            "stability region. Even at the paper-like speed (our gain scaled to the paper's azimuth time) the "
+            "expected-trajectory model gives ratios near 1, far below the published +5-13 %. Per-node "
+            "(independent) delays and losses, as in the paper's TrueTime network, do not produce the slowdown "
+            "either (rows 'per-node events'; claim common-events). Across the plausible robots the "
+            "expected-trajectory times show no slowdown (robustness)."
         ),
         evidence=Evidence(numbers=rows, figures=["fig6-states", "fig7-states"]),
     )
@@ -758,7 +907,7 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
 def claim_noise_region(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     """With noise the disagreement settles to a nonzero floor; without, to round-off."""
     rows: dict[str, Any] = {}
-    ok = True
+    ratios: dict[str, np.ndarray] = {}
     for case in ("A", "B"):
         rn = sh.sim(case, sh.eta, noisy=True)
         r0 = sh.sim(case, sh.eta, noisy=False)
@@ -769,19 +918,35 @@ def claim_noise_region(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         rows[f"case {case}: mean disagreement, last quarter, with noise (v, theta, omega)"] = _r(floor_n, 3)
         rows[f"case {case}: max disagreement, last quarter, without noise"] = _r(floor_0, 3)
         rows[f"case {case}: initial disagreement"] = _r(rn.spread[0, 0], 3)
-        ok = ok and bool(np.all(floor_n > 1e3 * np.maximum(floor_0, 1e-300)))
-    ledger.record(
+        ratios[case] = floor_n / np.maximum(floor_0, 1e-300)
+    ratio_min = min(float(np.min(v)) for k, v in ratios.items())
+    slack = math.log10(ratio_min) - 3.0
+    ns = sh.noise_sweep
+    rms = {f"q={r['q']:g}, G={r['disturbance']}": _r(r["disagreement_rms"], 3)
+           for r in ns.rows}
+    rows["stationary rms disagreement of one subsystem (v, theta, omega) across [ranges.noise_intensity], exact"] = rms
+    ledger.check(
         "noise-convergence-region",
-        method="simulate_network with and without white noise (same events)",
-        reproduced="noise-limited region" if ok else "no region",
-        verdict="reproduced" if ok else "deviates",
-        tolerance=Tolerance(0, "abs", "criterion: the late disagreement with noise is > 1000x the noise-free one (which is round-off)"),
+        predicate=Predicate("with noise the late disagreement stays > 1000x the noise-free one (a region, not "
+                            "exact consensus); log10 of the smallest ratio minus 3", slack),
+        method="simulate_network with and without white noise (same events); stationary second moment (sweeps.noise_point)",
+        inputs=sh.robot_inputs(**{"noise intensity q": "guess",
+                                  "gain K (the suite's certified gain)": "reconstructed"}),
+        robustness=Robustness.from_sweep(
+            ns, "region", {**sh.varied("noise_intensity", "disturbance"),
+                           **{k: "fixed at [inputs.robot]: the stationary second moment is positive for every "
+                                 "mean-square stable loop with q > 0 (derivations.md, Noise: white noise is not in L2)"
+                              for k in ("M", "I_v", "I_w", "r", "l")}},
+            reading="the exact stationary disagreement of a subsystem is positive"),
+        computed={"smallest late-disagreement ratio noisy / noise-free": ratio_min},
+        headline=f"a noise-limited region (ratio >= {ratio_min:.2g}); set by the noise intensity, not by gamma",
         explanation=(
-            "Reproduced: without noise the agents agree to round-off (the delay uncertainty alone does not "
-            "leave a region -- the loop is exponentially stable in mean square); with white noise the "
-            "disagreement fluctuates at a stationary level set by the noise intensity and the loop's "
-            "second-moment dynamics, not by gamma: the H_inf bound concerns finite-energy inputs "
-            "(claim noise-l2)."
+            "The observation holds, but the criterion cannot fail for any q > 0 and a stable loop, and the "
+            "paper's attribution does not: without noise the agents agree to round-off (the delay uncertainty "
+            "alone leaves no region -- the loop is exponentially stable in mean square); with white noise the "
+            "disagreement fluctuates at a stationary level that scales with sqrt(q) and is fixed by the loop's "
+            "second-moment dynamics (rows across q), not by gamma: the H-infinity level concerns finite-energy "
+            "inputs (claims noise-l2, hinf-unweighted-bound)."
         ),
         evidence=Evidence(numbers=rows, figures=["fig6-states", "fig8-states"]),
     )
@@ -818,27 +983,40 @@ def claim_theorem_1(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "alpha_1^eta alpha_2^(1-eta) <=": _r(ob.rate_bound, 5),
         }
         worst = max(worst, ob.rate_bound)
+    sh.theorem1_rate_bound = worst
     sh._timed("theorems as printed", t0)
     proof = (
-        "Proof (Gap 2 of the notes). With V = Z'diag(P, P)Z in the paper's coordinates Z = [z; zbar]: in S1 "
+        "Proof (derivations.md, Theorem 1 as printed is infeasible). With V = Z'diag(P, P)Z in the paper's coordinates Z = [z; zbar]: in S1 "
         "the second block row of Psi_1 is [I, 0], so for Z = [z; 0], V(Psi_1 Z) = |Psi_11 z|_P^2 + |z|_P^2 >= "
         "V(Z): alpha_1 <= 1. In S2 zbar is kept, so for Z = [0; zbar] with K zbar = 0 (K is 2x3, it has a null "
         "vector) Psi_2 Z = Z: alpha_2 <= 1 for EVERY Lyapunov matrix. Hence alpha_1^eta alpha_2^(1-eta) <= 1 "
         "and (16) fails, whatever P and K. With P != Q the substitution Y = K X linearises only one block: "
-        "K P^-1 and K Q^-1 both appear, a bilinear problem (Gap 1). So the printed LMIs cannot have the "
+        "K P^-1 and K Q^-1 both appear, a bilinear problem (one gain in two blocks). So the printed LMIs cannot have the "
         "solution the example reports."
     )
-    ledger.record(
+    ledger.check(
         "theorem-1",
+        predicate=Predicate("the printed structure (V with P = Q, (17R)/(18R)) admits rates with eq. (16): "
+                            "best bound on alpha_1^eta alpha_2^(1-eta) over the Lyapunov matrices tried, minus 1",
+                            worst - 1.0, strict=True),
         method=paper_theorem_lmi,
-        reproduced="infeasible whenever (16) holds",
-        verdict="flaw" if not feasible_with_16 and worst <= 1 else "deviates",
+        inputs={"Psi_1 of (10)": "structure", "Psi_2 of (11), second row [0, I]": "reconstructed",
+                "V = z'Pz + z(k-1)'Qz(k-1), Y = K X (one X)": "structure",
+                "LMIs (17R)/(18R) (entries of (17), (18) garbled)": "reconstructed"},
+        witness=Witness(values={"P": "any SPD matrix (identity, our certified z-block, 3 random)",
+                                "zeta (S1)": "[z; 0]", "zeta (S2)": "[0; zbar] with K zbar = 0"},
+                        relation="alpha_1^eta alpha_2^(1-eta) > 1", lhs=worst, rhs=1.0),
+        computed={"largest alpha_1^eta alpha_2^(1-eta) the structure allows": worst,
+                  "solver finds a point with (16)": feasible_with_16},
+        headline=(f"Theorem 1 as printed is infeasible: every Lyapunov matrix forces alpha_1^eta alpha_2^(1-eta) "
+                  f"<= {worst:.4f} <= 1, so (16) fails"),
         explanation=(
-            "The printed structure is infeasible at every rate pair satisfying (16): Clarabel finds no strictly "
-            "feasible point (the largest margin is <= 0) and the obstruction bounds alpha_1^eta alpha_2^(1-eta) "
-            f"by {worst:.4f} <= 1 for every P tried. The LMIs are solvable only with alpha_1, alpha_2 < 1 "
-            "(pair (0.6, 0.9)), where (16) fails. A corrected Theorem 1 (full Lyapunov matrix on [z; h], "
-            "dilation) is feasible: claim theorem-1-corrected."
+            "The printed structure is infeasible at every rate pair satisfying (16): the obstruction bounds "
+            f"alpha_1^eta alpha_2^(1-eta) by {worst:.4f} <= 1 for every P (analytic, any plant: proof in the "
+            "evidence), and Clarabel finds no strictly feasible point with (16). The LMIs are solvable only with "
+            "alpha_1, alpha_2 < 1 (pair (0.6, 0.9)), where (16) fails. So the example cannot have solved them "
+            "as printed. A corrected Theorem 1 (full Lyapunov matrix on [z; h], dilation) is feasible: claim "
+            "theorem-1-corrected."
         ),
         evidence=Evidence(numbers=rows, figures=["alpha-region"], text=proof),
     )
@@ -875,12 +1053,14 @@ def claim_theorem_2(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     P_full = sh.synth_b.P
     P_bd = np.zeros_like(P_full)
     P_bd[:n, :n], P_bd[n:, n:] = P_full[:n, :n], P_full[n:, n:]
+    rate_bounds: list[float] = []
     for name, P in (("identity", np.eye(md.dim)), ("block-diagonal part of our P", P_bd)):
         r1 = float((md.psi1 @ e_th) @ P @ (md.psi1 @ e_th) / (e_th @ P @ e_th))
         h = np.zeros(md.dim)
         h[n + prob.n_inputs:] = [1.0, 0.0]
         r2 = float((md.psi2 @ h) @ P @ (md.psi2 @ h) / (h @ P @ h))
         rows[f"witness, P = {name}: V ratio S1 at [e_theta; 0; 0], S2 at [0; 0; h]"] = _r([r1, r2], 6)
+        rate_bounds.append(r1 ** (-prob.eta / 2) * r2 ** (-(1 - prob.eta) / 2))
     sh._timed("theorems as printed", t0)
     struct_infeasible = struct.status != "optimal" and not (struct.max_margin > 1e-7)
     proof = (
@@ -892,16 +1072,31 @@ def claim_theorem_2(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         "and V(Psi_1 zeta) = V(zeta) + |K e_theta|^2_P22 >= V(zeta): alpha_1 <= 1; S2 keeps the held input h, "
         "so for zeta = [0; 0; h], V(Psi_2 zeta) = |B_T h|^2_P11 + V(zeta) >= V(zeta): alpha_2 <= 1; (25) fails."
     )
-    ledger.record(
+    worst = max(rate_bounds)
+    ledger.check(
         "theorem-2",
+        predicate=Predicate("the printed Theorem 2 yields the protocol's gain Kbar = [K, 0, 0] with eq. (25): best "
+                            "bound on alpha_1^eta alpha_2^(1-eta) of the structured reading, minus 1",
+                            worst - 1.0, strict=True),
         method=paper_theorem2_lmi,
-        reproduced="not the protocol (reading 1) / infeasible (reading 2)",
-        verdict="flaw" if free_not_protocol and struct_infeasible else "not-reproducible",
+        inputs={"Z = [z; u(k-1); u(k-2)], Psi_1 of (14)": "structure", "Psi_2 of (15)": "reconstructed",
+                "one Lyapunov matrix, Kbar = Y X^-1": "structure",
+                "LMIs (26R)/(27R) (entries of (26), (27) garbled)": "reconstructed"},
+        witness=Witness(values={"P": "block diagonal (identity; the block-diagonal part of our certified P)",
+                                "zeta (S1)": "[e_theta; 0; 0]", "zeta (S2)": "[0; 0; h]"},
+                        relation="alpha_1^eta alpha_2^(1-eta) > 1", lhs=worst, rhs=1.0),
+        computed={"structured reading: largest alpha_1^eta alpha_2^(1-eta)": worst,
+                  "structured reading infeasible (solver)": struct_infeasible,
+                  "free reading certifies a non-protocol controller": free_not_protocol},
+        headline=("Theorem 2 as printed: the free reading certifies a dynamic controller, not protocol (3); the "
+                  f"protocol reading forces alpha_1^eta alpha_2^(1-eta) <= {worst:.4f}"),
         explanation=(
             "The entries of (26), (27) and Psi_2 of (15) are unreadable, so both readings of the printed "
             "structure (one Lyapunov matrix, Kbar = Y X^-1) were solved in exact minimal coordinates. Neither "
-            "gives what the theorem claims: the free reading certifies a different (dynamic) controller, the "
-            "structured reading is infeasible whenever (25) holds. A corrected Theorem 2 (dilation with "
+            "gives what the theorem claims: the free reading certifies a different (dynamic) controller"
+            f"{'' if free_not_protocol else ' (not confirmed in this run: see the numbers)'}, the structured "
+            "reading is infeasible whenever (25) holds (proof in the evidence; the witness vectors give "
+            f"alpha_1^eta alpha_2^(1-eta) <= {worst:.4f}). A corrected Theorem 2 (dilation with "
             "G = [[G11, 0], [G21, G22]], L = K G11) is feasible: claim theorem-2-corrected."
         ),
         evidence=Evidence(numbers=rows, text=proof),
@@ -921,11 +1116,21 @@ def _synthesis_numbers(res: SynthesisResult, sh: Shared, case: str) -> dict[str,
         "certificate": cert.summary(),
         "certificate min margin": _r(cert.min_margin, 4),
         "certificate checks": len(cert.checks),
-        "Clarabel solves (status, s)": [[r.status, _r(r.solve_time or 0.0, 3)] for r in res.solve_reports],
-        "cross-check": "skipped (--quick)" if xc is None else f"{xc.solver}: {xc.status}, margin t = {_r(xc.value or float('nan'), 3)}, {_r(xc.solve_time or 0.0, 3)} s",
+        "Clarabel solves (status)": [r.status for r in res.solve_reports],
+        "cross-check": "skipped (--quick)" if xc is None else f"{xc.solver}: {xc.status}, margin t = {_r(xc.value or float('nan'), 3)}",
         "mean-square radius at eta (exact test)": _r(res.ms_radius, 6),
-        "synthesis wall time (solve + certificate + cross-check) [s]": _r(res.synthesis_time, 3),
     }
+
+
+def _cert(c: Any) -> Any:
+    """The certificate if it can be recorded (``as_record``), else ``None``."""
+    return c if callable(getattr(c, "as_record", None)) else None
+
+
+def _cert_slack(res: SynthesisResult) -> float:
+    """Slack of 'a certified gain with alpha > 1': the smaller of the certificate margin and log alpha."""
+    margin = res.certificate.min_margin if res.certificate.valid else -abs(res.certificate.min_margin) - 1e-12
+    return float(min(margin, math.log(res.alpha)))
 
 
 def _region_figure(ledger: Ledger, sh: Shared) -> None:
@@ -937,7 +1142,7 @@ def _region_figure(ledger: Ledger, sh: Shared) -> None:
             (a2, sh.b_alpha1_max), sh.forms_alpha1, a2,
         )),
         "Certified region of the Lemma-2 rates: for each alpha_2 (lost-packet event), the largest alpha_1 "
-        "(received) for which the corrected Theorem-1 LMIs (T1R, centred F) are feasible, case A; the chosen "
+        "(received) for which the corrected Theorem-1 LMIs (centred F) are feasible, case A; the chosen "
         "points of cases A and B; the eq. (16) boundaries for eta = 0.9, 0.85, 0.8 (a pair is admissible above "
         "its curve); the largest alpha_1 per F(tau) form at the chosen alpha_2; and (red band) the only part of "
         "the plane where the paper's own (17)/(18) structure can be feasible.",
@@ -949,21 +1154,30 @@ def claim_theorem_1_corrected(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     nums = _synthesis_numbers(res, sh, "A")
     nums["region: (alpha_2, largest certifiable alpha_1)"] = _r(sh.region_a, 6)
     nums["chosen: largest-rate grid point, log-rate backed off to"] = float(sh.inp["synthesis"]["rate_fraction"])
-    ok = bool(res.certificate.valid and res.alpha > 1)
     _region_figure(ledger, sh)
-    ledger.record(
+    slack = _cert_slack(res)
+    ledger.check(
         "theorem-1-corrected",
+        predicate=Predicate("a gain with alpha_1^eta alpha_2^(1-eta) > 1 passes the solver-free certificate "
+                            "(every delay of the range): min(certificate margin, log alpha)", slack, strict=True),
         method=synthesize,
-        reproduced=f"certified K, alpha = {res.alpha:.6g} > 1, gamma = {res.gamma:.4g}",
-        verdict="reproduced" if ok else "deviates",
-        tolerance=Tolerance(0, "abs", "criterion: the solver-free certificate passes (all inequalities negative definite with margin) and alpha > 1"),
+        inputs=sh.robot_inputs(**{"corrected LMIs (dilation, full Lyapunov matrix on [z; h])": "reconstructed"}),
+        robustness=sh.robot_robustness("a_certified", "a certified case-A gain with alpha > 1 exists for that robot"),
+        computed={"alpha": res.alpha, "alpha_1": res.alpha_1, "alpha_2": res.alpha_2, "gamma (per-event level)": res.gamma,
+                  "K": _r(res.K, 5)},
+        headline=(f"certified gain, alpha = {res.alpha:.6g} > 1 per step (alpha_1 = {res.alpha_1:.5g}, "
+                  f"alpha_2 = {res.alpha_2:.5g}); its gamma = {res.gamma:.3g} is a per-event level, not an l2 gain"),
         explanation=(
             "The paper's own LMIs cannot be solved (claim theorem-1); the corrected ones (full Lyapunov matrix "
-            "in [z; h] coordinates, slack G, Petersen's lemma for F(tau)) give a gain that is re-checked without "
-            "the solver at every delay of a fine grid and, via Petersen, for all delays. Its numbers cannot be "
-            "compared with the paper's (unreadable K, alpha_1, alpha_2, alpha, gamma); only the existence claim is."
+            "in [z; h] coordinates, slack G, Petersen's lemma for F(tau); derivations.md, The corrected "
+            "Theorem 1) give a gain that is re-checked without the solver at every delay of a fine grid and, via "
+            "Petersen, for all delays. The rate depends on the chosen alpha_2 (region figure: Remark 4), and "
+            "0 < alpha_2 < alpha_1 indeed. Its numbers cannot be compared with the paper's (unreadable K, "
+            "alpha_1, alpha_2, alpha, gamma); only the existence claim is. The gamma of the per-event "
+            "inequalities is not an l2 gain (claim hinf-unweighted-bound)."
         ),
         evidence=Evidence(numbers=nums, figures=["alpha-region", "fig6-states"]),
+        certificate=_cert(res.certificate),
     )
 
 
@@ -971,47 +1185,69 @@ def claim_theorem_2_corrected(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     res = sh.synth_b
     nums = _synthesis_numbers(res, sh, "B")
     nums["largest certifiable alpha_1 at case A's alpha_2"] = _r(sh.b_alpha1_max, 7)
-    ok = bool(res.certificate.valid and res.alpha > 1)
-    ledger.record(
+    slack = _cert_slack(res)
+    ledger.check(
         "theorem-2-corrected",
+        predicate=Predicate("a protocol gain u = K z with alpha_1^eta alpha_2^(1-eta) > 1 passes the solver-free "
+                            "certificate (every delay of case B): min(certificate margin, log alpha)", slack, strict=True),
         method=synthesize,
-        reproduced=f"certified K, alpha = {res.alpha:.6g} > 1, gamma = {res.gamma:.4g}",
-        verdict="reproduced" if ok else "deviates",
-        tolerance=Tolerance(0, "abs", "criterion: the solver-free certificate passes and alpha > 1"),
+        inputs=sh.robot_inputs(**{"corrected LMIs (dilation, minimal coordinates [z; u(k-1); h])": "reconstructed",
+                                  "Psi_2 of (15)": "reconstructed"}),
+        robustness=sh.robot_robustness("b_certified", "a certified case-B protocol gain with alpha > 1 exists for that robot"),
+        computed={"alpha": res.alpha, "alpha_1": res.alpha_1, "alpha_2": res.alpha_2, "gamma (per-event level)": res.gamma,
+                  "K": _r(res.K, 5)},
+        headline=f"certified protocol gain for case B, alpha = {res.alpha:.6g} > 1 per step",
         explanation=(
-            "Corrected Theorem 2 (T2R: minimal coordinates [z; u(k-1); h], K in both events through the "
-            "register update, one slack (G11, L) for both LMIs): a protocol gain u = K z exists and is certified."
+            "Corrected Theorem 2 (derivations.md, The corrected Theorem 2: minimal coordinates [z; u(k-1); h], "
+            "K in both events through the register update, one slack (G11, L) for both LMIs): a protocol gain "
+            "u = K z exists and is certified."
         ),
         evidence=Evidence(numbers=nums, figures=["alpha-region", "fig8-states"]),
+        certificate=_cert(res.certificate),
     )
 
 
 def claim_case_b_same_rates(ledger: Ledger, ctx: Context, sh: Shared) -> None:
+    """One (gamma, alpha_1, alpha_2) for both cases: case B's certified triple, certified for case A too."""
     a, b = sh.synth_a, sh.synth_b
-    margin = sh.b_same_rates_margin
+    st = sh.same_triple
+    margin_ab = sh.b_same_rates_margin
     mu = sh.builder("B").mu
-    feasible = bool(margin > mu)
+    slack = float(min(st["case_a_margin"], st["case_b_margin"])) if st["case_a_valid"] and b.certificate.valid else \
+        float(min(st["case_a_margin"], st["case_b_margin"], -1e-12))
     nums = {
-        "case A rates (alpha_1, alpha_2)": _r([a.alpha_1, a.alpha_2], 7),
-        "case-B LMIs at these rates: max margin (> mu means feasible)": _r(margin, 4),
+        "the triple (gamma, alpha_1, alpha_2) = case B's certified one": _r(list(st["triple"]), 6),
+        "case B at it: certificate min margin": _r(st["case_b_margin"], 4),
+        "case A at it (own gain, same gamma, alpha_1, alpha_2): certificate min margin": _r(st["case_a_margin"], 4),
+        "case A at it: minimal gamma (<= the triple's gamma)": _r(st.get("case_a_gamma_min", float("nan")), 5),
+        "(the previous check) case-B LMIs at case A's own backed-off rates: max margin (> mu: feasible)": _r(margin_ab, 4),
         "mu (strictness margin)": mu,
+        "case A rates (alpha_1, alpha_2)": _r([a.alpha_1, a.alpha_2], 7),
         "case B: largest alpha_1 at the same alpha_2": _r(sh.b_alpha1_max, 7),
-        "gamma: case A, case B": _r([a.gamma, b.gamma], 5),
     }
-    ledger.record(
+    ledger.check(
         "case-b-same-rates",
-        method="SampledHinfSynthesis.margin_at (case B at case A's rates)",
-        reproduced="feasible" if feasible else "infeasible at case A's rates",
-        verdict="reproduced" if feasible else "deviates",
-        tolerance=Tolerance(0, "abs", "criterion: the case-B LMIs have a positive margin at case A's (alpha_1, alpha_2)"),
-        explanation="" if feasible else (
-            "For our robot the longer delay shrinks the certifiable rates: at case A's alpha_2 the largest "
-            f"certifiable alpha_1 in case B is {sh.b_alpha1_max:.6g} < case A's {a.alpha_1:.6g}, and the minimal "
-            f"gamma grows from {a.gamma_min:.3g} to {b.gamma_min:.3g}. Keeping 'gamma, alpha_1, alpha_2 the same' "
-            "is therefore not generally possible; the paper's statement can only hold for its (unreadable) "
-            "numbers if they were conservative enough for both cases."
+        predicate=Predicate("one triple (gamma, alpha_1, alpha_2) satisfies the per-event inequalities and (25) in "
+                            "both cases (each with its own gain): the smaller certificate margin", slack, strict=True),
+        method="synthesis.sampled_hinf.certify of case A's gain at case B's certified (gamma, alpha_1, alpha_2)",
+        inputs=sh.robot_inputs(**{"corrected LMIs of both cases": "reconstructed"}),
+        robustness=sh.robot_robustness("same_triple", "case B's certified triple is also certified for case A"),
+        computed={"gamma": st["triple"][0], "alpha_1": st["triple"][1], "alpha_2": st["triple"][2]},
+        headline=(f"one triple (gamma, alpha_1, alpha_2) = ({st['triple'][0]:.4g}, {st['triple'][1]:.6g}, "
+                  f"{st['triple'][2]:.6g}) is certified in both cases (margins {st['case_a_margin']:.2g}, "
+                  f"{st['case_b_margin']:.2g})"),
+        explanation=(
+            "The paper keeps gamma, alpha_1, alpha_2 'the same' in case B; with each case's own gain that is "
+            "possible: case B's certified triple (the harder case) is also certified for case A, whose LMIs "
+            "are feasible at a smaller gamma there. The earlier version of this claim tested case B at case "
+            "A's own rates (the most ambitious pair case A allows), which is infeasible "
+            f"(margin {margin_ab:.2g}); that does not contradict the paper, which chose one triple for both."
+            if slack > 0 else
+            "Case B's certified triple does not certify case A (numbers), so one triple for both is not "
+            "shown for this robot."
         ),
         evidence=Evidence(numbers=nums, figures=["alpha-region"]),
+        certificate=_cert(st.get("certificate")),
     )
 
 
@@ -1057,22 +1293,41 @@ def claim_corollary(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     )
     unstable = [e for c in ("A", "B") for e in sh.lyap[c] if e.mean > 5 * e.stderr]
     witness = max(unstable, key=lambda e: e.mean / e.stderr) if unstable else None
-    ledger.record(
+    p_min = min(sh.ms["A"].p_star, sh.ms["B"].p_star)
+    if witness is not None:
+        wcase = "A" if witness in sh.lyap["A"] else "B"
+        wit = Witness(values={"case": wcase, "loss rate p": witness.p, "chains": witness.chains, "steps": witness.steps},
+                      relation="top Lyapunov exponent - 5 standard errors <= 0 [1/step]",
+                      lhs=witness.mean - 5 * witness.stderr, rhs=0.0)
+    else:  # the exact mean-square test at the scan point nearest p = 0.99
+        th = sh.ms["A"]
+        j = int(np.argmin(np.abs(th.scan_p - 0.99)))
+        wit = Witness(values={"case": "A", "loss rate p": float(th.scan_p[j])},
+                      relation="mean-square spectral radius < 1", lhs=float(th.scan_rho[j]), rhs=1.0)
+    ledger.check(
         "corollary-admissible-loss",
+        predicate=Predicate("the designed loops (critically stable open loop) are stable for every loss rate p < 1: "
+                            "smallest exact mean-square threshold p* minus 1", p_min - 1.0),
         method="consensus_verify.ads.ms_loss_threshold + Lyapunov exponents (analysis.lyapunov_exponent)",
-        reproduced=f"MS-unstable for p >= {sh.ms['A'].p_star:.3f} (A), {sh.ms['B'].p_star:.3f} (B)",
-        verdict="flaw",
+        inputs=sh.robot_inputs(**{"Psi_2 of (11) and (15)": "reconstructed",
+                                  "gain K (the suite's certified gains)": "reconstructed"}),
+        witness=wit,
+        robustness=sh.robot_robustness("corollary_fails", "the designed loops are mean-square unstable below p = 1 "
+                                       "(exact threshold p* < 1) for that robot"),
+        computed={"mean-square threshold p* (A, B)": [sh.ms["A"].p_star, sh.ms["B"].p_star]},
+        headline=(f"Corollary (i) is false: the designed loops are mean-square unstable from p* = {p_min:.3f} on"
+                  + (f"; top Lyapunov exponent {witness.mean:+.4f} +- {witness.stderr:.4f} per step at p = {witness.p:g}"
+                     if witness is not None else "")),
         explanation=(
             "Corollary (i) is false for the paper's own example. Its premise 'the open loop is critically "
             "stable' rests on rho(Psi_2) = 1, but the eigenvalue 1 of Psi_2 is defective (a Jordan block: the "
             "azimuth integrates the held input), so ||Psi_2^k|| grows without bound -- not even marginally stable. "
             "And its conclusion fails: the designed loops are mean-square unstable from the loss rate p* on, and "
             "their top Lyapunov exponent is positive at p = 0.99, i.e. almost every trajectory diverges "
-            "exponentially." + (f" Witness: case {'A' if witness in sh.lyap['A'] else 'B'}, p = {witness.p:g}: "
-                                 f"{witness.mean:+.4f} +- {witness.stderr:.4f} per step." if witness else "")
-            + " The proof only shows a necessary condition (Lemma 4 gives alpha_s < 1/rho_s for a common "
-            "quadratic V), not stability. The alpha-form bound p < ln a1/(ln a1 - ln a2) is what the Lemma-2 "
-            "certificate covers; the true (mean-square) limit is much larger but still < 1."
+            "exponentially (witness). The proof only shows a necessary condition (Lemma 4 gives alpha_s < 1/rho_s "
+            "for a common quadratic V), not stability (derivations.md, The Corollary). The alpha-form bound "
+            "p < ln a1/(ln a1 - ln a2) is what the Lemma-2 certificate covers; the true (mean-square) limit is "
+            "much larger but still < 1, for every robot of the plausible range (robustness)."
         ),
         evidence=Evidence(numbers=rows, figures=["ms-radius"]),
     )
@@ -1102,11 +1357,18 @@ def claim_paper_F_form(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         {f: (v**sh.eta * a2 ** (1 - sh.eta) if math.isfinite(v) else float("nan")) for f, v in forms.items()}, 6)
     lr = {f: math.log(v**sh.eta * a2 ** (1 - sh.eta)) for f, v in forms.items() if math.isfinite(v)}
     log_ratio = lr.get("generic", float("nan")) / lr.get("paper", float("nan"))
-    ledger.record(
+    eig_abs = float(np.min(np.abs(np.linalg.eigvals(A))))
+    ledger.check(
         "paper-F-form",
+        predicate=Predicate("the example's A has only nonzero eigenvalues, so the printed decomposition is defined: "
+                            "min |lambda(A)|", eig_abs, strict=True),
         method=delay_uncertainty,
-        reproduced="undefined at the robot's zero eigenvalue",
-        verdict="flaw",
+        inputs={"decomposition formulas (Zhang and Qiu)": "structure", "robot structure theta' = omega (32)-(33)": "reconstructed"},
+        witness=Witness(values={"eigenvalue of A": "the azimuth integrator theta' = omega (any robot parameters)"},
+                        relation="min |lambda(A)| > 0", lhs=eig_abs, rhs=0.0),
+        computed={"min |lambda(A)|": eig_abs, "log-rate ratio generic / paper hybrid": log_ratio},
+        headline=("the 'without loss of generality' nonzero-eigenvalue form is undefined for the example: "
+                  f"A has the eigenvalue 0 (theta' = omega); where it applies it costs a factor {log_ratio:.1f} in log-rate"),
         explanation=(
             "The assumption is not 'without loss of generality': the paper's own robot has the eigenvalue 0 "
             "(theta' = omega), and the form divides by it (B0bar = S diag(-1/lambda) S^-1 B, D = S "
@@ -1118,7 +1380,7 @@ def claim_paper_F_form(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "eigen-channel) is valid at lambda = 0; the generic full-block form (D = delta I, F = (B0(tau) - "
             "B0(tau_c))/delta) has an envelope equal to the real variation of B0 and certifies the largest "
             f"alpha_1 here. The choice of form alone moves the certifiable log-rate by a factor {log_ratio:.1f} "
-            "(paper hybrid vs generic)."
+            "(paper hybrid vs generic; on the guessed robot -- the flaw itself holds for every parameter value)."
         ),
         evidence=Evidence(numbers=rows, figures=["alpha-region"]),
     )
@@ -1153,11 +1415,19 @@ def claim_noise_l2(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             [float(e[:, w1].mean()), float(e[:, w2].mean())], 4)
         rows[f"case {case}: so the output energy grows ~ linearly, rate E||y||^2 [1/s]"] = _r(float(e[:, w1 | w2].mean()), 4)
         rows[f"case {case}: gamma of the design"] = _r((sh.synth_a if case == "A" else sh.synth_b).gamma, 4)
-    ledger.record(
+    slope = float(np.sum(xi**2) * T / tt[-1])  # energy per second of the sampled path
+    ledger.check(
         "noise-l2",
+        predicate=Predicate("the noise has finite energy: its energy per unit time tends to 0 (an L2 signal); "
+                            "minus the measured energy per second of the sampled noise", -slope),
         method="consensus_verify.sim.networked (Van Loan noise covariance) + energy bookkeeping",
-        reproduced="contradiction: white noise has unbounded energy",
-        verdict="flaw",
+        inputs={"white noise (Sec. 2, eq. (1))": "verbatim", "noise intensity q": "guess"},
+        witness=Witness(values={"q": q, "T [s]": T, "path length [s]": float(tt[-1]),
+                                "expected energy per second q/T": q / T},
+                        relation="energy over [0, t] / t -> 0 (measured energy per second <= 0)", lhs=slope, rhs=0.0),
+        computed={"energy per second of the sampled noise": slope, "expected q/T": q / T},
+        headline=(f"white noise is not in L2[0, inf): its energy grows like q t / T ({slope:.3g} per second here), "
+                  "so the H-infinity bound says nothing about it"),
         explanation=(
             "White noise is not in L2[0, inf): for intensity q > 0, E int_0^t |xi|^2 ds = infinity for every "
             "t (its sample paths are not even functions; any band-limited or sampled version has energy "
@@ -1172,7 +1442,10 @@ def claim_noise_l2(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     )
 
 
-#: The claims of the paper, in the order they are computed.
+checks = _load("checks")
+
+#: The claims of the paper, in the order they are computed (checks.CHECK_CLAIMS: modelling, proof
+#: steps, scope, the H-infinity bound).
 CLAIMS: list[Callable[[Ledger, Context, Shared], None]] = [
     claim_reduced_laplacian_eigenvalues,
     claim_theorem_1_corrected,
@@ -1188,114 +1461,136 @@ CLAIMS: list[Callable[[Ledger, Context, Shared], None]] = [
     claim_corollary,
     claim_paper_F_form,
     claim_noise_l2,
+    *checks.CHECK_CLAIMS,
 ]
+
+#: Verdicts of the previous report (before the ledger computed them) and why a verdict changed.
+PREVIOUS_VERDICTS: dict[str, str] = {
+    "reduced-laplacian-eigenvalues": "reproduced",
+    "consensus-values": "reproduced",
+    "convergence-times-fig6": "deviates",
+    "convergence-times-fig7": "deviates",
+    "convergence-times-fig8": "deviates",
+    "convergence-times-fig9": "deviates",
+    "longer-delay-slower": "reproduced",
+    "more-loss-slower": "deviates",
+    "noise-convergence-region": "reproduced",
+    "theorem-1": "flaw",
+    "theorem-2": "flaw",
+    "theorem-1-corrected": "reproduced",
+    "theorem-2-corrected": "reproduced",
+    "case-b-same-rates": "deviates",
+    "corollary-admissible-loss": "flaw",
+    "paper-F-form": "flaw",
+    "noise-l2": "flaw",
+}
+CHANGE_REASONS: dict[str, str] = {
+    "consensus-values": "theta -> 2.3 holds by construction (b was solved from 2.3): a fitted input is never a "
+                        "reproduction; the computed invariant stays as evidence",
+    "convergence-times-fig6": "the paper's gain, robot parameters and noise are unrecoverable: a comparison with the "
+                              "suite's own gain on a guessed robot cannot be a deviation of the paper",
+    "convergence-times-fig7": "as fig6 (and the second loss rate is unrecoverable)",
+    "convergence-times-fig8": "as fig6",
+    "convergence-times-fig9": "as fig6 (and the second loss rate is unrecoverable)",
+    "longer-delay-slower": "rests on the guessed robot: judged across its plausible range (robot-range sweep)",
+    "more-loss-slower": "rests on the guessed robot and second loss rate: judged across their ranges",
+    "noise-convergence-region": "rests on the guessed noise: judged across [ranges.noise_intensity] and both G readings",
+    "theorem-1-corrected": "rests on the guessed robot: judged across its plausible range",
+    "theorem-2-corrected": "rests on the guessed robot: judged across its plausible range",
+    "case-b-same-rates": "the paper keeps one triple (gamma, alpha_1, alpha_2) for both cases: case B's certified "
+                         "triple is certified for case A too; the old check used case A's own (most ambitious) rates",
+}
+
+
+def _record_changes(ledger: Ledger) -> None:
+    """``ledger.change`` for every claim whose verdict differs from :data:`PREVIOUS_VERDICTS`."""
+    for cid, prev in PREVIOUS_VERDICTS.items():
+        claim = ledger.claims.get(cid)
+        if claim is None or claim.verdict.value == prev:
+            continue
+        why = CHANGE_REASONS.get(cid, "re-judged by the ledger's rules (inputs, robustness, predicate)")
+        ledger.change(cid, previous=prev, why=f"{why} (now {claim.verdict.value})")
 
 
 class _BackgroundSweep:
-    """The ``delay-loss`` sweep of ``sweeps.py`` (another helper's module), run while the claims compute.
+    """A sweep of ``sweeps.py`` run in a thread (two joblib worker processes) while the claims compute.
 
-    ``sweeps.add_sweeps`` runs the sweep and then draws its figure; here the sweep
-    (two joblib worker processes, no matplotlib) runs in a thread from the start and the
-    figure is drawn in the main thread at the end (matplotlib is not thread-safe), with
-    the same points, seed, CSV and caption as ``add_sweeps``.  A failure is reported in
-    the notes, never fatal for the claims.
+    Finished points are cached under ``ctx.cache_dir`` (a second ``reproduce`` with the same
+    seed reads them).  :meth:`result` waits for it; matplotlib stays in the main thread.
     """
 
-    def __init__(self, ctx: Context) -> None:
-        self.ctx = ctx
-        self.result: Any = None
+    def __init__(self, ctx: Context, name: str, func: Callable[..., Any], points: list[dict[str, Any]]) -> None:
+        self.ctx, self.name, self.func, self.points = ctx, name, func, points
+        self.seed = ctx.seed(f"sweep-{name}")
+        self._result: Any = None
         self.error: str | None = None
         self.seconds = 0.0
-        self._thread: threading.Thread | None = None
-        self.mod: ModuleType | None = None
-        if ctx.quick:
-            # its 4 quick points cost ~20 s of CPU on two workers -- as much as the whole quick
-            # reproduction; a smoke test does without it
-            self.error = "skipped under --quick (run `consensus-verify reproduce fan` or the sweep CLI)"
-            return
-        try:
-            self.mod: ModuleType | None = _load("sweeps")
-        except Exception as exc:  # noqa: BLE001 - another helper's module; report, do not fail
-            self.mod, self.error = None, f"{type(exc).__name__}: {exc}"
-        if self.mod is not None:
-            self.points = self.mod.QUICK_POINTS if ctx.quick else self.mod.DEFAULT_POINTS
-            self.seed = ctx.seed("sweep-delay-loss")
-            self.mod._picklable_by_value()
-            self._env = os.environ.get("OPENBLAS_NUM_THREADS")
-            os.environ["OPENBLAS_NUM_THREADS"] = "1"  # inherited by the worker processes
-            ctx.progress(f"sweep delay-loss: {len(self.points)} points in the background")
-            self._thread = threading.Thread(target=self._run, name="fan-sweep", daemon=True)
-            self._thread.start()
+        sweeps_mod._picklable_by_value()
+        self._env = os.environ.get("OPENBLAS_NUM_THREADS")
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"  # inherited by the worker processes
+        ctx.progress(f"sweep {name}: {len(points)} points in the background")
+        self._thread: threading.Thread | None = threading.Thread(target=self._run, name=f"fan-{name}", daemon=True)
+        self._thread.start()
 
     def _run(self) -> None:
         t0 = time.perf_counter()
         try:
-            assert self.mod is not None
-            self.result = self.mod.run_sweep(self.mod.delay_loss_point, self.points, seed=self.seed,
-                                             n_jobs=2, progress=False)
-        except Exception as exc:  # noqa: BLE001
+            self._result = sweeps_mod.run_sweep(self.func, self.points, seed=self.seed, n_jobs=2,
+                                                progress=False, cache_dir=self.ctx.cache_dir / self.name)
+        except Exception as exc:  # noqa: BLE001 - reported by result()
             self.error = f"{type(exc).__name__}: {exc}"
         self.seconds = time.perf_counter() - t0
 
-    def finish(self, ledger: Ledger) -> None:
+    def result(self) -> Any:
+        """The :class:`~consensus_verify.sweep.SweepResult` (waits; ``RuntimeError`` if it failed)."""
         if self._thread is not None:
             self._thread.join()
+            self._thread = None
             if self._env is None:
                 os.environ.pop("OPENBLAS_NUM_THREADS", None)
             else:
                 os.environ["OPENBLAS_NUM_THREADS"] = self._env
-        if self.result is None or self.mod is None:
-            ledger.notes.append(f"sweep delay-loss did not run: {self.error}")
-            return
-        mod, res = self.mod, self.result
-        Path(self.ctx.out_dir).mkdir(parents=True, exist_ok=True)
-        res.to_csv(Path(self.ctx.out_dir) / "sweep-delay-loss.csv")
-        best = mod.largest_certifiable_delay(res)
-        text = ", ".join(
-            f"p = {p:g}: {'none' if math.isnan(d) else f'{1e3 * d:g} ms'}" for p, d in sorted(best.items())
-        )
-        ledger.add_figure(
-            "sweep-delay-loss",
-            mod.delay_loss_figure(res),
-            "Sweep over (delay range, loss rate) (reproductions/fan/sweeps.py): circles are points where the "
-            "corrected LMIs with Lemma 2's rate condition gave a certificate (re-checked without the solver); "
-            "the black line is the loss rate beyond which the notes' fixed gain is not mean-square stable "
-            f"(exact test). Largest certifiable delay on the grid: {text}. Table: sweep-delay-loss.csv.",
-        )
+        if self._result is None:
+            raise RuntimeError(f"sweep {self.name} failed: {self.error}")
+        return self._result
+
+
+def _delay_loss_figure(ledger: Ledger, ctx: Context, sh: Shared) -> None:
+    """The ``delay-loss`` sweep (certifiable vs mean-square stable), its CSV and figure."""
+    if sh.delay_loss_bg is None:
+        ledger.notes.append("sweep delay-loss: skipped under --quick (run `consensus-verify reproduce fan` "
+                            "or `consensus-verify sweep fan delay-loss`)")
+        return
+    try:
+        res = sh.delay_loss_bg.result()
+    except RuntimeError as exc:
+        ledger.notes.append(str(exc))
+        return
+    Path(ctx.out_dir).mkdir(parents=True, exist_ok=True)
+    res.to_csv(Path(ctx.out_dir) / "sweep-delay-loss.csv")
+    ledger.add_figure("sweep-delay-loss", sweeps_mod.delay_loss_figure(res), sweeps_mod.delay_loss_caption(res))
+    ledger.claims["corollary-admissible-loss"].evidence.figures.append("sweep-delay-loss")
 
 
 def reproduce(ledger: Ledger, ctx: Context) -> None:
     """Record every claim of ``published.toml`` (the runner then calls ``ledger.finalize()``)."""
     t_start = time.perf_counter()
-    sweep = _BackgroundSweep(ctx)
     sh = Shared(ctx)
     sh.ctx_spec = ledger.spec
+    sh.delay_loss_bg = None if ctx.quick else _BackgroundSweep(
+        ctx, "delay-loss", sweeps_mod.delay_loss_point, sweeps_mod.DEFAULT_POINTS)
     for claim in CLAIMS:
         t0 = time.perf_counter()
         claim(ledger, ctx, sh)
-        sh.claim_times[claim.__name__] = time.perf_counter() - t0
+        ledger.timing(f"claim {claim.__name__} (with what it triggered first)", time.perf_counter() - t0)
     t0 = time.perf_counter()
     _states_figures(ledger, sh)
-    sh.claim_times["_states_figures"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    sweep.finish(ledger)
-    sh.claim_times["sweep delay-loss: waiting at the end"] = time.perf_counter() - t0
-    sh.timings["sweep delay-loss (background, 2 processes)"] = sweep.seconds
-    if "sweep-delay-loss" in ledger.figures:
-        ledger.claims["corollary-admissible-loss"].evidence.figures.append("sweep-delay-loss")
-    total = time.perf_counter() - t_start
-    groups: dict[str, float] = {}
-    for k, v in sh.timings.items():
-        g = k.split(":")[0].split(" (")[0]
-        groups[g] = groups.get(g, 0.0) + v
-    summary = {k: round(v, 1) for k, v in sorted(groups.items())} | {"total reproduce()": round(total, 1)}
-    for cid in ("theorem-1-corrected", "theorem-2-corrected"):
-        ledger.claims[cid].evidence.numbers["wall times of this run [s] (synthesis, simulation, ...)"] = summary
-    lines = [f"{k}: {v:.1f} s" for k, v in sorted(sh.timings.items())]
-    lines += ["", "per claim (including what it triggered first, and its figures):"]
-    lines += [f"{k}: {v:.1f} s" for k, v in sh.claim_times.items()]
-    ledger.notes.append(
-        "Timings of this reproduction (wall clock, this machine"
-        f"{', quick mode' if ctx.quick else ''}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}):\n"
-        + "\n".join(lines) + f"\ntotal reproduce(): {total:.1f} s"
-    )
+    _delay_loss_figure(ledger, ctx, sh)
+    ledger.timing("figures of Figs. 6-9 and the delay-loss sweep", time.perf_counter() - t0)
+    for bg in (sh.robot_sweep_bg, sh.delay_loss_bg):
+        if bg is not None:
+            ledger.timing(f"sweep {bg.name} (background, 2 processes)", bg.seconds)
+    for k, v in sorted(sh.timings.items()):
+        ledger.timing(k, v)
+    _record_changes(ledger)
+    ledger.timing("total reproduce()", time.perf_counter() - t_start)

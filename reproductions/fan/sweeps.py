@@ -17,9 +17,16 @@
   on the grid.
 * **mean-square boundary**: the loss rate ``p*`` beyond which the loop is not
   mean-square stable (:func:`consensus_verify.ads.ms_loss_threshold`, exact test for
-  i.i.d. events, delays uniform on the range), for a fixed gain (the notes'
-  certified case-A gain, ``fan_reconstruction.md`` section I -- the paper's gain is
-  unreadable) and for the gain certified at the point itself.
+  i.i.d. events, delays uniform on the range), for a fixed stabilising case-A gain
+  (``FIXED_GAIN``; the paper's gain is unreadable) and for the gain certified at the
+  point itself.
+
+``robot-range`` -- the claims that rest on the guessed robot parameters, evaluated over
+their plausible ranges (``published.toml`` ``[ranges]``): :func:`robot_point` redoes, for
+one robot, the syntheses of the corrected Theorems 1-2, the common-triple check of Sec. 5,
+the loss-burst counterexample to the unweighted H-infinity bound, the mean-square
+H-infinity level, the Corollary's loss threshold, the expected-trajectory convergence
+times and the directed-graph subsystems, and returns one boolean column per claim.
 
 The plant, graph and sampling period come from ``published.toml`` ``[inputs]``
 (the robot through :func:`consensus_verify.plants.differential_drive_robot`).
@@ -49,7 +56,9 @@ from consensus_verify.synthesis.sampled_hinf import SampledConsensusProblem, Sam
 
 HERE = Path(__file__).resolve().parent
 
-#: Fixed gain for the mean-square boundary: the notes' certified case-A gain (section I).
+#: Fixed gain for the mean-square boundary: a stabilising case-A gain for the robot of
+#: [inputs.robot] (mean-square radius 0.962 at eta = 0.9, recomputed at every point); fixed so
+#: that the boundary does not depend on the point.
 FIXED_GAIN = np.array([[0.107, -0.109, -0.061], [0.107, 0.109, 0.061]])
 #: alpha_2 = exp(-sigma T) candidates (a small grid: a sweep, not a synthesis)
 SIGMAS = (2.0, 5.0, 15.0)
@@ -189,6 +198,276 @@ def delay_loss_point(params: dict[str, Any], seed: int) -> dict[str, Any]:
     }
 
 
+def _analysis() -> Any:
+    """``analysis.py`` of this folder, loaded by path (also inside a worker process)."""
+    from consensus_verify.runner import import_paper_module
+
+    return import_paper_module(HERE, "analysis")
+
+
+def _burst_ratio(prob: SampledConsensusProblem, K: np.ndarray, alphas: tuple[float, float]) -> tuple[float, float]:
+    """Worst unweighted pulse-energy ratio over a few burst positions (500 losses, share >= 0.976)."""
+    an = _analysis()
+    worst, weighted = 0.0, 0.0
+    for channel in range(prob.G.shape[1]):
+        for pre in (1, 3, 10):
+            b = an.burst_energy(prob, K, channel=channel, pre=pre, losses=500, total=21000,
+                                tau_frac=prob.frac_range[1], alphas=alphas)
+            if b.ratio > worst:
+                worst, weighted = b.ratio, b.weighted_ratio
+    return worst, weighted
+
+
+#: Relative tolerance of the exact identities (round-off of a few hundred steps of 5x5 products).
+STEP_RTOL = 1e-9
+#: Tolerance of the sampled model against solve_ivp (its rtol 1e-11 over one period).
+ODE_RTOL = 1e-8
+STEP_COLUMNS = ("steps_reduction", "steps_discretisation", "steps_uncertainty", "steps_lemmas")
+
+
+def robot_steps(plant: Any, pa: SampledConsensusProblem, ra: Any, rb: Any, quick: bool) -> dict[str, Any]:
+    """The modelling and proof-step checks of ``analysis.py`` for one robot (claims reduction-steps,
+    discretisation-steps, uncertainty-bound, augmented-loop-steps): each column true iff every
+    error of its group is within tolerance."""
+    an = _analysis()
+    x0 = np.column_stack([_IN["initial"][k] for k in ("v", "theta", "omega")]).astype(float)
+    net = _IN["network"]
+    eta = float(net["eta"])
+    red = [an.reduction_errors(plant.A, plant.B, res.K, ADJACENCY, x0, T=T, tau_range=tuple(net[f"tau_range_{c}"]),
+                               eta=eta, steps=200 if quick else 400, seed=7)
+           for c, res in (("A", ra), ("B", rb)) if res is not None]
+    keys = ("ML_minus_LbarM", "Lbar_entries", "full_vs_reduced", "reduced_vs_decoupled", "decoupled_vs_modes")
+    disc = an.discretisation_errors(plant.A, plant.B, T, seed=8)
+    unc = an.uncertainty_errors(pa.A, pa.B_lambda, T, pa.frac_range)
+    lem = an.lemma_checks(pa, ra.K, ra.P, (ra.alpha_1, float(ra.alpha_2)), ra.gamma, seed=9,
+                          steps=500 if quick else 2000)
+    return {
+        "steps_reduction": bool(len(red) == 2 and all(r[k] <= STEP_RTOL for r in red for k in keys)),
+        "steps_discretisation": bool(disc["sampled_vs_ode"] <= ODE_RTOL and disc["B0_plus_B1_minus_BT"] <= STEP_RTOL
+                                     and disc["case_b_periods_without_exactly_one_arrival"] == 0
+                                     and disc["case_b_vs_case_a_matrices"] <= STEP_RTOL),
+        "steps_uncertainty": bool(unc["max_F_norm"] <= 1 + 1e-12 and unc["reconstruction_error"] <= STEP_RTOL),
+        "steps_lemmas": bool(min(lem.values()) >= 0),
+    }
+
+
+def robot_point(params: dict[str, Any], seed: int) -> dict[str, Any]:
+    """One robot of the plausible range: every parameter-dependent claim, as booleans.
+
+    ``params``: ``M, I_v, I_w, r, l`` (the guessed physical parameters; ``k`` and the
+    yaw damping ``b`` from ``[inputs.robot]``, ``c`` solved from ``b``), ``disturbance``
+    (the reading of ``G``) and ``quick`` (coarser bisections).  Deterministic (``seed``
+    unused).  Columns: ``assumptions_hold`` (Fan et al., eq. (1): stabilisable, ``B``
+    full column rank), ``a_certified``/``b_certified`` (corrected Theorems 1/2: a gain
+    with ``alpha > 1``, solver-free certificate), ``same_triple`` (case B's
+    ``(gamma, alpha_1, alpha_2)`` certified for case A too), ``b_at_a_rates`` (case B
+    feasible at case A's own rates), ``burst_violates`` (the unweighted bound of (19)-(20)
+    fails on a rate-admissible loss burst), ``weighted_holds``, ``ms_certified`` (a
+    mean-square H-infinity level), ``corollary_fails`` (MS-unstable below ``p = 1``),
+    ``longer_delay_slower`` / ``more_loss_slower`` (expected-trajectory times),
+    ``directed_ms_stable`` (case A's gain on the directed ring's complex subsystems).
+    """
+    del seed
+    from consensus_verify.synthesis.sampled_hinf import (
+        certify,
+        check_stabilisable,
+        max_certifiable_alpha1,
+        synthesize,
+    )
+
+    an = _analysis()
+    rb = _IN["robot"]
+    quick = bool(params.get("quick", False))
+    rtol = 0.15 if quick else 0.03
+    n_grid = 21 if quick else 41
+    phys = {k: float(params[k]) for k in ("M", "I_v", "I_w", "r", "l")}
+    c = friction_for_yaw_damping(float(rb["yaw_damping_b"]), **phys)
+    plant = differential_drive_robot(**phys, k=float(rb["k"]), c=c, disturbance=params["disturbance"])
+    lam = subsystem_eigenvalues(ADJACENCY)[0]
+    net = _IN["network"]
+    eta = float(net["eta"])
+    out: dict[str, Any] = {}
+    try:
+        check_stabilisable(plant.A, plant.B, T)
+        ok = int(np.linalg.matrix_rank(plant.B)) == plant.B.shape[1]
+    except ValueError:
+        ok = False
+    out["assumptions_hold"] = ok
+
+    def problem(case: str, e: float = eta) -> SampledConsensusProblem:
+        return SampledConsensusProblem.create(plant.A, plant.B, plant.C, plant.G, lam, T,
+                                              tuple(net[f"tau_range_{case}"]), e, case=case)  # type: ignore[arg-type]
+
+    pa, pb = problem("A"), problem("B")
+    ba, bb = SampledHinfSynthesis(pa), SampledHinfSynthesis(pb)
+    best = None
+    for sigma in (3.0, 6.0):
+        a2 = math.exp(-sigma * T)
+        a1 = max_certifiable_alpha1(ba, a2, rtol=rtol)
+        if math.isfinite(a1):
+            rate = a1**eta * a2 ** (1 - eta)
+            if best is None or rate > best[0]:
+                best = (rate, a1, a2)
+    out["a_certified"] = out["b_certified"] = out["same_triple"] = out["b_at_a_rates"] = False
+    out["burst_violates"] = out["weighted_holds"] = out["ms_certified"] = False
+    out["corollary_fails"] = out["longer_delay_slower"] = out["more_loss_slower"] = False
+    out["directed_ms_stable"] = False
+    for key in STEP_COLUMNS:
+        out[key] = False
+    if best is None or best[0] <= 1:
+        return out
+    rate, a1max, a2 = best
+    a1 = math.exp((0.5 * math.log(rate) - (1 - eta) * math.log(a2)) / eta)
+    try:
+        ra = synthesize(pa, alphas=(a1, a2), builder=ba, n_grid=n_grid)
+    except SynthesisError:
+        return out
+    out["a_certified"] = bool(ra.certificate.valid and ra.alpha > 1)
+    out["gamma_A"] = ra.gamma
+    out["b_at_a_rates"] = bool(bb.feasible(a1, a2))
+    a1b = max_certifiable_alpha1(bb, a2, rtol=rtol)
+    rb_res = None
+    if math.isfinite(a1b) and a1b**eta * a2 ** (1 - eta) > 1:
+        a1b_use = math.exp((0.5 * math.log(a1b**eta * a2 ** (1 - eta)) - (1 - eta) * math.log(a2)) / eta)
+        try:
+            rb_res = synthesize(pb, alphas=(a1b_use, a2), builder=bb, n_grid=n_grid)
+        except SynthesisError:
+            rb_res = None
+    if rb_res is not None:
+        out["b_certified"] = bool(rb_res.certificate.valid and rb_res.alpha > 1)
+        out["gamma_B"] = rb_res.gamma
+        try:
+            sol = ba.solve(rb_res.alpha_1, a2)
+            cert = certify(pa, sol.K, sol.P, max(rb_res.gamma, sol.gamma), rb_res.alpha_1, a2, n_grid=n_grid)
+            out["same_triple"] = bool(cert.valid and sol.gamma <= rb_res.gamma)
+        except SynthesisError:
+            pass
+    out.update(robot_steps(plant, pa, ra, rb_res, quick))
+    ratio, weighted = _burst_ratio(pa, ra.K, (ra.alpha_1, a2))
+    out["burst_ratio"], out["burst_weighted_ratio"] = ratio, weighted
+    out["burst_violates"] = bool(ratio > ra.gamma**2)
+    out["weighted_holds"] = bool(weighted <= ra.gamma**2)
+    bm = SampledHinfSynthesis(pa, mode="MS")
+    ams = max_certifiable_alpha1(bm, None, rtol=rtol)
+    if math.isfinite(ams) and ams > 1:
+        try:
+            rm = synthesize(pa, alphas=math.sqrt(ams), mode="MS", builder=bm, n_grid=n_grid)
+            out["ms_certified"] = bool(rm.certificate.valid)
+            out["gamma_ms"] = rm.gamma
+        except SynthesisError:
+            pass
+    p_stars = []
+    for prob, res in ((pa, ra), (pb, rb_res)):
+        if res is not None:
+            _, p_star = _ms(prob, res.K, eta)
+            p_stars.append(p_star)
+    out["corollary_fails"] = bool(p_stars and max(p_stars) < 1.0)
+    if rb_res is not None:
+        x0 = np.column_stack([_IN["initial"][k] for k in ("v", "theta", "omega")]).astype(float)
+        sim = _IN["simulation"]
+        frac = float(sim["settle_fraction"])
+        etas = [eta, *[float(e) for e in net["second_eta"]]]
+        times = {}
+        for case, res in (("A", ra), ("B", rb_res)):
+            for e in etas:
+                pe = problem(case, e)
+                times[(case, e)] = an.mean_trajectory_settling(pe, res.K, e, x0, float(sim[f"horizon_{case}"]), frac)
+        out["longer_delay_slower"] = bool(all(np.all(times[("B", e)] > times[("A", e)]) for e in etas))
+        out["more_loss_slower"] = bool(all(
+            np.all(times[(c, e2)] > times[(c, eta)]) for c in ("A", "B") for e2 in etas[1:]))
+        out["times_A"] = [float(t) for t in times[("A", eta)]]
+        out["times_B"] = [float(t) for t in times[("B", eta)]]
+    ring = np.roll(np.eye(ADJACENCY.shape[0]), -1, axis=1).T  # agent i receives from i-1
+    lams = np.linalg.eigvals(reduced_laplacian(laplacian(ring)))
+    radii = [an.subsystem_ms_radius(plant.A, plant.B, complex(lv), T, pa.frac_range, ra.K, eta) for lv in lams]
+    out["directed_max_radius"] = max(radii)
+    out["directed_ms_stable"] = bool(max(radii) < 1.0)
+    return out
+
+
+def noise_point(params: dict[str, Any], seed: int) -> dict[str, Any]:
+    """One noise reading: the stationary disagreement and the azimuth random walk (exact, no simulation).
+
+    ``params``: ``q`` (white-noise intensity), ``disturbance`` (reading of ``G``), ``K``
+    (a case-A gain, rows as lists) and ``horizon`` (seconds).  The robot is the one of
+    ``[inputs.robot]`` (``G`` as read).  With i.i.d. events of rate ``eta`` and delays
+    uniform on the case-A range, the second moment of one subsystem's state obeys
+    ``S = eta E[Psi_1 S Psi_1^T] + (1 - eta) Psi_2 S Psi_2^T + Gtil W Gtil^T`` with
+    ``W = 2 W_d`` (the noise of ``z_i = x_i - x_1`` is ``xi_i - xi_1``); its stationary
+    solution gives the late disagreement ``E |z_i|^2`` (> 0: a convergence region, not
+    consensus).  The mean azimuth invariant ``theta + omega/b`` random-walks with
+    variance ``w^T W_d w / N`` per sample; ``p_round`` is the probability that
+    ``theta_inf`` still rounds to the published value (``published`` in params) at
+    ``horizon``.  Deterministic (``seed`` unused).
+    """
+    del seed
+    from math import erf, sqrt
+
+    from consensus_verify.sim.networked import discrete_noise_covariance
+
+    rb = _IN["robot"]
+    phys = {k: float(rb[k]) for k in ("M", "I_v", "I_w", "r", "l")}
+    b = float(rb["yaw_damping_b"])
+    c = friction_for_yaw_damping(b, **phys)
+    plant = differential_drive_robot(**phys, k=float(rb["k"]), c=c, disturbance=params["disturbance"])
+    net = _IN["network"]
+    eta = float(net["eta"])
+    lam = subsystem_eigenvalues(ADJACENCY)[0]
+    prob = SampledConsensusProblem.create(plant.A, plant.B, plant.C, plant.G, lam, T,
+                                          tuple(net["tau_range_A"]), eta, case="A")
+    K = np.asarray(params["K"], dtype=float)
+    modes = [prob.modes(K, float(t)) for t in _delay_levels(prob)]
+    d = modes[0].dim
+    M = eta * np.mean([np.kron(m.psi1, m.psi1) for m in modes], axis=0) + (1 - eta) * np.kron(modes[0].psi2, modes[0].psi2)
+    q = float(params["q"])
+    Wd = discrete_noise_covariance(plant.A, plant.G, q, T)
+    Gt = np.zeros((d, Wd.shape[0]))
+    Gt[: Wd.shape[0], : Wd.shape[0]] = np.eye(Wd.shape[0])  # the sampled noise enters the state directly
+    Q = Gt @ (2.0 * Wd) @ Gt.T
+    S = np.linalg.solve(np.eye(d * d) - M, Q.reshape(-1)).reshape(d, d)
+    S = 0.5 * (S + S.T)
+    n = plant.A.shape[0]
+    w = np.array([0.0, 1.0, 1.0 / b])
+    N = ADJACENCY.shape[0]
+    var_step = float(w @ Wd @ w) / N
+    std = sqrt(var_step * float(params["horizon"]) / T)
+    half = 0.05
+    return {
+        "disagreement_rms": [float(sqrt(max(S[i, i], 0.0))) for i in range(n)],
+        "region": bool(np.trace(S[:n, :n]) > 0),
+        "ms_radius": float(max(abs(np.linalg.eigvals(M)))),
+        "theta_std_at_horizon": std,
+        "p_round": float(erf(half / (std * sqrt(2.0)))) if std > 0 else 1.0,
+    }
+
+
+def robot_points(n: int, seed: int, quick: bool = False) -> list[dict[str, Any]]:
+    """``n`` robots drawn log-uniformly from the plausible ranges of ``published.toml`` ``[ranges]``.
+
+    The first point is the reproduction's own guess ([inputs.robot]); the others
+    alternate the two readings of ``G`` (``[ranges.disturbance]``).
+    """
+    data = tomllib.loads((HERE / "published.toml").read_text(encoding="utf-8"))
+    ranges = data.get("ranges", {})
+    rb = _IN["robot"]
+    names = ("M", "I_v", "I_w", "r", "l")
+    missing = [k for k in names if k not in ranges]
+    if missing:
+        raise ValueError(f"published.toml lacks [ranges.{missing[0]}] (the plausible range of a guessed robot parameter)")
+    readings = list(ranges.get("disturbance", {}).get("values", [rb["disturbance"]]))
+    rng = np.random.default_rng(seed)
+    pts = [{**{k: float(rb[k]) for k in names}, "disturbance": str(rb["disturbance"]), "quick": quick}]
+    for i in range(1, n):
+        p: dict[str, Any] = {}
+        for k in names:
+            lo, hi = float(ranges[k]["low"]), float(ranges[k]["high"])
+            p[k] = float(round(math.exp(rng.uniform(math.log(lo), math.log(hi))), 6))
+        p["disturbance"] = str(readings[i % len(readings)])
+        p["quick"] = quick
+        pts.append(p)
+    return pts
+
+
 def _points(quick: bool) -> list[dict[str, Any]]:
     lo_b = float(_IN["network"]["tau_range_B"][0])
     ranges = [(0.0, T / 2), (0.0, T), (lo_b, lo_b + T / 2)]
@@ -208,6 +487,7 @@ QUICK_POINTS = _points(quick=True)
 #: name -> (point function, default points); ``consensus-verify sweep fan NAME`` runs one.
 SWEEPS: dict[str, tuple[Any, list[dict[str, Any]]]] = {
     "delay-loss": (delay_loss_point, DEFAULT_POINTS),
+    "robot-range": (robot_point, robot_points(6, seed=0)),
 }
 
 
@@ -281,7 +561,7 @@ def delay_loss_caption(res: SweepResult) -> str:
     return (
         "Sweep over (delay range, loss rate): circles are points where the corrected LMIs with "
         "Lemma 2's rate condition gave a certificate (re-checked without the solver); the black line "
-        "is the loss rate beyond which the notes' fixed gain is not mean-square stable (exact test). "
+        "is the loss rate beyond which a fixed certified case-A gain is not mean-square stable (exact test). "
         f"Largest certifiable delay on the grid: {text}. Table: sweep-delay-loss.csv."
     )
 

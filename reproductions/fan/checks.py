@@ -1,0 +1,692 @@
+"""Claims of Fan et al. on the H-infinity bound, scope, modelling and proof steps (reproduce.py's ``CLAIMS``).
+
+Each function ``claim_<id>(ledger, ctx, sh)`` computes one claim of ``published.toml`` on the
+paper's own data (the robot of [inputs.robot], the complete graph, the initial states) with
+the library, judges it by a named predicate with its slack, attaches a witness for a flaw,
+and names the property tests that generalise it.  ``sh`` is reproduce.py's ``Shared`` (the
+certified gains, the simulations, the robot-range sweep for the robustness records).  The
+mathematics: ``derivations.md`` (sections named in each explanation).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from consensus_verify.claims import Evidence, Ledger, Predicate, Robustness, Tolerance, Witness
+from consensus_verify.closed_loop import (
+    case_a_modes,
+    case_b_modes,
+    paper_state_from_history,
+)
+from consensus_verify.graphs import laplacian, reduced_laplacian
+from consensus_verify.plants import differential_drive_coefficients
+from consensus_verify.runner import Context, import_paper_module
+from consensus_verify.sampled import discretize_delayed
+from consensus_verify.synthesis.sampled_hinf import SampledConsensusProblem, check_stabilisable
+
+_HERE = Path(__file__).resolve().parent
+analysis = import_paper_module(_HERE, "analysis")
+sweeps_mod = import_paper_module(_HERE, "sweeps")
+
+
+def _r(x: Any, d: int = 6) -> Any:
+    """Round floats (and arrays) to ``d`` significant digits for the evidence tables."""
+    if isinstance(x, dict):
+        return {k: _r(v, d) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_r(v, d) for v in x]
+    if isinstance(x, np.ndarray):
+        return _r(x.tolist(), d)
+    if isinstance(x, float | np.floating):
+        xf = float(x)
+        if not math.isfinite(xf) or xf == 0.0:
+            return xf
+        return float(f"{xf:.{d}g}")
+    return x
+
+
+def _expected_pulse_energy(problem: SampledConsensusProblem, K: np.ndarray, channel: int, n_levels: int = 8) -> float:
+    """``E sum_k |y(k)|^2`` for a unit pulse on ``channel`` with i.i.d. events (rate ``eta``), uniform delays.
+
+    The second moment ``S(k+1) = eta E[Psi_1 S Psi_1^T] + (1 - eta) Psi_2 S Psi_2^T`` summed over
+    ``k``: ``(I - M) vec(S_sum) = vec(Gt e e^T Gt^T)``; ``inf`` if the loop is not MS stable.
+    """
+    lo, hi = problem.frac_range
+    taus = lo + (np.arange(n_levels) + 0.5) * (hi - lo) / n_levels
+    mds = [problem.modes(K, float(t)) for t in taus]
+    eta = problem.eta
+    M = eta * np.mean([np.kron(m.psi1, m.psi1) for m in mds], axis=0) + (1 - eta) * np.kron(mds[0].psi2, mds[0].psi2)
+    if float(np.max(np.abs(np.linalg.eigvals(M)))) >= 1:
+        return float("inf")
+    Gt, Ct = mds[0].Gtil, mds[0].Ctil
+    assert Gt is not None and Ct is not None
+    g = Gt[:, channel]
+    d = g.size
+    S = np.linalg.solve(np.eye(d * d) - M, np.outer(g, g).reshape(-1)).reshape(d, d)
+    return float(np.trace(Ct @ S @ Ct.T))
+
+
+# =============================================================================================
+# the H-infinity claim (F4.10)
+# =============================================================================================
+
+
+def claim_hinf_unweighted_bound(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Eqs. (19)-(20): the per-event inequalities do not give sum|y|^2 <= gamma^2 sum|w|^2 (a loss burst)."""
+    ctx.progress("H-infinity claim: loss-burst energy ratio of the certified case-A gain")
+    res = sh.synth_a
+    prob = sh.problem("A")
+    a = (res.alpha_1, float(res.alpha_2))
+    g2 = res.gamma**2
+    best: Any = None
+    rows: dict[str, Any] = {}
+    for channel in range(prob.G.shape[1]):
+        for pre in (1, 3, 10):
+            b = analysis.burst_energy(prob, res.K, channel=channel, pre=pre, losses=500, total=21000,
+                                      tau_frac=prob.frac_range[1], alphas=a)
+            if best is None or b.ratio > best[0].ratio:
+                best = (b, channel, pre)
+    b, channel, pre = best
+    for nl in (0, 100, 200, 500, 1000, 2000):
+        bb = analysis.burst_energy(prob, res.K, channel=channel, pre=pre, losses=nl, total=21000,
+                                   tau_frac=prob.frac_range[1], alphas=a)
+        rows[f"{nl} consecutive losses: sum|y|^2/sum|w|^2, weighted ratio, reception share"] = _r(
+            [bb.ratio, bb.weighted_ratio, bb.share], 4)
+    rows["gamma^2 of the certified per-event inequalities"] = _r(g2, 5)
+    rows["expected pulse energy E sum|y|^2 under i.i.d. losses (channel 1, 2), same gain"] = _r(
+        [_expected_pulse_energy(prob, res.K, c) for c in range(prob.G.shape[1])], 4)
+    rb = sh.robot_sweep
+    rows["across the plausible robots: burst ratio / gamma_A^2"] = _r(
+        [r["burst_ratio"] / r["gamma_A"] ** 2 for r in rb.rows if "gamma_A" in r], 4)
+    ledger.check(
+        "hinf-unweighted-bound",
+        predicate=Predicate("sum|y|^2 <= gamma^2 sum|w|^2 on every rate-admissible loss sequence: gamma^2 minus "
+                            "the largest pulse-energy ratio found", g2 - b.ratio),
+        method="reproductions/fan/analysis.burst_energy (exact minimal-coordinate event maps)",
+        inputs=sh.robot_inputs(**{"per-event inequalities (20) = (E.1)": "structure",
+                                  "gain K, P, gamma (corrected Theorem 1)": "reconstructed"}),
+        witness=Witness(
+            values={"gain": "certified case-A gain (claim theorem-1-corrected)", "w": f"unit pulse on noise channel {channel + 1} at k = 0",
+                    "events": f"{pre} receptions, 500 consecutive losses, receptions up to k = 21000",
+                    "reception share": round(b.share, 4), "eta": sh.eta, "delay tau' [s]": prob.frac_range[1]},
+            relation="sum|y|^2 / sum|w|^2 <= gamma^2", lhs=b.ratio, rhs=g2),
+        robustness=sh.robot_robustness("burst_violates", "the same burst breaks the unweighted bound for that robot's certified gain"),
+        computed={"energy ratio": b.ratio, "gamma^2": g2, "weighted ratio": b.weighted_ratio},
+        headline=(f"the H-infinity bound does not follow: one pulse, {pre} receptions, 500 losses, then receptions "
+                  f"(share {b.share:.3f} >= eta) give sum|y|^2/sum|w|^2 = {b.ratio:.3g} > gamma^2 = {g2:.3g}"),
+        explanation=(
+            "The proof sums the per-event inequalities V(k+1) - alpha_s^-2 V(k) + |y|^2 - gamma^2 |w|^2 < 0 "
+            "(20). With alpha_2 < 1 (V may grow during a loss) the sum gives only the weighted bound "
+            "sum |y(k)|^2 / pi_{k+1} <= gamma^2 sum |w(k)|^2 / pi_{k+1}, pi_k = prod_{j<k} alpha_{s(j)}^-2 "
+            "(derivations.md, What the per-event inequalities prove), which holds on the witness sequence "
+            f"(weighted ratio {b.weighted_ratio:.3g} <= gamma^2). The unweighted J < 0 of (19) fails: a burst of "
+            "losses keeps the input held while the azimuth integrates it, so the output energy grows like the "
+            "cube of the burst length, although the sequence still has a reception share above eta (Lemma 2's "
+            "rate condition holds). The paper's gamma is therefore not an l2 gain; under i.i.d. losses the "
+            "expected pulse energy is small (rows), and a mean-square level is certified in claim "
+            "hinf-mean-square. The same happens for every robot of the plausible range (robustness)."
+        ),
+        evidence=Evidence(numbers=rows, text=(
+            "Property test that generalises the summation step: tests/test_ads.py "
+            "(test_lemma2_per_sequence_bound_is_exact: the product bound along any event sequence).")),
+    )
+
+
+def claim_hinf_mean_square(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """A gamma of the right kind: the mean-square (expected-energy) H-infinity level, certified."""
+    res = sh.synth_ms
+    prob = sh.problem("A")
+    cert = res.certificate
+    margin = cert.min_margin if cert.valid else -abs(cert.min_margin) - 1e-12
+    slack = float(min(margin, math.log(res.alpha)))
+    exp_e = [_expected_pulse_energy(prob, res.K, c) for c in range(prob.G.shape[1])]
+    rows = {
+        "K (mean-square design)": _r(res.K, 5),
+        "alpha_ms (E V(k) <= alpha_ms^-2k V(0))": _r(res.alpha, 7),
+        "gamma_ms (= 1.05 gamma_min), gamma_min": _r([res.gamma, res.gamma_min], 5),
+        "certificate": cert.summary(),
+        "mean-square radius at eta (exact test)": _r(res.ms_radius, 6),
+        "exact expected pulse energy E sum|y|^2 (channel 1, 2) <= gamma_ms^2": _r([*exp_e, res.gamma**2], 5),
+        "gamma of the ADS-mode design (a per-event level; claim hinf-unweighted-bound)": _r(sh.synth_a.gamma, 5),
+    }
+    rb = sh.robot_sweep
+    rows["gamma_ms across the plausible robots"] = _r([r.get("gamma_ms", float("nan")) for r in rb.rows], 4)
+    ledger.check(
+        "hinf-mean-square",
+        predicate=Predicate("a gain passes the solver-free mean-square certificate (every delay of case A) with "
+                            "alpha_ms > 1: min(certificate margin, log alpha_ms)", slack, strict=True),
+        method="consensus_verify.synthesis.sampled_hinf.synthesize(mode='MS') + certify(mode='MS')",
+        inputs=sh.robot_inputs(**{"mean-square dissipation inequality (i.i.d. events)": "reconstructed",
+                                  "i.i.d. losses of rate 1 - eta (the paper's 'rate' of S2)": "structure"}),
+        robustness=sh.robot_robustness("ms_certified", "a mean-square level gamma_ms is certified for that robot"),
+        computed={"gamma_ms": res.gamma, "alpha_ms": res.alpha, "K": _r(res.K, 5)},
+        headline=(f"certified expected-energy level gamma_ms = {res.gamma:.3g}: E sum|y|^2 <= gamma_ms^2 sum|w|^2 "
+                  "for i.i.d. losses (the right kind of gamma)"),
+        explanation=(
+            "The mean-square form of the per-event inequalities, eta Phi_1 + (1 - eta) Phi_2 < 0 with one "
+            "alpha_ms > 1 (derivations.md, A gamma of the right kind), gives E V(k+1) - alpha_ms^-2 V(k) + "
+            "|y|^2 - gamma_ms^2 |w|^2 < 0 for i.i.d. events, hence mean-square exponential stability and "
+            "E sum |y|^2 <= gamma_ms^2 sum |w|^2 for every deterministic finite-energy w. It is certified "
+            "without the solver on a delay grid and, via Petersen's lemma, for every delay; the exact expected "
+            "pulse energies are below gamma_ms^2 (rows)."
+        ),
+        evidence=Evidence(numbers=rows, text="Property tests of the mean-square form: tests/test_synthesis_sampled_hinf.py."),
+        certificate=cert if callable(getattr(cert, "as_record", None)) else None,
+    )
+
+
+# =============================================================================================
+# scope and modelling (F-A6, F3.2, F3.10, F3.14, F4.20, F4.22/F4.25)
+# =============================================================================================
+
+
+def _directed_ring(n: int, weight: float = 1.0) -> np.ndarray:
+    """Directed ring: agent i receives from agent i-1 (a_{i,i-1} = weight)."""
+    adj = np.zeros((n, n))
+    for i in range(n):
+        adj[i, (i - 1) % n] = weight
+    return adj
+
+
+def claim_directed_graphs(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Sec. 6: directed graphs. The ring's reduced Laplacian has complex eigenvalues: the theorems do not apply."""
+    from consensus_verify.sim.networked import simulate_network
+
+    ring = _directed_ring(sh.adjacency.shape[0])
+    lams = np.linalg.eigvals(reduced_laplacian(laplacian(ring)))
+    im = float(np.max(np.abs(lams.imag)))
+    pl = sh.robot.plant
+    K = sh.gain("A")
+    radii = [analysis.subsystem_ms_radius(pl.A, pl.B, complex(lv), sh.T, sh.problem("A").frac_range, K, sh.eta)
+             for lv in lams]
+    Bl = -lams[0] * pl.B
+    refused = f"B_lambda = -lambda B has imaginary parts up to {float(np.max(np.abs(Bl.imag))):.3g}: the real LMIs are not defined"
+    sim = simulate_network(pl.A, pl.B, K, ring, sh.x0, T=sh.T, tau_range=sh.tau_range("A"), eta=sh.eta,
+                           horizon=60.0, runs=4, seed=ctx.seed("directed-ring"), store="final")
+    spread = float(np.max(sim.final.max(axis=1) - sim.final.min(axis=1)))
+    rows = {
+        "directed ring (agent i receives from i-1): eigenvalues of Lbar": [f"{z.real:.4f}{z.imag:+.4f}i" for z in lams],
+        "Theorem 1's subsystem with a complex lambda": refused,
+        "case-A gain on each complex subsystem: mean-square radius (common events)": _r(radii, 5),
+        "full network on the ring, case-A gain, 60 s: largest final disagreement (4 runs)": _r(spread, 3),
+        "across the plausible robots: case-A gain MS-stable on the ring's subsystems": [
+            bool(r["directed_ms_stable"]) for r in sh.robot_sweep.rows],
+    }
+    ledger.check(
+        "directed-graphs",
+        predicate=Predicate("the directed example's subsystem eigenvalues are real (the hypothesis under which "
+                            "the real LMIs of Theorems 1-2 are stated): minus max |Im lambda_i|", -im),
+        method="reduced Laplacian spectrum + reproductions/fan/analysis.subsystem_ms_radius (complex subsystems)",
+        inputs={"reduction (6), (7)": "structure", "directed ring (the suite's example)": "verbatim",
+                **sh.robot_inputs()},
+        witness=Witness(values={"graph": "directed ring of the 5 robots", "lambda": f"{lams[0].real:.4f}{lams[0].imag:+.4f}i"},
+                        relation="max |Im lambda_i| <= 0", lhs=im, rhs=0.0),
+        computed={"max |Im lambda_i|": im, "max MS radius with the case-A gain": max(radii)},
+        headline=(f"Theorems 1-2 do not cover directed graphs: the ring's Lbar has complex eigenvalues "
+                  f"(|Im| = {im:.3f}); the case-A gain happens to be MS-stable on them (radius {max(radii):.4f})"),
+        explanation=(
+            "The reduction (6) needs the eigenvalues lambda_i of Lbar; Theorems 1-2 are stated and proved for one "
+            "real subsystem B_lambda = -lambda B (all lambda_i equal: the complete graph of the example). A "
+            "genuinely directed graph, e.g. the directed ring, has complex lambda_i, for which the real LMIs are "
+            "not even defined (row 2); unequal real lambda_i would need one K "
+            "certified for every subsystem at once, which the paper does not formulate. So the claim 'the "
+            "consensus for MAS with directed information flow was analyzed' is not backed by the theorems. On "
+            "this example the case-A gain still stabilises every complex subsystem in mean square and the "
+            "network reaches consensus (rows): the conclusion is not refuted, the method does not establish it "
+            "(derivations.md, Directed graphs)."
+        ),
+        evidence=Evidence(numbers=rows, text=(
+            "Property tests of the reduction on random digraphs: tests/test_graphs.py::test_reduction_identity, "
+            "tests/test_sim_networked.py::test_decoupled_subsystems_reproduce_the_reduced_model (real "
+            "diagonalisable Lbar only).")),
+    )
+
+
+def claim_common_events(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Sec. 3's one-switch model vs per-node events (the paper's TrueTime set-up): consensus value, times, loss."""
+    ctx.progress("common vs per-node events: consensus values, times, loss effect")
+    rows: dict[str, Any] = {}
+    dev = 0.0
+    for case in ("A", "B"):
+        for eta in (sh.eta, sh.eta_of("second")):
+            common = sh.sim(case, eta, noisy=False)
+            indep = sh.sim(case, eta, noisy=False, kind="independent")
+            tc, ti = common.consensus_value()[:, 1], indep.consensus_value()[:, 1]
+            dev = max(dev, float(np.max(np.abs(ti - tc.mean()))))
+            rows[f"case {case}, eta {eta:g}: theta_inf common (min, max) / per-node (min, max)"] = _r(
+                [tc.min(), tc.max(), ti.min(), ti.max()], 5)
+            mc = np.median(sh.sim(case, eta, noisy=True).settling_time, axis=0)
+            mi = np.median(sh.sim(case, eta, noisy=True, kind="independent").settling_time, axis=0)
+            rows[f"case {case}, eta {eta:g}: median convergence times common / per-node (v, theta, omega) [s]"] = _r(
+                [list(mc), list(mi)], 4)
+    half = 0.05  # half the last printed digit of '2.3'
+    rows["half of the last printed digit of theta_inf = 2.3"] = half
+    ledger.check(
+        "common-events",
+        predicate=Predicate("per-node events give the consensus azimuth of the common-event model to the printed "
+                            "digit: 0.05 minus the largest |theta_inf(per-node) - theta_inf(common)|", half - dev),
+        method="consensus_verify.sim.networked.simulate_network(events='common' | 'independent')",
+        inputs=sh.robot_inputs(**{"one delay/loss event per sample for the network (Sec. 3)": "structure",
+                                  "per-node TrueTime network (Sec. 5)": "structure",
+                                  "gain K (the suite's certified gains)": "reconstructed"}),
+        witness=(Witness(values={"events": "independent per agent", "eta": sh.eta},
+                         relation="|theta_inf(per-node) - theta_inf(common)| <= 0.05", lhs=dev, rhs=half)
+                 if dev > half else None),
+        robustness=None if dev > half else Robustness(
+            varied=sh.varied(*sh.ROBOT_GUESSES), points=1, holding=1,
+            reading="only the reproduction's own robot was simulated per node"),
+        computed={"largest |theta_inf(per-node) - theta_inf(common)|": dev},
+        headline=(f"the one-switch model is not the per-node network: per-node events move theta_inf by up to "
+                  f"{dev:.3f} (printed digit 0.05); times and the loss effect barely change" if dev > half else
+                  f"per-node events keep theta_inf within {dev:.3f} of the common-event value"),
+        explanation=(
+            "The reduction of Sec. 3 to one asynchronous subsystem needs one delay and one loss event per sample "
+            "for the whole network: only then is sum_i u_i = 0 for the balanced complete graph, the mean follows "
+            "the open loop and theta_inf = mean theta0 + mean omega0 / b exactly (derivations.md, The hidden "
+            "common-event assumption). The paper simulates a TrueTime network with a node per robot, i.e. "
+            "independent delays and losses; these break the invariant, and theta_inf spreads over runs "
+            f"(by up to {dev:.3f}, more than the printed digit). The convergence times and the effect of the "
+            "loss rate stay essentially those of the common model (rows; claim more-loss-slower), so the "
+            "per-node network does not explain the published slowdown either."
+        ),
+        evidence=Evidence(numbers=rows, figures=["consensus-azimuth"], text=(
+            "Property test: tests/test_sim_networked.py::test_independent_losses_break_the_invariant.")),
+    )
+
+
+def claim_remark_4_converse(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Remark 4: 'no feasible LMI => not stable' -- refuted by the example itself."""
+    worst = sh.theorem1_rate_bound
+    rho = float(sh.synth_a.ms_radius)
+    ledger.check(
+        "remark-4-converse",
+        predicate=Predicate("infeasible LMIs (17), (18) imply that the loop is not robustly exponentially stable: "
+                            "mean-square radius of a stabilising gain minus 1 (>= 0 if no such gain)", rho - 1.0),
+        method="claim theorem-1 (the printed LMIs are infeasible) + the certified case-A gain's mean-square radius",
+        inputs=sh.robot_inputs(**{"LMIs (17R)/(18R)": "reconstructed", "gain K (corrected Theorem 1)": "reconstructed"}),
+        witness=Witness(values={"LMIs (17), (18)": f"infeasible for every P (rate bound {worst:.4f} <= 1, claim theorem-1)",
+                                "gain": "the certified case-A gain (claim theorem-1-corrected)"},
+                        relation="mean-square spectral radius >= 1 (not stable)", lhs=rho, rhs=1.0),
+        computed={"mean-square radius of the certified gain": rho, "rate bound of the printed LMIs": worst},
+        headline=(f"Remark 4's converse is false: the printed LMIs are infeasible, yet a certified gain makes the "
+                  f"loop exponentially stable (MS radius {rho:.4f} < 1)"),
+        explanation=(
+            "Theorems 1-2 are sufficient conditions; their infeasibility says nothing about stability. On the "
+            "example the printed LMIs have no solution with (16) for any Lyapunov matrix (claim theorem-1), while "
+            "the corrected LMIs give a gain that is certified (claim theorem-1-corrected) and mean-square stable "
+            "(exact test, this row) -- so 'the system will not reach robustly exponentially stable state, if "
+            "there are no feasible solutions' is false (derivations.md, Remark 4)."
+        ),
+        evidence=Evidence(numbers={"mean-square radius": _r(rho, 6), "printed-LMI rate bound": _r(worst, 5)}),
+    )
+
+
+def claim_corollary_ii(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Corollary (ii) is only necessary: non-commuting modes diverge below its bound."""
+    from consensus_verify.ads import corollary_loss_bound, ms_loss_threshold
+
+    psi1 = np.array([[0.5, 4.0], [0.0, 0.5]])  # rho = 0.5 (a stable, strongly non-normal received event)
+    c, s = math.cos(math.pi / 2), math.sin(math.pi / 2)
+    psi2 = 1.1 * np.array([[c, -s], [s, c]])  # rho = 1.1 (an unstable lost event)
+    cb = corollary_loss_bound(psi1, psi2)
+    p_test = 0.5 * cb.paper_p_max
+    th = ms_loss_threshold(psi1, psi2)
+    est = analysis.lyapunov_exponent(psi1[None], psi2, p_test, steps=4000 if sh.quick else 20000, chains=16,
+                                     seed=ctx.seed("corollary-ii"))
+    # the example's own loops are case (i) (open loop critically stable)
+    fam, psi2_robot = sh.modes_family("A")
+    cb_robot = corollary_loss_bound(fam, psi2_robot)
+    rows = {
+        "modes: Psi_1 = [[0.5, 4], [0, 0.5]], Psi_2 = 1.1 x rotation by 90 degrees": "",
+        "rho_1, rho_2": _r([cb.rho_1, cb.rho_2], 6),
+        "Corollary case and its admissible p": [cb.case, _r(cb.paper_p_max, 6)],
+        "tested loss rate p (half the bound)": _r(p_test, 6),
+        "exact mean-square threshold p*": _r(th.p_star, 6),
+        "top Lyapunov exponent at p (mean, standard error) [1/step]": _r([est.mean, est.stderr], 4),
+        "the example's loops: Corollary case (rho_1, rho_2)": [cb_robot.case, _r(cb_robot.rho_1, 6), _r(cb_robot.rho_2, 6)],
+    }
+    lhs = est.mean - 5 * est.stderr
+    ledger.check(
+        "corollary-ii",
+        predicate=Predicate("every loss rate below the Corollary (ii) bound gives stability: minus (top Lyapunov "
+                            "exponent - 5 standard errors) at half the bound", -lhs),
+        method="consensus_verify.ads.corollary_loss_bound + analysis.lyapunov_exponent + ads.ms_loss_threshold",
+        inputs={"Corollary (ii) formula, rho_s = max |lambda(Psi_s)|": "structure",
+                "two-event system (the suite's example; the robot is case (i))": "verbatim"},
+        witness=Witness(values={"Psi_1": psi1.tolist(), "Psi_2": _r(psi2.tolist(), 6), "p": _r(p_test, 6)},
+                        relation="top Lyapunov exponent - 5 standard errors <= 0 [1/step]", lhs=lhs, rhs=0.0),
+        computed={"bound": cb.paper_p_max, "p tested": p_test, "Lyapunov exponent": est.mean, "MS threshold": th.p_star},
+        headline=(f"Corollary (ii) is not sufficient: at p = {p_test:.3f} < {cb.paper_p_max:.3f} the top Lyapunov "
+                  f"exponent is {est.mean:+.3f} per step (almost-sure divergence; MS-unstable from p* = {th.p_star:.3f})"),
+        explanation=(
+            "The bound p < ln rho_1/(ln rho_1 - ln rho_2) follows from Lemma 4 (alpha_s < 1/rho_s for a common "
+            "quadratic V) and (16): it is what Lemma 2 could at best certify, a necessary condition for a Lemma-2 "
+            "certificate, not a stability guarantee (derivations.md, The Corollary). With non-commuting events "
+            "the spectral radii say little about products: here the received event is stable but non-normal, "
+            "the lost event an expanding rotation, and at half the admissible loss rate almost every trajectory "
+            "diverges. The paper's robot is case (i) (row), so this is checked on a two-event system of the "
+            "suite."
+        ),
+        evidence=Evidence(numbers=rows, text="Property test of the formula: tests/test_ads.py::test_corollary_case_ii_formula."),
+    )
+
+
+def claim_psi2_stated_state(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Eq. (11): Z = [z(k); z(k-1)] with the lost-event map mis-models two consecutive losses."""
+    prob = sh.problem("A")
+    K = sh.gain("A")
+    d = prob.discretization(0.5 * prob.T)
+    lit = case_a_modes(d, K, coords="paper_literal")
+    hold = case_a_modes(d, K, coords="paper")
+    n = prob.n_states
+    z_prev, z0 = sh.x0[1] - sh.x0[0], sh.x0[2] - sh.x0[0]
+    Z0 = np.concatenate([z0, z_prev])
+    Z1 = hold.psi1 @ Z0  # received: [z(1); z(0)]
+    # the loop itself (the hold reading is the loop: tests/test_closed_loop.py)
+    Zh = hold.psi2 @ (hold.psi2 @ Z1)  # two losses, input K z(0) held
+    Zl = lit.psi2 @ (lit.psi2 @ Z1)
+    z2 = hold.psi2 @ Z1
+    gap_lit = float(np.max(np.abs(Zl[:n] - Zh[:n])))
+    gap_state = float(np.max(np.abs(Zh[n:] - z2[:n])))  # the hold reading's second block is not z(k-1)
+    scale = float(np.max(np.abs(Zh[:n])))
+    worst = min(gap_lit, gap_state) / scale
+    rows = {
+        "literal reading ([I, 0] second row): |z(3) - true z(3)| after two losses": _r(gap_lit, 4),
+        "hold reading ([0, I] second row): |second block - z(k-1)| after two losses": _r(gap_state, 4),
+        "|z(3)| (scale)": _r(scale, 4),
+        "expected gap of the literal reading B_T K (z(1) - z(0))": _r(float(np.max(np.abs(d.BT @ K @ (Z1[:n] - Z0[:n])))), 4),
+    }
+    ledger.check(
+        "psi2-stated-state",
+        predicate=Predicate("one reading of (11) with the stated state Z = [z(k); z(k-1)] reproduces the loop over "
+                            "two consecutive losses: 1e-9 minus the smaller relative gap of the two readings",
+                            1e-9 - worst),
+        method="consensus_verify.closed_loop.case_a_modes (coords 'paper' and 'paper_literal')",
+        inputs=sh.robot_inputs(**{"Psi_1 of (10), stated Z": "structure", "second block row of (11) (both readings)": "reconstructed", "gain K (corrected Theorem 1)": "reconstructed"}),
+        witness=Witness(values={"events": "reception, loss, loss", "tau' [s]": 0.5 * prob.T,
+                                "initial z(0), z(-1)": "from the paper's initial states"},
+                        relation="smaller relative gap of the two readings <= 1e-9", lhs=worst, rhs=1e-9),
+        computed={"relative gap, literal reading": gap_lit / scale, "relative gap of the state, hold reading": gap_state / scale},
+        headline=("the stated state Z = [z(k); z(k-1)] cannot describe two losses in a row: the literal (11) applies "
+                  "K z(k-1), never sent; the hold reading keeps the last transmitted state instead of z(k-1)"),
+        explanation=(
+            "A loss holds the previous input (Sec. 3, Remark 2; the hold reading reproduces the loop exactly). "
+            "With Z = [z(k); z(k-1)] the lost-event map must produce K z(k-1) as the next input, which is the "
+            "input of the last *reception* only after a single loss. After two losses the literal second row "
+            "[I, 0] feeds back K z(k-1), a state that was never transmitted (gap B_T K (z(1) - z(0)), row 4); "
+            "the reconstructed row [0, I] holds the input correctly but then the second block is the last "
+            "transmitted state, not z(k-1). The paper's state definition is wrong under consecutive losses; the "
+            "consistent model is Z = [z(k); zbar(k)] with zbar the last transmitted state (derivations.md, The "
+            "lost-event map)."
+        ),
+        evidence=Evidence(numbers=rows, text="Property test: tests/test_closed_loop.py::test_literal_s2_reading_is_not_a_hold."),
+    )
+
+
+def claim_case_b_stated_state(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Eq. (14): Z = [z; u(k-1); u(k-2)] is the state only without loss (case B, m = 2)."""
+    prob = sh.problem("B")
+    K = sh.gain("B")
+    n, p = prob.n_states, prob.n_inputs
+    rng = ctx.rng("case-b-stated-state")
+    hist = [K @ (sh.x0[2] - sh.x0[0]), K @ (sh.x0[3] - sh.x0[0])]  # u(-1), u(-2)
+    z = sh.x0[1] - sh.x0[0]
+    zeta = paper_state_from_history(z, hist)
+    no_loss_gap = 0.0
+    for _ in range(6):
+        md = case_b_modes(discretize_delayed(prob.A, prob.B_lambda, prob.T, prob.T + float(rng.uniform(0.1, 0.9)) * prob.T), K)
+        u_k = K @ zeta[:n]
+        zeta = md.psi1 @ zeta
+        hist = [u_k, *hist[:-1]]
+        no_loss_gap = max(no_loss_gap, float(np.max(np.abs(zeta - paper_state_from_history(zeta[:n], hist)))))
+    md = case_b_modes(discretize_delayed(prob.A, prob.B_lambda, prob.T, 1.5 * prob.T), K)
+    u_k = K @ zeta[:n]
+    lost = md.psi2 @ zeta
+    hist2 = [u_k, *hist[:-1]]
+    gap = float(np.max(np.abs(lost[-p:] - hist2[-1])))
+    scale = float(np.max(np.abs(lost[-p:]))) or 1.0
+    rows = {
+        "without loss: max |register state - [z; u(k-1); u(k-2)]| over 6 steps": _r(no_loss_gap, 3),
+        "after one loss: held input h (the register model) vs the paper's last slot u(k-2)": [_r(lost[-p:], 5), _r(hist2[-1], 5)],
+        "relative gap": _r(gap / scale, 4),
+    }
+    ledger.check(
+        "case-b-stated-state",
+        predicate=Predicate("the stated state [z; u(k-1); u(k-2)] is the loop's state after a loss: 1e-9 minus the "
+                            "relative gap between the held input and u(k-2)", 1e-9 - gap / scale),
+        method="consensus_verify.closed_loop.case_b_modes + paper_state_from_history",
+        inputs=sh.robot_inputs(**{"stated Z of (14)": "structure", "Psi_2 of (15)": "reconstructed",
+                                  "gain K (corrected Theorem 2)": "reconstructed"}),
+        witness=Witness(values={"events": "6 receptions, then one loss", "tau [s]": 1.5 * prob.T},
+                        relation="|held input - u(k-2)| / |held input| <= 1e-9", lhs=gap / scale, rhs=1e-9),
+        computed={"relative gap after one loss": gap / scale, "gap without loss": no_loss_gap},
+        headline=("case B's stated state [z; u(k-1); u(k-2)] is the state only without loss: after one loss the "
+                  f"actuator holds an older input (relative gap {gap / scale:.2g})"),
+        explanation=(
+            "Without loss the register model [z; u(k-1) in flight; h held] equals the paper's Z = [z; u(k-1); "
+            "u(k-2)] (row 1: round-off). After a loss the actuator keeps the input it holds, which is then no "
+            "longer u(k-2): the paper's state and its (15) (of which only the first row is readable) cannot "
+            "describe repeated losses. The reconstructed Psi_2 of the register model does (claim "
+            "reduction-steps, with losses; derivations.md, Case B)."
+        ),
+        evidence=Evidence(numbers=rows, text=(
+            "Property test: tests/test_closed_loop.py::test_case_b_paper_coordinates_agree_exactly_without_loss.")),
+    )
+
+
+# =============================================================================================
+# the example's standing assumptions and the proof steps on its data
+# =============================================================================================
+
+
+def claim_robot_assumptions(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Eq. (1)'s assumptions, A diagonalisable (Sec. 3), and (33) from the Newton-Euler equations (32)."""
+    pl = sh.robot.plant
+    A, B, C = pl.A, pl.B, pl.C
+    try:
+        check_stabilisable(A, B, sh.T)
+        stab = 1.0
+    except ValueError:
+        stab = -1.0
+    rank_b = int(np.linalg.matrix_rank(B))
+    obs = int(np.linalg.matrix_rank(np.vstack([C @ np.linalg.matrix_power(A, k) for k in range(A.shape[0])])))
+    lam, V = np.linalg.eig(A)
+    cond = float(np.linalg.cond(V))
+    p = sh.robot.params
+    co = differential_drive_coefficients(**p)  # type: ignore[arg-type]
+    # Newton-Euler: (M r^2 + 2 I_w) v' = k r (u_l + u_r) - 2 c v, (I_v r^2 + 2 I_w l^2) omega' = k r l (u_r - u_l) - 2 c l^2 omega
+    rng = ctx.rng("robot-newton-euler")
+    x, u = rng.standard_normal(3), rng.standard_normal(2)
+    mv = p["M"] * p["r"] ** 2 + 2 * p["I_w"]
+    mw = p["I_v"] * p["r"] ** 2 + 2 * p["I_w"] * p["l"] ** 2
+    ne = np.array([(p["k"] * p["r"] * (u[0] + u[1]) - 2 * p["c"] * x[0]) / mv, x[2],
+                   (p["k"] * p["r"] * p["l"] * (u[1] - u[0]) - 2 * p["c"] * p["l"] ** 2 * x[2]) / mw])
+    ne_err = float(np.max(np.abs(A @ x + B @ u - ne)))
+    slack = min(stab, rank_b - B.shape[1] + 0.5, obs - A.shape[0] + 0.5, 1e6 - cond, 1e-12 - ne_err)
+    rb = sh.robot_sweep
+    ledger.check(
+        "robot-assumptions",
+        predicate=Predicate("(A, B) stabilisable, B full column rank, (A, C) observable, A diagonalisable "
+                            "(eigenvector condition < 1e6), (33) solves (32) to round-off: the smallest margin", slack),
+        method="consensus_verify.synthesis.sampled_hinf.check_stabilisable + ranks + plants.differential_drive_robot",
+        inputs=sh.robot_inputs(),
+        robustness=sh.robot_robustness("assumptions_hold", "stabilisable with B of full column rank for that robot"),
+        computed={"rank B": rank_b, "observability rank": obs, "cond(eigenvectors of A)": cond, "Newton-Euler residual": ne_err},
+        headline=f"the robot satisfies the standing assumptions; eigenvalues of A = {', '.join(f'{v:.4g}' for v in np.sort(lam.real))}",
+        explanation=(
+            "The robot's A = diag(-a, [[0, 1], [0, -b]]) has distinct eigenvalues -a, 0, -b (a, b > 0), so it is "
+            "diagonalisable; B acts on v and omega, (A, B) is stabilisable (the uncontrollable direction would "
+            "have to be theta without omega, which B reaches through omega), C = I. Note the eigenvalue 0: the "
+            "paper's 'without loss of generality nonzero' fails (claim paper-F-form)."
+        ),
+        evidence=Evidence(numbers={"a, b, beta_v, beta_omega": _r([co.a, co.b, co.beta_v, co.beta_omega], 6),
+                                   "assumptions across the plausible robots": [bool(r["assumptions_hold"]) for r in rb.rows]},
+                          text="Property test: tests/test_plants.py::test_robot_matrices_solve_the_newton_euler_equations."),
+    )
+
+
+def claim_four_node_laplacian(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Fig. 1: the printed Laplacian of the 4-node complete digraph."""
+    adj = np.ones((4, 4)) - np.eye(4)
+    L = np.asarray(laplacian(adj), dtype=float)
+    ledger.compare(
+        "four-node-laplacian",
+        L.tolist(),
+        method=laplacian,
+        tolerance=Tolerance(0.0, "abs", "integer matrix, exact"),
+        inputs={"adjacency 11' - I (Fig. 1, printed)": "verbatim"},
+        evidence=Evidence(numbers={"L": L.tolist()}),
+    )
+
+
+def _step_robustness(sh: Any, column: str, reading: str) -> Robustness:
+    return sh.robot_robustness(column, reading)
+
+
+def claim_reduction_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Eqs. (2)-(7) and the ADS form on the example: full network = reduced = decoupled = Psi_s, with losses."""
+    pl = sh.robot.plant
+    errs = {c: analysis.reduction_errors(pl.A, pl.B, sh.gain(c), sh.adjacency, sh.x0, T=sh.T, tau_range=sh.tau_range(c),
+                                         eta=sh.eta, steps=300 if sh.quick else 600, seed=ctx.seed(f"reduction-{c}"))
+            for c in ("A", "B")}
+    keys = ("ML_minus_LbarM", "Lbar_entries", "full_vs_reduced", "reduced_vs_decoupled", "decoupled_vs_modes")
+    worst = max(errs[c][k] for c in errs for k in keys)
+    rtol = sweeps_mod.STEP_RTOL
+    ledger.check(
+        "reduction-steps",
+        predicate=Predicate(f"every reduction step reproduces the next to round-off: {rtol:g} minus the largest "
+                            "relative error", rtol - worst),
+        method="reproductions/fan/analysis.reduction_errors (sim.networked: network, reduced, decoupled; closed_loop modes)",
+        inputs=sh.robot_inputs(**{"initial states": "verbatim", "protocol (2), (3); z_i, Lbar (4-1)": "verbatim",
+                                  "gain K (corrected theorems)": "reconstructed"}),
+        robustness=_step_robustness(sh, "steps_reduction", "the same errors are within tolerance for that robot (own gains)"),
+        computed={"largest relative error": worst},
+        headline=f"the reduction (4)-(7) and the asynchronous form hold on the example to {worst:.1g} (with losses, both cases)",
+        explanation="",
+        evidence=Evidence(numbers={f"case {c}": _r(v, 3) for c, v in errs.items()}, text=(
+            "Property tests that generalise these steps: tests/test_graphs.py::test_reduction_identity, "
+            "tests/test_sim_networked.py::test_reduced_model_reproduces_the_full_network, "
+            "::test_decoupled_subsystems_reproduce_the_reduced_model, tests/test_closed_loop.py.")),
+    )
+
+
+def claim_discretisation_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Eqs. (8), (9), (12), (13) on the robot against numerical integration."""
+    pl = sh.robot.plant
+    e = analysis.discretisation_errors(pl.A, -sh.lam * pl.B, sh.T, seed=ctx.seed("discretisation"))
+    slack = min(sweeps_mod.ODE_RTOL - e["sampled_vs_ode"], sweeps_mod.STEP_RTOL - e["B0_plus_B1_minus_BT"],
+                -e["case_b_periods_without_exactly_one_arrival"], sweeps_mod.STEP_RTOL - e["case_b_vs_case_a_matrices"])
+    ledger.check(
+        "discretisation-steps",
+        predicate=Predicate("the sampled models match solve_ivp (rel. 1e-8, its own accuracy), B0 + B1 = B_T and the "
+                            "case-B matrices equal case A's (1e-9), one arrival per case-B period: the smallest margin", slack),
+        method="reproductions/fan/analysis.discretisation_errors (sampled.discretize_delayed vs scipy solve_ivp)",
+        inputs=sh.robot_inputs(),
+        robustness=_step_robustness(sh, "steps_discretisation", "the same checks pass for that robot"),
+        computed=_r(e, 3),
+        headline=f"the sampled models (8), (9), (12), (13) are exact (vs solve_ivp: {e['sampled_vs_ode']:.1g} relative)",
+        explanation="",
+        evidence=Evidence(numbers=_r(e, 3), text=(
+            "Property tests: tests/test_sampled.py (discretisation vs solve_ivp, B0 + B1 = B_T), "
+            "tests/test_closed_loop.py::test_case_b_register_model_is_the_sampled_loop.")),
+    )
+
+
+def claim_uncertainty_bound(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Sec. 3 after (7): F'F <= I with admissible a_i, and the decomposition reproduces B0, B1."""
+    prob = sh.problem("A")
+    e = analysis.uncertainty_errors(prob.A, prob.B_lambda, prob.T, prob.frac_range)
+    slack = min(1.0 + 1e-12 - e["max_F_norm"], sweeps_mod.STEP_RTOL - e["reconstruction_error"])
+    ledger.check(
+        "uncertainty-bound",
+        predicate=Predicate("max ||F(tau)|| <= 1 and B0bar + D F E = B0(tau) to 1e-9 over 201 delays: the smaller margin", slack),
+        method="reproductions/fan/analysis.uncertainty_errors (uncertainty.delay_uncertainty, form 'paper')",
+        inputs=sh.robot_inputs(**{"decomposition and a_i condition (Sec. 3)": "structure"}),
+        robustness=_step_robustness(sh, "steps_uncertainty", "the bound and the reconstruction hold for that robot"),
+        computed=_r(e, 4),
+        headline=f"with admissible a_i, ||F(tau)|| <= {e['max_F_norm']:.6g} and the decomposition is exact ({e['reconstruction_error']:.1g})",
+        explanation=(
+            "Holds on the nonzero eigenvalues of the robot's A with the paper's a_i rule; at the zero eigenvalue "
+            "the printed form is undefined and its affine limit is used (claim paper-F-form)."),
+        evidence=Evidence(numbers=_r(e, 4), text=(
+            "Property tests: tests/test_uncertainty.py::test_paper_form_reconstructs_and_bounds_F, "
+            "::test_paper_form_unstable_or_refuses_zero.")),
+    )
+
+
+def claim_augmented_loop_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Lemmas 1-4, the Schur step and the coordinates of (10) on the certified loops of the example."""
+    res = sh.synth_a
+    prob = sh.problem("A")
+    lem = analysis.lemma_checks(prob, res.K, res.P, (res.alpha_1, float(res.alpha_2)), res.gamma,
+                                seed=ctx.seed("lemma-checks"), steps=500 if sh.quick else 2000)
+    from consensus_verify.closed_loop import case_a_coordinate_map
+
+    K = res.K
+    gaps = []
+    for t in prob.tau_grid(5):
+        d = prob.discretization(float(t))
+        mn, pp = case_a_modes(d, K), case_a_modes(d, K, coords="paper")
+        Mmap = case_a_coordinate_map(K)
+        gaps.append(max(float(np.max(np.abs(mn.psi1 @ Mmap - Mmap @ pp.psi1))),
+                        float(np.max(np.abs(mn.psi2 @ Mmap - Mmap @ pp.psi2)))))
+    coord_gap = max(gaps)
+    slack = min(min(lem.values()), sweeps_mod.STEP_RTOL - coord_gap)
+    ledger.check(
+        "augmented-loop-steps",
+        predicate=Predicate("Lemma 1 (Petersen), Lemma 2 (sequence bound, largest rate), Schur signs, Lemma 3 "
+                            "(w = 0), Lemma 4 (alpha_s < 1/rho_s) and the coordinate map of (10) hold on the "
+                            "certified case-A loop: the smallest margin", slack),
+        method="reproductions/fan/analysis.lemma_checks + closed_loop.case_a_coordinate_map",
+        inputs=sh.robot_inputs(**{"gain K, P (corrected Theorem 1)": "reconstructed",
+                                  "Lemmas 1-4 (standard forms)": "structure"}),
+        robustness=_step_robustness(sh, "steps_lemmas", "the lemma checks hold on that robot's certified loop"),
+        computed=_r({**lem, "coordinate map gap": coord_gap}, 4),
+        headline=f"Lemmas 1-4 and the proof steps hold on the certified loop (smallest margin {slack:.2g})",
+        explanation="",
+        evidence=Evidence(numbers=_r({**lem, "coordinate map gap": coord_gap}, 4), text=(
+            "Property tests: tests/test_synthesis_sampled_hinf.py (Petersen form, Schur signs), tests/test_ads.py "
+            "(Lemma 2 bound, best alphas), tests/test_closed_loop.py::test_paper_and_minimal_coordinates_agree_via_map.")),
+    )
+
+
+def claim_case_b_delay_wording(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Fig. 9's text calls the case-B delay 'short' (a delay within one sampling period)."""
+    lo, hi = sh.tau_range("B")
+    ledger.check(
+        "case-b-delay-wording",
+        predicate=Predicate("the case-B delay is short (at most one sampling period): T minus its lower end", sh.T - lo,
+                            strict=True),
+        method="published.toml [inputs.network] (case B range against T)",
+        inputs={"T, case-B delay range": "structure"},
+        witness=Witness(values={"T [s]": sh.T, "case-B delays [s]": [lo, hi]},
+                        relation="lower end of the case-B delays < T", lhs=lo, rhs=sh.T),
+        computed={"T": sh.T, "tau range B": [lo, hi]},
+        headline="a slip: Fig. 9's text calls the long delay (0.01 s < tau < 0.02 s > T) 'short'",
+        explanation="A wording slip without consequence: the case-B delay exceeds one sampling period (case B, m = 2).",
+        evidence=Evidence(numbers={"T": sh.T, "case B": [lo, hi]}),
+    )
+
+
+#: The claims of this module, in the order reproduce.py computes them (after its own).
+CHECK_CLAIMS = [
+    claim_four_node_laplacian,
+    claim_robot_assumptions,
+    claim_reduction_steps,
+    claim_discretisation_steps,
+    claim_uncertainty_bound,
+    claim_augmented_loop_steps,
+    claim_psi2_stated_state,
+    claim_case_b_stated_state,
+    claim_directed_graphs,
+    claim_common_events,
+    claim_remark_4_converse,
+    claim_corollary_ii,
+    claim_hinf_unweighted_bound,
+    claim_hinf_mean_square,
+    claim_case_b_delay_wording,
+]
