@@ -5,6 +5,8 @@
   fact bitwise, every row is computed the same way whatever the batch).
 * The event-local engine agrees with the solve_ivp reference and with the
   global-restart fast path to the integration error (same event sequence).
+* The compiled kernel (numba) and the pure-numpy path give the same events
+  (times within 1e-10 s: round-off amplified over hundreds of events; observed ~1e-13).
 * The vectorised root isolation finds the same earliest root as the recursive
   Bernstein search, also for a tangency and for two close roots.
 
@@ -81,14 +83,15 @@ def batches(draw: st.DrawFn) -> tuple[list[EventTriggeredNetwork], list[DynamicT
     return nets, rules, x0, xh0
 
 
-@given(batches())
+@pytest.mark.parametrize("kernel", ["numpy", "numba"])
+@given(data=batches())
 def test_batched_and_single_network_give_the_same_events(
-    data: tuple[list[EventTriggeredNetwork], list[DynamicTrigger], np.ndarray, np.ndarray],
+    kernel: str, data: tuple[list[EventTriggeredNetwork], list[DynamicTrigger], np.ndarray, np.ndarray],
 ) -> None:
     nets, rules, x0, xh0 = data
-    batch = simulate_batch(nets, rules, x0, xh0, 1.0, n_eval=11)
+    batch = simulate_batch(nets, rules, x0, xh0, 1.0, n_eval=11, kernel=kernel)
     for b, net in enumerate(nets):
-        alone = simulate_batch([net], [rules[b]], x0[b], xh0[b], 1.0, n_eval=11)[0]
+        alone = simulate_batch([net], [rules[b]], x0[b], xh0[b], 1.0, n_eval=11, kernel=kernel)[0]
         assert np.array_equal(alone.event_agent, batch[b].event_agent)
         assert np.array_equal(alone.event_cause, batch[b].event_cause)
         assert np.abs(alone.event_time - batch[b].event_time).max() <= SAME_TOL
@@ -147,6 +150,43 @@ def test_local_engine_with_link_failures_and_a_static_rule() -> None:
         assert _max_event_gap(loc, ref) <= REF_TOL
         assert np.array_equal(loc.stop_times, ref.stop_times)
         assert np.array_equal(loc.event_cause, ref.event_cause)
+
+
+#: numba vs numpy: the same algorithm with another order of the floating-point operations
+KERNEL_TOL = 1e-10
+
+
+def test_compiled_kernel_matches_the_numpy_path() -> None:
+    from consensus_verify.nonlinear import CubicDrag
+
+    x0, xh0 = _auv_init()
+    cubic = CubicDrag(K_DRAG, 10.0, state_dim=6, indices=(3, 4, 5))
+    failures = [(0.3, 0.7, [(1, 0), (5, 0)]), (0.5, 0.9, [(0, 5)])]
+    nets = [
+        EventTriggeredNetwork(A_AUV, B_AUV, C_AUV, K_AUV, LOB_AUV, A_STAR, H=H_AUV, phi=cubic),
+        EventTriggeredNetwork(A_AUV, B_AUV, C_AUV, K_AUV, LOB_AUV, A_STAR, H=H_AUV, phi=cubic,
+                              link_failures=failures),
+    ]
+    bn = bhat_norm_from_gain(K_AUV, MU_AUV)
+    rules = [_rule(1.0, 0.6, 0.5, 1.0, bn), _rule(1.5, 0.4, 0.3, 0.7, bn)]
+    x0s, xh0s = np.stack([x0, 0.5 * x0]), np.stack([xh0, 0.5 * xh0])
+    fast = simulate_batch(nets, rules, x0s, xh0s, 1.5, n_eval=31, kernel="numba")
+    slow = simulate_batch(nets, rules, x0s, xh0s, 1.5, n_eval=31, kernel="numpy")
+    for f, s in zip(fast, slow, strict=True):
+        assert f.method == "rk4-local-numba" and s.method == "rk4-local-batch"
+        assert _max_event_gap(f, s) <= KERNEL_TOL
+        assert np.array_equal(f.event_cause, s.event_cause)
+        assert np.array_equal(f.stop_times, s.stop_times)
+        for name in ("x", "xhat", "u", "h", "g"):
+            assert np.abs(getattr(f, name) - getattr(s, name)).max() <= 1e-9, name
+    # the CubicDrag and the plain function give the same closed loop (numpy path both)
+    plain = simulate_batch([_auv_net()], rules[0], x0, xh0, 1.5, n_eval=31)[0]
+    assert plain.method == "rk4-local-batch"  # a Python phi cannot go to the kernel
+    assert _max_event_gap(plain, fast[0]) <= KERNEL_TOL
+    with pytest.raises(ValueError, match="kernel='numba' needs"):
+        simulate_batch([_auv_net()], rules[0], x0, xh0, 0.1, kernel="numba")
+    with pytest.raises(ValueError, match="kernel must be"):
+        simulate_batch([_auv_net()], rules[0], x0, xh0, 0.1, kernel="C")
 
 
 def test_vector_roots_agree_with_the_recursive_search() -> None:

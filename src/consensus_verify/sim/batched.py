@@ -328,6 +328,7 @@ def simulate_batch(
     t_eval: ArrayLike | None = None,
     n_eval: int = 501,
     max_events: int = 1_000_000,
+    kernel: str = "auto",
 ) -> list[EventTriggeredResult]:
     """Simulate ``B`` independent event-triggered networks of one size in one vectorised pass.
 
@@ -350,6 +351,13 @@ def simulate_batch(
     t_final, dt, xtol, t_eval, n_eval, max_events:
         As for :func:`~consensus_verify.sim.event_triggered.simulate`
         (``max_events`` per network).
+    kernel:
+        ``"numpy"``: the vectorised numpy path (networks in lockstep, events in
+        rounds: the earliest pending event of every network at once).
+        ``"numba"``: the same algorithm compiled (:mod:`consensus_verify.sim._kernel`;
+        ``phi`` must be ``None`` or a :class:`consensus_verify.nonlinear.CubicDrag`).
+        ``"auto"`` (default): numba when it is installed and ``phi`` allows it.
+        The two paths give the same events (times to round-off; the tests compare them).
 
     Returns one :class:`~consensus_verify.sim.event_triggered.EventTriggeredResult`
     per network (``method = "rk4-local-batch"``, ``W = None``).
@@ -397,7 +405,168 @@ def simulate_batch(
     xtol = check_positive(xtol, "xtol")
     if xtol >= dt:
         raise ValueError(f"xtol = {xtol} must be smaller than dt = {dt}")
+    if kernel not in ("auto", "numba", "numpy"):
+        raise ValueError(f"kernel must be 'auto', 'numba' or 'numpy', got {kernel!r}")
+    use_numba = kernel == "numba" or (kernel == "auto" and _numba_ok(base))
+    if use_numba:
+        if not _numba_ok(base):
+            raise ValueError(
+                "kernel='numba' needs numba installed and phi None or a CubicDrag "
+                "(consensus_verify.nonlinear); use kernel='numpy'"
+            )
+        return _run_numba(nets, setups, dt, xtol)
     return _run(nets, setups, dt, xtol)
+
+
+def _numba_ok(net: EventTriggeredNetwork) -> bool:
+    """Whether the compiled kernel can run this plant (numba importable, phi None or CubicDrag)."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return False
+    from consensus_verify.nonlinear import CubicDrag
+
+    return net.phi is None or (type(net.phi) is CubicDrag and net.phi.state_dim == net.n_states)
+
+
+def _run_numba(
+    nets: list[EventTriggeredNetwork], setups: list[_Setup], dt: float, xtol: float
+) -> list[EventTriggeredResult]:
+    """Pack the batch into flat arrays and run :func:`consensus_verify.sim._kernel.run_networks`."""
+    from consensus_verify.sim import _kernel
+
+    wall0 = _time.perf_counter()
+    base = nets[0]
+    Bn, N, p = len(nets), base.n_agents, base.n_states
+    NB = Bn * N
+    d = 2 * p
+    T = setups[0].t_final
+    grid = setups[0].grid
+    A, Bm, C, K, Lob, H = base.A, base.B, base.C, base.K, base.L_ob, base.H
+    Mt = np.zeros((d, d))
+    Mt[:p, :p] = A.T
+    Mt[:p, p:] = (Lob @ C).T
+    Mt[p:, p:] = (A - Lob @ C).T
+    BKT = np.ascontiguousarray((Bm @ K).T)
+    phi = base.phi
+    if phi is None:
+        has_phi, kd, idx, HT = False, 0.0, np.zeros(0, dtype=np.int64), np.zeros((0, p))
+    else:
+        has_phi = True
+        kd = float(phi.k)  # type: ignore[attr-defined]
+        idx = np.asarray(phi.indices, dtype=np.int64)  # type: ignore[attr-defined]
+        HT = np.ascontiguousarray(H.T)
+    bn = np.empty(NB)
+    pi = np.empty(NB)
+    beta = np.empty(NB)
+    rate = np.empty(NB)
+    eta_init = np.empty(NB)
+    for b, s in enumerate(setups):
+        c = s.coeffs
+        assert c is not None
+        sl = slice(b * N, (b + 1) * N)
+        bn[sl], pi[sl], beta[sl] = c.bhat_norm, c.pi, c.beta
+        rate[sl] = c.nu * c.pi
+        eta_init[sl] = c.pi * c.h0 / c.bhat_norm
+    h_scale = bn / pi
+    # graph segments: one CSR (with diagonal) and its transpose per network and switch interval
+    seg_off = [0]
+    seg_t: list[float] = []
+    ips, tips, ixs, dats, tixs = [], [], [], [], []
+    ix_off, tix_off = [0], [0]
+    for net, s in zip(nets, setups, strict=True):
+        for ts in [0.0, *s.switches.tolist()]:
+            L = _batch_laplacian([net], [ts])
+            LT = L.T.tocsr()
+            LT.sort_indices()
+            seg_t.append(ts)
+            ips.append(L.indptr.astype(np.int64))
+            tips.append(LT.indptr.astype(np.int64))
+            ixs.append(L.indices.astype(np.int64))
+            dats.append(L.data.astype(float))
+            tixs.append(LT.indices.astype(np.int64))
+            ix_off.append(ix_off[-1] + L.indices.size)
+            tix_off.append(tix_off[-1] + LT.indices.size)
+        seg_off.append(len(seg_t))
+    W_init = np.concatenate([np.concatenate([s.x0, s.xhat0], axis=1) for s in setups], axis=0)
+    max_ev = np.array([s.max_events for s in setups], dtype=np.int64)
+    n_grid = grid.size
+    out_x = np.zeros((n_grid, NB, d))
+    out_S = np.zeros((n_grid, NB, p))
+    out_h = np.zeros((n_grid, NB))
+    n_stops = sum(len(s.switches) + 1 for s in setups)
+    cap = max(1024, 64 * NB)
+    while True:
+        ev = [np.empty(cap), np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap),
+              np.empty(cap), np.empty(cap, np.int64)]
+        stop_t = np.empty(n_stops)
+        stop_b = np.empty(n_stops, np.int64)
+        counts = np.zeros(4, np.int64)
+        status, info = _kernel.run_networks(  # type: ignore[call-arg]
+            N, W_init, bn, beta, rate, eta_init, h_scale, max_ev,
+            Mt, BKT, HT, has_phi, kd, idx,
+            np.asarray(seg_off, np.int64), np.asarray(seg_t), np.stack(ips), np.asarray(ix_off, np.int64),
+            np.concatenate(ixs), np.concatenate(dats), np.stack(tips), np.asarray(tix_off, np.int64),
+            np.concatenate(tixs),
+            T, dt, xtol, grid,
+            _QUARTIC_VINV, _GRAM_TO_BERN.T.copy(), _ELEV_T, _GL_X, _GL_W, _BERN_GL, _SUB, _BERN_TO_POW_T,
+            out_x, out_S, out_h, *ev, stop_t, stop_b, counts,
+        )
+        if status == 1:
+            cap *= 4
+            continue
+        break
+    if status == 2:
+        raise TooManyEventsError(
+            f"network {info}: more than max_events = {int(max_ev[info])} events "
+            "(near-Zeno triggering?); raise max_events if this is expected"
+        )
+    if status == 3:
+        raise FloatingPointError(f"network {info}: the state became non-finite (unstable loop or dt too large)")
+    ne = int(counts[0])
+    ev_t, ev_i, ev_c, ev_g, ev_h, ev_b = (np.asarray(a[:ne]) for a in ev)
+    wall = _time.perf_counter() - wall0
+    out_u = np.einsum("knp,qp->knq", out_S, K)
+    results = []
+    for b, (net, s) in enumerate(zip(nets, setups, strict=True)):
+        sel = np.flatnonzero(ev_b == b)
+        order = sel[np.argsort(ev_t[sel], kind="stable")]
+        sl = slice(b * N, (b + 1) * N)
+        results.append(
+            _result(net, s, grid, out_x[:, sl], out_S[:, sl], out_u[:, sl], out_h[:, sl],
+                    ev_t[order], ev_i[order], ev_c[order], ev_g[order], ev_h[order],
+                    stop_t[stop_b == b], xtol, "rk4-local-numba",
+                    {"wall_time": wall, "batch_size": float(Bn), "n_steps_batch": float(counts[2]), "dt": dt})
+        )
+    return results
+
+
+def _result(
+    net: EventTriggeredNetwork, s: _Setup, grid: FloatArray, Wg: FloatArray, Sg: FloatArray, Ug: FloatArray,
+    Hg: FloatArray, ev_t: np.ndarray, ev_i: np.ndarray, ev_c: np.ndarray, ev_g: np.ndarray, ev_h: np.ndarray,
+    stops: FloatArray, xtol: float, method: str, stats: dict[str, float],
+) -> EventTriggeredResult:
+    """One network's result; ``g`` on the grid from ``S = -L(t) xhat`` (the graph in force there)."""
+    p = net.n_states
+    N = net.n_agents
+    Xh = Wg[:, :, p:]
+    L0 = net.laplacian_at(0.0)
+    if net.link_failures:
+        S_grid = np.stack([-(net.laplacian_at(float(t)) @ Xh[k]) for k, t in enumerate(grid)])
+    else:
+        S_grid = -np.einsum("ij,kjp->kip", L0, Xh)
+    Eg = Sg - S_grid
+    c = s.coeffs
+    assert c is not None
+    g_grid = c.bhat_norm * np.einsum("kip,kip->ki", Eg, Eg) - c.pi * Hg
+    return EventTriggeredResult(
+        t=grid.copy(), x=np.ascontiguousarray(Wg[:, :, :p]), xhat=np.ascontiguousarray(Xh),
+        u=np.ascontiguousarray(Ug), h=np.ascontiguousarray(Hg), g=g_grid, W=None,
+        event_time=np.asarray(ev_t, dtype=float), event_agent=np.asarray(ev_i, dtype=int), event_cause=np.asarray(ev_c, dtype=int),
+        event_g=np.asarray(ev_g, dtype=float), event_h=np.asarray(ev_h, dtype=float),
+        stop_times=np.asarray(stops, dtype=float),
+        switch_times=s.switches.copy(), n_agents=N, method=method, xtol=xtol, stats=stats,
+    )
 
 
 def _run(nets: list[EventTriggeredNetwork], setups: list[_Setup], dt: float, xtol: float) -> list[EventTriggeredResult]:
