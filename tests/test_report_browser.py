@@ -242,3 +242,34 @@ def test_paper_pages_read_well(paper_reports: Path, tmp_path: Path) -> None:
         assert html.count('<article class="claim"') == len(spec.claims), pid
     check_pages(paper_reports, papers, tmp_path, "paper")
     screenshots(paper_reports, papers, tmp_path, "paper")
+
+
+BAD_PAGE = """<!DOCTYPE html><html><head><meta charset="utf-8"></head><body>
+<div style="height: 1200px">spacer</div>
+<section id="summary"><nav class="toc"><a href="#a">a</a><a href="#b">b</a><a href="#c">c</a>
+<a href="#d">d</a><a href="#nowhere">missing</a></nav></section>
+<span id="a"></span><span id="b"></span><span id="c"></span><span id="d"></span>
+<article class="claim" id="claim-x"><span class="headline"> </span></article>
+<img src="figures/missing.svg" alt="gone">
+<table style="width: 2000px"><tr><td>wide</td></tr></table>
+<details><summary>collapsed</summary><div style="height: 20000px"></div></details>
+<div style="height: 8000px">tall</div>
+</body></html>"""
+
+
+def test_the_measurements_catch_a_bad_page(tmp_path: Path) -> None:
+    """Each check of check_pages fails on a page built to violate it."""
+    out = tmp_path / "bad"
+    (out / "bad").mkdir(parents=True)
+    (out / "bad" / "index.html").write_text(BAD_PAGE, encoding="utf-8")
+    for name in ("index.html", "performance.html"):
+        (out / name).write_text("<!DOCTYPE html><html><body><p>ok</p></body></html>",
+                                encoding="utf-8")
+    with pytest.raises(AssertionError) as info:
+        check_pages(out, ["bad"], tmp_path, "bad")
+    text = str(info.value)
+    for expected in ("links to missing anchors ['nowhere']", "images that do not load",
+                     "scrolls horizontally at 1024 px", "the findings end at",
+                     "claims without headline ['claim-x']", "px tall at 1400 px (collapsed)"):
+        assert expected in text, expected
+    assert "20000" not in text  # collapsed details do not count
