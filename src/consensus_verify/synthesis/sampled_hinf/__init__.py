@@ -35,6 +35,10 @@ What is here
   problems are built once, :meth:`SampledHinfSynthesis.solve` re-solves).
   ``mode="MS"`` is the mean-square variant.
 * :func:`certify`: the solver-free certificate of ANY given ``(K, P)``.
+* :mod:`~consensus_verify.synthesis.sampled_hinf.refine`: for a FIXED gain, (E.1) with
+  Petersen's bound is an LMI in ``P`` (R.1), for a fixed ``P`` one in ``K`` (R.2):
+  :func:`refine_gain` alternates them from the dilated gain and certifies a rate the dilated
+  LMI (sufficient only, slack ``G12 = 0``) can miss; :func:`synthesize` uses it.
 * :func:`synthesize_case_a`, :func:`synthesize_case_b`: search the rates, minimise
   ``gamma``, certify; :func:`max_certifiable_alpha1`.
 
@@ -76,6 +80,16 @@ from .paper import (
     paper_theorem_lmi,
 )
 from .problem import SampledConsensusProblem, check_stabilisable, input_normalisation
+from .refine import (
+    FixedGainLMI,
+    FixedGainPoint,
+    FixedLyapunovLMI,
+    RefinedGain,
+    best_rate_fixed_gain,
+    fixed_gain_point,
+    max_alpha1_fixed_gain,
+    refine_gain,
+)
 from .search import (
     SynthesisResult,
     max_certifiable_alpha1,
@@ -108,4 +122,12 @@ __all__ = [
     "synthesize",
     "synthesize_case_a",
     "synthesize_case_b",
+    "FixedGainLMI",
+    "FixedLyapunovLMI",
+    "FixedGainPoint",
+    "RefinedGain",
+    "best_rate_fixed_gain",
+    "fixed_gain_point",
+    "max_alpha1_fixed_gain",
+    "refine_gain",
 ]

@@ -24,6 +24,7 @@ from ...certificate import (
 )
 from .dilated import LMISolution, SampledHinfSynthesis
 from .problem import Mode, SampledConsensusProblem
+from .refine import RefinedGain, best_rate_fixed_gain, fixed_gain_point, refine_gain
 
 
 @dataclass
@@ -34,7 +35,10 @@ class SynthesisResult:
     ``certificate`` is from :func:`certify`; ``solve_reports`` every solver call
     of the final point (Clarabel) and ``cross_check`` the second solver's status
     (``None`` if not requested); ``search`` the rate pairs tried as
-    ``(alpha_1, alpha_2, feasible, gamma_or_nan)``; ``synthesis_time`` seconds.
+    ``(alpha_1, alpha_2, feasible, gamma_or_nan)``; ``synthesis_time`` seconds;
+    ``method`` which sufficient LMI produced the point: ``"dilated"``
+    (:class:`SampledHinfSynthesis`) or ``"fixed-gain"`` (the refinement (R.1)/(R.2) of
+    :mod:`~consensus_verify.synthesis.sampled_hinf.refine`; then ``X = P^{-1}``, ``G = X``).
     """
 
     K: FloatArray
@@ -57,6 +61,7 @@ class SynthesisResult:
     margin: float
     synthesis_time: float
     ms_radius: float | None = None
+    method: str = "dilated"
 
     def summary(self) -> str:
         a2 = "-" if self.alpha_2 is None else f"{self.alpha_2:.6g}"
@@ -64,6 +69,12 @@ class SynthesisResult:
             f"{self.mode} m={self.m}: alpha_1={self.alpha_1:.6g} alpha_2={a2} alpha={self.alpha:.6g} "
             f"gamma={self.gamma:.4g} (min {self.gamma_min:.4g}); {self.certificate.summary()}"
         )
+
+
+#: Default decay exponents of the lost-event rate grid ``alpha_2 = exp(-sigma T)``. The values
+#: below 1 matter for long sampling periods: with ``T = 1`` the best ``alpha_2`` of the
+#: single-integrator reproducer lies near 0.7 (``sigma ~ 0.35``), outside ``sigma >= 1``.
+DEFAULT_SIGMAS: tuple[float, ...] = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0)
 
 
 def _rate(eta: float, a1: float, a2: float | None) -> float:
@@ -134,6 +145,65 @@ def max_certifiable_alpha1(
     return float("nan")
 
 
+def _refined(
+    problem: SampledConsensusProblem,
+    builder: SampledHinfSynthesis,
+    alpha_2: float | None,
+    a1_dilated: float,
+    mode: Mode,
+    iterations: int,
+    n_grid: int,
+) -> RefinedGain | None:
+    """The fixed-gain refinement started from the dilated gain at ``alpha_2`` (``None`` if it fails)."""
+    if not np.isfinite(a1_dilated):
+        return None
+    # the dilated gain slightly inside its boundary (a boundary solve has no margin)
+    la = math.log(a1_dilated)
+    for back in (0.02, 0.1, 0.3):
+        try:
+            K0 = builder.solve(math.exp(la - back * max(abs(la), 1e-2)), alpha_2).K
+            break
+        except SynthesisError:
+            continue
+    else:
+        return None
+    try:
+        return refine_gain(problem, K0, alpha_2, mode=mode, iterations=iterations, n_grid=n_grid)
+    except SynthesisError:
+        return None
+
+
+def _fixed_gain_result(
+    problem: SampledConsensusProblem,
+    K: FloatArray,
+    alpha_1: float,
+    alpha_2: float | None,
+    mode: Mode,
+    n_grid: int,
+    search: list[tuple[float, float | None, bool, float]],
+    t0: float,
+    *,
+    cross_check: str | None,
+    builder: SampledHinfSynthesis,
+) -> SynthesisResult:
+    """A :class:`SynthesisResult` from (R.1) for the fixed gain ``K`` at the rates (gamma minimised)."""
+    pt = fixed_gain_point(problem, K, alpha_1, alpha_2, mode=mode, n_grid=n_grid,
+                          gamma_backoff=builder.gamma_backoff)
+    search.append((alpha_1, alpha_2, True, pt.gamma))
+    X = np.asarray(np.linalg.inv(pt.P), dtype=float)
+    X = 0.5 * (X + X.T)
+    xc = None
+    if cross_check is not None:  # the dilated problem at these rates, with the second solver
+        xc = builder.cross_check(alpha_1, alpha_2, pt.gamma, solver=cross_check)
+    return SynthesisResult(
+        K=pt.K, P=pt.P, X=X, G=X, gamma=pt.gamma, gamma_min=pt.gamma_min, alpha_1=alpha_1,
+        alpha_2=alpha_2, alpha=_rate(problem.eta, alpha_1, alpha_2), epsilon=pt.epsilon, mode=mode,
+        m=problem.m, certificate=pt.certificate, solve_reports=[], cross_check=xc, search=search,
+        problem=problem, margin=pt.margin, synthesis_time=time.perf_counter() - t0,
+        ms_radius=_ms_radius(problem, pt.K), method="fixed-gain",
+    )
+
+
 def synthesize(
     problem: SampledConsensusProblem,
     *,
@@ -146,6 +216,7 @@ def synthesize(
     alpha2_grid: Sequence[float] | None = None,
     refine: int = 4,
     builder: SampledHinfSynthesis | None = None,
+    gain_refinement: int = 2,
     **builder_kw: Any,
 ) -> SynthesisResult:
     """Search the rates, minimise ``gamma``, certify (Fan et al., Theorems 1/2 as corrected).
@@ -155,15 +226,28 @@ def synthesize(
     * a pair ``(alpha_1, alpha_2)`` (ADS) or a number ``alpha_ms`` (MS): solve there;
     * a sequence of those: solve each, keep the certified one with the smallest ``gamma``;
     * ``None`` (automatic): for each ``alpha_2`` of ``alpha2_grid`` (default
-      ``exp(-sigma T)``, ``sigma in {1, 2, 5, 10, 20, 40}``) find the largest feasible
+      ``exp(-sigma T)``, ``sigma in`` :data:`DEFAULT_SIGMAS`) find the largest feasible
       ``alpha_1`` (:func:`max_certifiable_alpha1`), keep the ``alpha_2`` with the
       best rate ``alpha_1^eta alpha_2^(1-eta)`` (refined by ``refine`` golden-section
       steps in ``log alpha_2`` between its grid neighbours), then back off to the ``alpha_1``
       whose log-rate is ``rate_fraction`` of the best (a rate margin buys a
       smaller ``gamma``) and minimise ``gamma`` there.  MS: the same on ``alpha_ms``.
 
+    ``gain_refinement`` (automatic search only; ``-1`` disables it): the dilated LMI is
+    sufficient only (its slack structure ``G12 = 0`` can reject a gain that :func:`certify`
+    accepts). At the best ``alpha_2`` of the grid (MS: the one rate) the dilated gain is
+    taken as a start and :func:`~consensus_verify.synthesis.sampled_hinf.refine.refine_gain`
+    maximises ``alpha_1`` over ``P`` for that gain (R.1), alternating ``gain_refinement``
+    times with the best gain for that ``P`` (R.2); the refined gain's own best ``alpha_2`` is
+    then searched on the same grid (:func:`~consensus_verify.synthesis.sampled_hinf.refine.best_rate_fixed_gain`).
+    If that certifies a better rate, the
+    result is built from it (``method="fixed-gain"``): the same rate back-off, ``gamma``
+    minimised for the fixed gain, certified by :func:`certify`.
+
     Raises :class:`InfeasibleError` (with the reason) if no candidate is feasible
-    and certified, ``ValueError`` for bad input (before any solve).
+    and certified -- i.e. *these sufficient LMIs* found no certificate on the rates
+    searched, which does not mean that no gain exists -- and ``ValueError`` for bad input
+    (before any solve).
     """
     t0 = time.perf_counter()
     if builder is None:
@@ -187,9 +271,19 @@ def synthesize(
         T = problem.T
         if mode == "MS":
             a_max = max_certifiable_alpha1(builder, None)
+            if gain_refinement >= 0 and np.isfinite(a_max):
+                rr = _refined(problem, builder, None, a_max, mode, gain_refinement, n_grid)
+                if rr is not None and rr.alpha_1 > max(a_max, 1.0):
+                    search.append((rr.alpha_1, None, True, float("nan")))
+                    return _fixed_gain_result(
+                        problem, rr.K, rr.alpha_1**rate_fraction, None, mode, n_grid, search, t0,
+                        cross_check=cross_check, builder=builder,
+                    )
             if not np.isfinite(a_max) or a_max <= 1:
                 raise InfeasibleError(
-                    "mean-square synthesis", reason=f"no mean-square rate > 1 is feasible (max {a_max:.6g})"
+                    "mean-square synthesis",
+                    reason=f"this sufficient LMI certifies no mean-square rate > 1 (max {a_max:.6g}); "
+                    "this does not show that no gain exists",
                 )
             cands = [(a_max**rate_fraction, None)]
             search.append((a_max, None, True, float("nan")))
@@ -197,7 +291,7 @@ def synthesize(
             grid = (
                 list(alpha2_grid)
                 if alpha2_grid is not None
-                else [math.exp(-sg * T) for sg in (1.0, 2.0, 5.0, 10.0, 20.0, 40.0)]
+                else [math.exp(-sg * T) for sg in DEFAULT_SIGMAS]
             )
             evaluated: dict[float, float] = {}
 
@@ -230,11 +324,33 @@ def synthesize(
                     d = lo_g + invphi * (hi_g - lo_g)
             a2b = max(evaluated, key=lambda g: evaluated[g])
             best = (evaluated[a2b], best_a1[a2b], a2b) if evaluated[a2b] > 0 else None
+            if gain_refinement >= 0:
+                ranked = sorted((g for g in evaluated if evaluated[g] > 0), key=lambda g: -evaluated[g])[:1]
+                refined = [_refined(problem, builder, g, best_a1[g], mode, gain_refinement, n_grid)
+                           for g in ranked]
+                ok_ref = [r for r in refined if r is not None]
+                for r in ok_ref:
+                    search.append((r.alpha_1, r.alpha_2, True, float("nan")))
+                if ok_ref:
+                    rb = max(ok_ref, key=lambda r: r.rate)
+                    # the refined gain's own best alpha_2 (its optimum need not be the dilated one's)
+                    r_k, a1_k, a2_k = best_rate_fixed_gain(problem, rb.K, grid, golden_steps=min(refine, 3), rtol=1e-3)
+                    search.append((a1_k, a2_k, r_k > 0, float("nan")))
+                    if r_k < rb.rate:
+                        r_k, a2_k = rb.rate, rb.alpha_2  # type: ignore[assignment]
+                    if r_k > 1 and (best is None or r_k > best[0]):
+                        log_a1 = (rate_fraction * math.log(r_k) - (1 - eta) * math.log(a2_k)) / eta
+                        return _fixed_gain_result(
+                            problem, rb.K, math.exp(log_a1), a2_k, mode, n_grid, search, t0,
+                            cross_check=cross_check, builder=builder,
+                        )
             if best is None or best[0] <= 1:
                 raise InfeasibleError(
                     "sampled H-infinity synthesis",
-                    reason="no rate pair with alpha_1^eta alpha_2^(1-eta) > 1 is feasible on the alpha_2 grid "
-                    f"{[round(float(a), 6) for a in grid]} (best {None if best is None else round(best[0], 8)})",
+                    reason="these sufficient LMIs (dilated, and the fixed-gain refinement unless disabled) "
+                    "certify no rate pair with alpha_1^eta alpha_2^(1-eta) > 1 on the alpha_2 grid "
+                    f"{[round(float(a), 6) for a in grid]} (best dilated {None if best is None else round(best[0], 8)}); "
+                    "this does not show that no gain exists",
                 )
             r_best, a1m, a2b = best
             log_a1 = (rate_fraction * math.log(r_best) - (1 - eta) * math.log(a2b)) / eta
