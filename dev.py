@@ -171,6 +171,11 @@ def create_venv():
     )
 
 
+def write_stamp(stamp):
+    with open(STAMP, "w", encoding="utf-8") as handle:
+        json.dump(stamp, handle, indent=1)
+
+
 def ensure_venv():
     if sys.version_info < MIN_PYTHON:
         need = ".".join(map(str, MIN_PYTHON))
@@ -179,15 +184,26 @@ def ensure_venv():
     if not os.path.isfile(LOCK):
         fail("requirements.lock is missing (regenerate it with: uv pip compile, see noxfile.py)")
     stamp = wanted_stamp()
-    if current_stamp() == stamp and os.path.isfile(exe("nox")):
+    have = current_stamp()
+    if have == stamp and os.path.isfile(exe("nox")):
+        return
+    uv = exe("uv")
+    same_but_pyproject = (
+        have is not None
+        and os.path.isfile(uv)
+        and {k: v for k, v in have.items() if k != "pyproject"}
+        == {k: v for k, v in stamp.items() if k != "pyproject"}
+    )
+    if same_but_pyproject:  # the locked versions stand: only the package (entry points) again
+        say("pyproject.toml changed: reinstalling the package into .venv")
+        run([uv, "pip", "install", "--python", exe("python"), "--no-deps", "-e", ROOT])
+        write_stamp(stamp)
         return
     create_venv()
-    uv = exe("uv")
     say("installing the locked versions of requirements.lock into .venv")
     run([uv, "pip", "install", "--python", exe("python"), "--require-hashes", "-r", LOCK])
     run([uv, "pip", "install", "--python", exe("python"), "--no-deps", "-e", ROOT])
-    with open(STAMP, "w", encoding="utf-8") as handle:
-        json.dump(stamp, handle, indent=1)
+    write_stamp(stamp)
     say(".venv is ready: .venv/bin/consensus-verify, .venv/bin/nox "
         "(or `source .venv/bin/activate`)")
 
