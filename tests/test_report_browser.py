@@ -273,3 +273,25 @@ def test_the_measurements_catch_a_bad_page(tmp_path: Path) -> None:
                      "claims without headline ['claim-x']", "px tall at 1400 px (collapsed)"):
         assert expected in text, expected
     assert "20000" not in text  # collapsed details do not count
+
+
+def _pdf_pages(path: Path) -> int:
+    return len(re.findall(rb"/Type\s*/Page[^s]", path.read_bytes()))
+
+
+def test_print_expands_the_collapsed_evidence(demo_report: Path, tmp_path: Path) -> None:
+    """The print stylesheet opens every <details>: the printout is longer than without it."""
+    page = demo_report / "demo" / "index.html"
+    html = page.read_text(encoding="utf-8")
+    rule = "details::details-content { content-visibility: visible; display: block; }"
+    assert rule in html
+    bare = page.with_name("bare.html")
+    bare.write_text(html.replace(rule, ""), encoding="utf-8")
+    counts = []
+    for source in (page, bare):
+        pdf = tmp_path / f"{source.stem}.pdf"
+        chromium(["--no-pdf-header-footer", f"--print-to-pdf={pdf}", source.as_uri()],
+                 tmp_path / f"profile-print-{source.stem}")
+        assert pdf.is_file(), f"no PDF printed from {source.name}"
+        counts.append(_pdf_pages(pdf))
+    assert counts[0] > counts[1] >= 1, counts
