@@ -456,7 +456,8 @@ def ms_operator(
     The second-moment operator of the ADS with i.i.d. Bernoulli events (arrival
     probability ``eta``) and i.i.d. delays ``tau_j`` with probabilities ``w_j``
     (uniform by default; quadrature weights for a continuous distribution):
-    ``vec E[x(k+1) x(k+1)^T] = M vec E[x(k) x(k)^T]`` (notes E1, "exact MS test").
+    ``vec E[x(k+1) x(k+1)^T] = M vec E[x(k) x(k)^T]`` (the exact mean-square test;
+    ``reproductions/fan/derivations.md``, "The Corollary").
     """
     fam1 = as_mode_family(psi1_samples, "psi1_samples")
     fam2 = as_mode_family(psi2, "psi2", size=fam1.shape[1])

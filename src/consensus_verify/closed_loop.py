@@ -39,7 +39,7 @@ and in both events the register shifts, ``r_1+ = K z``.  For ``m = 1``
 ``zbar`` the last *transmitted* state (the Zhang-Branicky-Phillips dropout model):
 ``Psi_1 = [[A_d + B_0 K, B_1 K], [I, 0]]`` (eq. (10)) and
 ``Psi_2 = [[A_d, B_T K], [0, I]]`` (eq. (11), second block row reconstructed,
-``fan_reconstruction.md`` section C).  The map ``[z; zbar] -> [z; K zbar]``
+``reproductions/fan/derivations.md``, "The lost-event map").  The map ``[z; zbar] -> [z; K zbar]``
 (:func:`case_a_coordinate_map`) turns it into the minimal model exactly.  For
 case B the paper's ``Z = [z; u(k-1); ...; u(k-m)]`` (eq. (14)) *is* the minimal
 state along loss-free sequences (then ``h(k) = u(k-m)``), and ``Psi_1`` of
@@ -263,7 +263,7 @@ def case_b_modes(
     """Case B (long delay, ``(m-1)T < tau <= mT``, ``m >= 2``) event maps, minimal coordinates.
 
     ``zeta = [z; r_1; ...; r_{m-1}; h]`` with ``r_j = u(k-j)`` in flight and ``h``
-    held (``fan_reconstruction.md`` section C, "Exact reconstruction for m = 2",
+    held (``reproductions/fan/derivations.md``, "Case B", the exact reconstruction for m = 2,
     generalised to a register of ``m - 1`` inputs).  For ``m = 2``:
 
     * ``S1``: ``Psi_1 = [[A_d, B_0, B_1], [K, 0, 0], [0, I, 0]]`` (= Fan et al., eq. (14));

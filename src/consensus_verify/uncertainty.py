@@ -17,8 +17,8 @@ are written as a constant part plus a norm-bounded perturbation,
     B_1(\\tau) = \\bar B_1 - D F(\\tau) E, \\qquad F(\\tau)^T F(\\tau) \\le I,
 
 so that Petersen's lemma (Fan et al., Lemma 1) turns "for every delay in the
-range" into one LMI.  Four forms are implemented (see
-``/work/shared/notes/fan_reconstruction.md``, section B, for the derivations):
+range" into one LMI.  Four forms are implemented (derived in
+``reproductions/fan/derivations.md``, section "The delay decomposition"):
 
 ``"paper"``
     Fan et al., after eq. (9) (from Zhang & Qiu 2007): ``A = S diag(lambda) S^-1``
