@@ -258,6 +258,7 @@ class Certificate:
     _verifier: Callable[[Certificate], None] | None = field(default=None, compare=False, repr=False)
     _verified_done: bool = field(default=False, compare=False, repr=False)
     _less_scalars: set[int] = field(default_factory=set, compare=False, repr=False)
+    _verifier_error: str = field(default="", compare=False, repr=False)
 
     def add(self, check: InequalityCheck) -> InequalityCheck:
         self.checks.append(check)
@@ -318,6 +319,7 @@ class Certificate:
         """Attach the function that fills the verifications (run once, on demand)."""
         self._verifier = verifier
         self._verified_done = False
+        self._verifier_error = ""
 
     def set_check_verification(self, index: int, verification: Verification) -> None:
         if not 0 <= index < len(self.checks):
@@ -330,22 +332,24 @@ class Certificate:
         self.scalar_verifications[index] = verification
 
     def verify(self) -> Certificate:
-        """Run the verifier (once); an item it leaves out stays :data:`NOT_ENCLOSED`.
+        """Run the verifier (once); an item it leaves out falls back to its own verifier, else not enclosed.
 
-        A verifier that raises leaves every item it did not reach not enclosed, with
-        the exception as the reason (a failed enclosure is never a proof).
+        A verifier that raises leaves every item it did not reach to its own verifier
+        or not enclosed, with the exception as the reason (a failed enclosure is never
+        a proof).
         """
         if self._verifier is not None and not self._verified_done:
             self._verified_done = True
             try:
                 self._verifier(self)
             except Exception as exc:  # noqa: BLE001 - recorded as the reason, never a proof
-                why = f"the verification raised {type(exc).__name__}: {exc}"
-                for i in range(len(self.checks)):
-                    self.check_verifications.setdefault(i, Verification("not-enclosed", None, "", why))
-                for i in range(len(self.scalars)):
-                    self.scalar_verifications.setdefault(i, Verification("not-enclosed", None, "", why))
+                self._verifier_error = f"the verification raised {type(exc).__name__}: {exc}"
         return self
+
+    def _missing(self) -> Verification:
+        if self._verifier_error:
+            return Verification("not-enclosed", None, "", self._verifier_error)
+        return NOT_ENCLOSED
 
     def check_verification(self, index: int) -> Verification:
         """The verification of matrix check ``index`` (the certificate's verifier, else the check's own)."""
@@ -354,7 +358,7 @@ class Certificate:
         if v is None:
             own = self.checks[index].verifier
             if own is None:
-                return NOT_ENCLOSED
+                return self._missing()
             v = _run_safely(own)
             self.check_verifications[index] = v
         return v
@@ -366,7 +370,7 @@ class Certificate:
         if v is None:
             own = getattr(self.scalars[index], "verification", None)
             if own is None:
-                return NOT_ENCLOSED
+                return self._missing()
             v = own if isinstance(own, Verification) else _run_safely(own)
             self.scalar_verifications[index] = v
         return v

@@ -38,8 +38,8 @@ and every term is evaluated with a rounding step in the safe direction
 rigorous lower bound ``L`` of its smallest eigenvalue.  (Rump's own constant
 takes ``c ~ gamma_{n+1} tr(mid)`` so that ``L ~ 0``; choosing ``c`` just below a
 float estimate of ``lambda_min(mid)`` instead, as here, returns a useful lower
-bound: ``c = lambda_est - gamma_{n+1} tr|mid| - ||rad||_inf - tiny`` first, then two
-more conservative shifts.)
+bound: ``c = lambda_est - 2 gamma_{n+1} tr|mid|`` first, then ``8`` and ``64`` times that
+distance; ``lambda_est`` only chooses ``c``, the bound does not depend on it.)
 
 "Proved not": with ``x`` a float eigenvector of ``lambda_min(mid)``, an upper bound
 of ``x^T A x`` over the whole enclosure is ``x^T mid x + |x|^T rad |x|``, evaluated
@@ -194,12 +194,14 @@ def verify_positive_definite(A: IMat | ArrayLike, *, estimate: ArrayLike | None 
         V = None
     idx = np.arange(n)
     tr = np.sum(np.abs(mid[:, idx, idx]), axis=-1)
-    budget = gamma(n + 1) * tr + np.max(np.sum(rad, axis=-1), axis=-1) + 1e-300
+    # the Cholesky of mid - c I must succeed: leave it lambda_min ~ factor * gamma_{n+1} tr|mid|
+    # (the radius does not enter the factorisation; it is subtracted in L)
+    budget = gamma(n + 1) * tr + 1e-300
     best = np.full(k, np.nan)
     shift = np.full(k, np.nan)
     range_fail = np.zeros(k, dtype=bool)
     todo = np.ones(k, dtype=bool)
-    for factor in (1.0, 4.0, 64.0):
+    for factor in (2.0, 8.0, 64.0):
         if not np.any(todo):
             break
         c = est - factor * budget

@@ -194,6 +194,10 @@ class Iv:
 
     def __add__(self, o: Iv | float) -> Iv:
         b = Iv.of(o)
+        if b.lo == 0.0 and b.hi == 0.0:
+            return self
+        if self.lo == 0.0 and self.hi == 0.0:
+            return b
         return Iv(math.nextafter(self.lo + b.lo, -_INF), math.nextafter(self.hi + b.hi, _INF))
 
     __radd__ = __add__
@@ -239,35 +243,54 @@ def _fact_inv_up(k: int) -> float:
     return float_up(Fraction(1, math.factorial(k)))
 
 
-def iv_phi(lam: Iv | float, x: Iv | float, terms: int = 30) -> Iv:
+def _tail_small(tail: float, s: Iv) -> bool:
+    """Stop a series once its rigorous tail is far below the rounding of the partial sum."""
+    return tail <= 2.0**-62 * max(abs(s.lo), abs(s.hi))
+
+
+def iv_phi(lam: Iv | float, x: Iv | float, terms: int = 40) -> Iv:
     """Enclosure of ``phi(lam, x) = (e^{lam x} - 1) / lam = x sum_{k>=0} (lam x)^k / (k+1)!`` (``x`` at ``lam = 0``).
 
-    The series is used for ``|lam x| <= 1/2`` (no cancellation), with the tail bound
-    ``|x| |lam x|^K / (K+1)! / (1 - |lam x|)``; otherwise ``(e^{lam x} - 1)/lam`` from :func:`iv_exp`.
+    The series is used for ``|lam x| <= 1/2`` (no cancellation), stopped after ``K``
+    terms (at most ``terms``) with the tail bound
+    ``sum_{k >= K} |z|^k / (k+1)! <= |z|^K / (K+1)! / (1 - |z|) <= 2 |z|^K / (K+1)!``;
+    otherwise ``(e^{lam x} - 1)/lam`` from :func:`iv_exp`.
     """
     L, X = Iv.of(lam), Iv.of(x)
     z = L * X
     za = z.abs_max()
     if za > 0.5:
         return (iv_exp(z) - 1.0) / L
-    s = Iv.point(0.0)
+    s = Iv.point(1.0)  # k = 0 term
     p = Iv.point(1.0)
-    for k in range(terms):
-        s = s + p * Iv(float_down(Fraction(1, math.factorial(k + 1))), _fact_inv_up(k + 1))
-        p = p * z
-    # tail: sum_{k >= K} |z|^k / (k+1)! <= |z|^K / (K+1)! / (1 - |z|) <= 2 |z|^K / (K+1)!
-    pw = 1.0
-    for _ in range(terms):
+    pw = 1.0  # upper bound of |z|^k
+    tail = 0.0
+    for k in range(1, terms + 1):
         pw = float(up(pw * za))
-    tail = float(up(up(pw * 2.0) * _fact_inv_up(terms + 1)))
-    return X * (s + Iv(-tail, tail))
+        tail = float(up(up(pw * 2.0) * _fact_inv_up(k + 1)))
+        if za == 0.0 or _tail_small(tail, s):
+            break
+        p = p * z
+        s = s + p * Iv(float_down(Fraction(1, math.factorial(k + 1))), _fact_inv_up(k + 1))
+        tail = 0.0 if k == terms else tail
+    if za > 0.0:
+        # tail after the last added term k_last: bound 2 |z|^{k_last+1} / (k_last+2)!, which is `tail`
+        # computed at the exit (or recomputed below when the loop ran out)
+        if tail == 0.0:
+            pw2 = 1.0
+            for _ in range(terms + 1):
+                pw2 = float(up(pw2 * za))
+            tail = float(up(up(pw2 * 2.0) * _fact_inv_up(terms + 2)))
+        s = s + Iv(-tail, tail)
+    return X * s
 
 
-def iv_exp(x: Iv | float, terms: int = 25) -> Iv:
-    """Enclosure of ``e^x``: ``x = k ln 2 + r``-free scheme: ``e^x = (e^{x/2^s})^{2^s}`` with a Taylor core.
+def iv_exp(x: Iv | float, terms: int = 30) -> Iv:
+    """Enclosure of ``e^x``: ``e^x = (e^{x/2^s})^{2^s}`` with a Taylor core.
 
-    ``x / 2^s`` has ``|.| <= 1/4``; the Taylor sum of ``terms`` terms has the tail bound
-    ``|y|^K / K! * 2``; then ``s`` squarings in interval arithmetic.
+    ``y = x / 2^s`` has ``|y| <= 1/4``; the Taylor sum ``sum_{k<K} y^k/k!`` (``K`` at
+    most ``terms``, stopped early when the tail is negligible) has the tail bound
+    ``|y|^K / K! / (1 - |y|/(K+1)) <= 2 |y|^K / K!``; then ``s`` squarings in interval arithmetic.
     """
     X = Iv.of(x)
     a = X.abs_max()
@@ -275,18 +298,21 @@ def iv_exp(x: Iv | float, terms: int = 25) -> Iv:
     while a > 0.25:
         a /= 2.0
         s += 1
-    y = X * (2.0**-s)  # exact scaling unless underflow; Iv.__mul__ rounds outward anyway
+    y = X * (2.0**-s)
+    ya = y.abs_max()
     t = Iv.point(1.0)
     p = Iv.point(1.0)
-    for k in range(1, terms):
+    pw = 1.0
+    tail = 0.0
+    for k in range(1, terms + 1):
+        pw = float(up(pw * ya))
+        tail = float(up(up(pw * 2.0) * _fact_inv_up(k)))  # bound of the terms from k on
+        if ya == 0.0 or _tail_small(tail, t) or k == terms:
+            break
         p = p * y
         t = t + p * Iv(float_down(Fraction(1, math.factorial(k))), _fact_inv_up(k))
-    pw = 1.0
-    ya = y.abs_max()
-    for _ in range(terms):
-        pw = float(up(pw * ya))
-    tail = float(up(up(pw * 2.0) * _fact_inv_up(terms)))
-    t = t + Iv(-tail, tail)
+    if ya > 0.0:
+        t = t + Iv(-tail, tail)
     for _ in range(s):
         t = t * t
     if t.lo < 0:
@@ -294,12 +320,12 @@ def iv_exp(x: Iv | float, terms: int = 25) -> Iv:
     return t
 
 
-def iv_log(x: Iv | float, terms: int = 40) -> Iv:
+def iv_log(x: Iv | float, terms: int = 60) -> Iv:
     """Enclosure of ``ln x`` for ``x > 0``: ``ln x = j ln 2 + 2 atanh(z)``, ``z = (y-1)/(y+1)``, ``|z| <= 1/5``.
 
-    ``y = x / 2^j`` in ``[2/3, 4/3]``; the atanh series has the tail bound
-    ``2 |z|^{2K+1} / (2K+1) / (1 - z^2)``.  ``ln 2`` is enclosed by the same series at ``y = 2``
-    written as ``2 = (4/3) (3/2)``: ``ln 2 = 2 atanh(1/7) + 2 atanh(1/5)``.
+    ``y = x / 2^j`` in ``[2/3, 4/3)``; the atanh series ``sum z^{2k+1}/(2k+1)`` has the tail
+    bound ``|z|^{2K+1} / (2K+1) / (1 - z^2) <= (4/3) |z|^{2K+1}``.  ``ln 2`` is enclosed by
+    ``ln 2 = 2 atanh(1/7) + 2 atanh(1/5)`` (``2 = (4/3)(3/2)``).
     """
     X = Iv.of(x)
     if X.lo <= 0:
@@ -309,31 +335,33 @@ def iv_log(x: Iv | float, terms: int = 40) -> Iv:
         za = z.abs_max()
         if za >= 0.5:
             raise ValueError("atanh series needs |z| < 1/2")
+        if za == 0.0:
+            return Iv.point(0.0)
         z2 = z * z
         s = Iv.point(0.0)
         p = z
-        for k in range(terms):
+        pw = za  # upper bound of |z|^{2k+1}
+        tail = 0.0
+        for k in range(terms + 1):
+            tail = float(up(pw * (4.0 / 3.0 + 1e-15)))
+            if (k > 0 and _tail_small(tail, s)) or k == terms:
+                break
             s = s + p / float(2 * k + 1)
             p = p * z2
-        pw = za
-        for _ in range(2 * terms):
-            pw = float(up(pw * za))
-        tail = float(up(up(pw * 2.0) * (4.0 / 3.0 + 1e-15)))  # 1/(1-z^2) <= 4/3 for |z| <= 1/2
+            pw = float(up(up(pw * za) * za))
         return (s + Iv(-tail, tail)) * 2.0
 
     ln2 = atanh2(Iv.point(1.0) / 7.0) + atanh2(Iv.point(1.0) / 5.0)
-    out_lo: list[float] = []
-    out_hi: list[float] = []
-    for v in (X.lo, X.hi):
+    out: list[float] = []
+    for v, side in ((X.lo, 0), (X.hi, 1)):
         m, e = math.frexp(v)  # v = m 2^e, m in [1/2, 1)
         if m < 2.0 / 3.0:
             m, e = m * 2.0, e - 1  # m in [2/3, 4/3)
         y = Iv.point(m)
-        z = (y - 1.0) / (y + 1.0)
-        r = atanh2(z) + ln2 * float(e)
-        out_lo.append(r.lo)
-        out_hi.append(r.hi)
-    return Iv(out_lo[0], out_hi[1])
+        z = (y - 1.0) / (y + 1.0) if m != 1.0 else Iv.point(0.0)
+        r = atanh2(z) + (ln2 * float(e) if e != 0 else Iv.point(0.0))
+        out.append(r.lo if side == 0 else r.hi)
+    return Iv(out[0], out[1])
 
 
 # =============================================================================================
