@@ -19,8 +19,8 @@ parameters, the friction solved so that ``b = 16/15``; ``G`` is a guess) and
 and initial conditions are the notes' guesses, the paper gives none).
 
 Options (``nox -s bench -- --mc-runs 1000``): ``--mc-runs``, ``--mc-horizon``,
-``--et-horizon`` shrink the two long benchmarks for a smoke run; the defaults are
-the sizes the targets are stated for.
+``--et-horizon``, ``--et-batch``, ``--et-max-n`` shrink the long benchmarks for a
+smoke run; the defaults are the sizes the targets are stated for.
 """
 
 from __future__ import annotations
@@ -62,6 +62,14 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group.addoption(
         "--et-horizon", type=float, default=20.0,
         help="horizon (s) of the six-AUV event-triggered run (default 20, the notes' run)",
+    )
+    group.addoption(
+        "--et-batch", type=int, default=256,
+        help="networks in the batched event-triggered benchmark (default 256, the target's size)",
+    )
+    group.addoption(
+        "--et-max-n", type=int, default=1000,
+        help="largest network of the event-triggered scaling benchmark (default 1000)",
     )
 
 
@@ -168,7 +176,11 @@ def record(benchmark: Any, request: pytest.FixtureRequest) -> Callable[..., None
 
     ``comparison`` is ``">="`` (the ratio must reach the target, e.g. a speed-up)
     or ``"<="`` (it must stay below, e.g. overhead or seconds).  ``target=None``
-    marks a baseline row (shown for comparison, no target of its own).
+    marks a baseline row (shown for comparison, no target of its own).  Besides
+    ``ratio``, ``target`` and ``comparison``, extra_info gets ``better``
+    (``"higher"`` for ``">="``, ``"lower"`` for ``"<="``) and ``met`` (a boolean
+    computed from the three; ``None`` for a baseline row), so that a script reads
+    the verdict without re-deriving it.
     """
 
     def _record(
@@ -178,9 +190,11 @@ def record(benchmark: Any, request: pytest.FixtureRequest) -> Callable[..., None
             raise ValueError(f"comparison must be '>=' or '<=', got {comparison!r}")
         info = benchmark.extra_info
         info.update(_environment())
+        met = None if target is None else bool(ratio >= target if comparison == ">=" else ratio <= target)
         info.update(
             ratio=float(ratio), target=None if target is None else float(target),
-            comparison=comparison, description=description,
+            comparison=comparison, better="higher" if comparison == ">=" else "lower", met=met,
+            description=description,
         )
         info.update(extra)
         if target is None:  # a baseline row: its ratio is shown, it has no target of its own

@@ -340,7 +340,7 @@ def simulate_batch(
     networks:
         ``B`` :class:`~consensus_verify.sim.event_triggered.EventTriggeredNetwork` with
         the same ``N`` and the same plant (``A, B, C, K, L_ob, H`` equal, the same
-        ``phi`` object); graphs and link failures may differ.
+        ``phi`` object or equal ``CubicDrag``); graphs and link failures may differ.
     rules:
         One rule for all networks or one per network
         (:class:`~consensus_verify.triggering.DynamicTrigger` or
@@ -386,7 +386,7 @@ def simulate_batch(
             raise ValueError(f"network {b} has {net.n_agents} agents, network 0 has {N} (one size per batch)")
         same = all(
             np.array_equal(getattr(net, m), getattr(base, m)) for m in ("A", "B", "C", "K", "L_ob", "H")
-        ) and net.phi is base.phi
+        ) and _same_phi(net.phi, base.phi)
         if not same:
             raise ValueError(f"network {b} has another plant (A, B, C, K, L_ob, H, phi): one plant per batch")
     X0 = np.asarray(x0, dtype=float)
@@ -416,6 +416,17 @@ def simulate_batch(
             )
         return _run_numba(nets, setups, dt, xtol)
     return _run(nets, setups, dt, xtol)
+
+
+def _same_phi(a: object, b: object) -> bool:
+    """The same nonlinearity: the same object, or two equal :class:`~consensus_verify.nonlinear.CubicDrag`."""
+    if a is b:
+        return True
+    from consensus_verify.nonlinear import CubicDrag
+
+    if type(a) is CubicDrag and type(b) is CubicDrag:
+        return bool(a.k == b.k and a.state_dim == b.state_dim and tuple(a.indices) == tuple(b.indices))
+    return False
 
 
 def _numba_ok(net: EventTriggeredNetwork) -> bool:
@@ -550,11 +561,12 @@ def _result(
     p = net.n_states
     N = net.n_agents
     Xh = Wg[:, :, p:]
-    L0 = net.laplacian_at(0.0)
     if net.link_failures:
         S_grid = np.stack([-(net.laplacian_at(float(t)) @ Xh[k]) for k, t in enumerate(grid)])
-    else:
-        S_grid = -np.einsum("ij,kjp->kip", L0, Xh)
+    else:  # sparse: no N x N work on the grid either
+        Ls = _batch_laplacian([net], [0.0])
+        k = grid.size
+        S_grid = -(Ls @ Xh.transpose(1, 0, 2).reshape(N, k * p)).reshape(N, k, p).transpose(1, 0, 2)
     Eg = Sg - S_grid
     c = s.coeffs
     assert c is not None
@@ -921,35 +933,16 @@ def _run(nets: list[EventTriggeredNetwork], setups: list[_Setup], dt: float, xto
     ev_g = np.concatenate(log_g)
     ev_h = np.concatenate(log_h)
     results: list[EventTriggeredResult] = []
-    Lnow = [net.laplacian_at(0.0) for net in nets]
     for b, (net, s) in enumerate(zip(nets, setups, strict=True)):
         sel = np.flatnonzero(net_of[ev_i] == b)
         order = sel[np.argsort(ev_t[sel], kind="stable")]
         sl = slice(b * N, (b + 1) * N)
-        X = out_x[:, sl, :p]
-        Xh = out_x[:, sl, p:]
-        # g on the grid from S = -L(t) xhat (the graph in force at each grid point)
-        S_grid = np.empty((n_grid, N, p))
-        for gi in range(n_grid):
-            Lg = net.laplacian_at(float(grid[gi])) if net.link_failures else Lnow[b]
-            S_grid[gi] = -(Lg @ Xh[gi])
-        Eg = out_S[:, sl] - S_grid
-        c = s.coeffs
-        assert c is not None
-        g_grid = c.bhat_norm * np.einsum("kip,kip->ki", Eg, Eg) - c.pi * out_h[:, sl]
         results.append(
-            EventTriggeredResult(
-                t=grid.copy(), x=np.ascontiguousarray(X), xhat=np.ascontiguousarray(Xh),
-                u=np.ascontiguousarray(out_u[:, sl]), h=np.ascontiguousarray(out_h[:, sl]), g=g_grid, W=None,
-                event_time=ev_t[order], event_agent=ev_i[order] - b * N, event_cause=ev_c[order],
-                event_g=ev_g[order], event_h=ev_h[order],
-                stop_times=np.asarray(stop_log[b], dtype=float), switch_times=s.switches.copy(),
-                n_agents=N, method="rk4-local-batch", xtol=xtol,
-                stats={
-                    "wall_time": wall, "batch_size": float(Bn), "n_steps": float(n_steps[b]),
-                    "n_rhs": float(n_rhs), "n_rounds_batch": float(n_rounds), "dt": dt,
-                },
-            )
+            _result(net, s, grid, out_x[:, sl], out_S[:, sl], out_u[:, sl], out_h[:, sl],
+                    ev_t[order], ev_i[order] - b * N, ev_c[order], ev_g[order], ev_h[order],
+                    np.asarray(stop_log[b], dtype=float), xtol, "rk4-local-batch",
+                    {"wall_time": wall, "batch_size": float(Bn), "n_steps": float(n_steps[b]),
+                     "n_rhs": float(n_rhs), "n_rounds_batch": float(n_rounds), "dt": dt})
         )
     return results
 
