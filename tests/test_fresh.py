@@ -342,3 +342,53 @@ def test_noxfile_never_lets_uv_download_a_python() -> None:
     text = textwrap.dedent((REPO / "noxfile.py").read_text(encoding="utf-8"))
     assert 'os.environ.setdefault("UV_PYTHON_DOWNLOADS", "never")' in text
     assert 'env["UV_PYTHON_DOWNLOADS"] = "never"' in (REPO / "dev.py").read_text()
+
+
+def _record_runs(dev: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> list[list[str]]:
+    calls: list[list[str]] = []
+
+    def fake_run(cmd: list[str], check: bool = True, **_kw: object) -> int:
+        calls.append([str(c) for c in cmd])
+        return 0
+
+    monkeypatch.setattr(dev, "VENV", str(tmp_path / ".venv"))
+    monkeypatch.setattr(dev, "BIN", str(tmp_path / ".venv" / "bin"))
+    monkeypatch.setattr(dev, "run", fake_run)
+    return calls
+
+
+def test_dev_py_without_ensurepip_uses_the_interpreters_own_pip(
+    dev: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """Debian without python3-venv: `venv --without-pip`, then `pip --python` (no PEP 668 clash)."""
+    calls = _record_runs(dev, monkeypatch, tmp_path)
+    monkeypatch.setattr(dev, "has_module", lambda _py, _mod: False)
+    monkeypatch.setattr(dev, "outer_pip_can_target", lambda: True)
+    dev.create_venv()
+    assert calls[0][1:] == ["-m", "venv", "--without-pip", str(tmp_path / ".venv")]
+    assert calls[1][1:5] == ["-m", "pip", "--python", str(tmp_path / ".venv" / "bin" / "python")]
+    assert "--require-hashes" in calls[1] and "--break-system-packages" not in calls[1]
+
+
+def test_dev_py_with_ensurepip_uses_plain_venv(
+    dev: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    calls = _record_runs(dev, monkeypatch, tmp_path)
+    monkeypatch.setattr(dev, "has_module", lambda _py, _mod: True)
+    dev.create_venv()
+    assert calls[0][1:] == ["-m", "venv", str(tmp_path / ".venv")]
+    assert calls[1][0] == str(tmp_path / ".venv" / "bin" / "python")
+
+
+def test_dev_py_without_venv_pip_or_uv_says_what_to_install(
+    dev: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    calls = _record_runs(dev, monkeypatch, tmp_path)
+    monkeypatch.setattr(dev, "has_module", lambda _py, _mod: False)
+    monkeypatch.setattr(dev, "outer_pip_can_target", lambda: False)
+    monkeypatch.setattr(dev.shutil, "which", lambda _name: None)
+    with pytest.raises(SystemExit) as exc:
+        dev.create_venv()
+    assert exc.value.code == 2 and calls == []
+    assert "apt install python3-venv" in capsys.readouterr().err
