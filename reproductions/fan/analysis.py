@@ -299,6 +299,7 @@ def burst_energy(
         z = (md.psi1 if events[k] == 1 else md.psi2) @ z
     y = Ct @ z
     num += float(y @ y)
+    wnum += float(y @ y) * math.exp(logw[-1] - shift)  # the last sample, weighted like the last event
     # sum_k |y(k)|^2 / pi_{k+1} divided by |w(0)|^2 / pi_1, in logarithms (no under/overflow)
     wratio = math.exp(math.log(wnum) - (logw[0] - shift)) if wnum > 0 else 0.0
     return BurstEnergy(num, float(np.mean(events == 1)), wratio, total)

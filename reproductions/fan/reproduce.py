@@ -590,7 +590,7 @@ def _states_figures(ledger: Ledger, sh: Shared) -> None:
                  f"(loss {1 - eta:.2g}), white noise q = {sh.q:g}; our certified gain")
         f = figs.states_figure(t, x, title, zoom, cons, half)
         ledger.add_figure(
-            f"{fig_name}-states", figs.svg(f),
+            f"{fig_name}-states", f,
             f"States of the five robots (one Monte Carlo run of {sh.runs}), case {case}, eta = {eta:g}, "
             f"initial states of the paper, gain of claim theorem-{'1' if case == 'A' else '2'}-corrected. "
             f"Insets: t in [{zoom[0]:g}, {zoom[1]:g}] s, the noise-limited convergence region "
@@ -655,7 +655,7 @@ def claim_consensus_values(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     }
     ledger.add_figure(
         "consensus-azimuth",
-        figs.svg(figs.azimuth_figure(
+        figs.azimuth_figure(
             {
                 f"common events, no noise ({len(allc)} runs, all configs)": allc[:, 1],
                 f"independent per-agent events, case A ({sh.runs} runs)": indep["A"],
@@ -663,7 +663,7 @@ def claim_consensus_values(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                 f"common events, noise q = {sh.q:g}, case B, {sh.horizon('B'):g} s": noisy["B"][:, 1],
             },
             float(limit[1]), (th_pub - half, th_pub + half), f"rounds to {th_pub:g}",
-        )),
+        ),
         "Consensus azimuth over Monte Carlo runs. With one delay/loss event per sample for the whole "
         "network (the paper's model) the mean follows the open loop and theta_inf equals "
         "mean(theta0) + mean(omega0)/b exactly; per-agent (independent) events and noise move it.",
@@ -776,8 +776,8 @@ def claim_convergence_times(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         curves[case] = (ss, np.array([sh.mean_times(case, sh.eta, scale=float(s)) for s in ss]))
     ledger.add_figure(
         "implied-gain",
-        figs.svg(figs.implied_gain_figure(curves, {"A": sh._published_time("fig6"), "B": sh._published_time("fig8")},
-                                          {c: imp[c].scale for c in ("A", "B")})),
+        figs.implied_gain_figure(curves, {"A": sh._published_time("fig6"), "B": sh._published_time("fig8")},
+                                          {c: imp[c].scale for c in ("A", "B")}),
         "Convergence times (2 % settling of the expected disagreement, eta = 0.9) when our certified gain "
         "is scaled by s; dotted lines: the published times of Figs. 6 (A) and 8 (B). On the guessed robot only "
         "a ~100x smaller gain gives the paper's azimuth times, and no scale gives its line-velocity times.",
@@ -1137,10 +1137,10 @@ def _region_figure(ledger: Ledger, sh: Shared) -> None:
     a2 = float(sh.synth_a.alpha_2)
     ledger.add_figure(
         "alpha-region",
-        figs.svg(figs.alpha_region_figure(
+        figs.alpha_region_figure(
             sh.region_a, sh.etas, (float(a2), sh.synth_a.alpha_1), (a2, sh.synth_b.alpha_1),
             (a2, sh.b_alpha1_max), sh.forms_alpha1, a2,
-        )),
+        ),
         "Certified region of the Lemma-2 rates: for each alpha_2 (lost-packet event), the largest alpha_1 "
         "(received) for which the corrected Theorem-1 LMIs (centred F) are feasible, case A; the chosen "
         "points of cases A and B; the eq. (16) boundaries for eta = 0.9, 0.85, 0.8 (a pair is admissible above "
@@ -1285,7 +1285,7 @@ def claim_corollary(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         lyap[case] = [(e.p, e.mean) for e in est]
     ledger.add_figure(
         "ms-radius",
-        figs.svg(figs.ms_figure(curves, lemma2_p, lyap)),
+        figs.ms_figure(curves, lemma2_p, lyap),
         "Left: spectral radius of the second-moment operator of the designed loops against the loss rate "
         "(< 1: mean-square stable), with the exact threshold p* (dashed) and the loss rates for which our "
         "Lemma-2 rates satisfy eq. (16) (dotted). Right: top Lyapunov exponent (almost-sure growth rate), "
@@ -1393,7 +1393,7 @@ def claim_noise_l2(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     xi = rng.standard_normal(tt.size) * math.sqrt(q / T)
     ledger.add_figure(
         "fig5-noise",
-        figs.svg(figs.noise_figure(tt, xi, q, T)),
+        figs.noise_figure(tt, xi, q, T),
         f"Fig. 5 analogue: a sample of the environmental noise on one channel, continuous white noise of "
         f"intensity q = {q:g} as seen through a zero-order hold of period T = {T:g} s (variance q/T per "
         "sample). Its energy over [0, t] is about q t / T: it grows without bound in t and diverges as T -> 0.",

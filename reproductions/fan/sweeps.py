@@ -528,7 +528,8 @@ def delay_loss_figure(res: SweepResult) -> Any:
     rows = res.rows
     labels = sorted({(float(r["tau_lo"]), float(r["tau_hi"])) for r in rows})
     ypos = {rng: i for i, rng in enumerate(labels)}
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = plt.subplots(figsize=(10.0, 4.4))
+    fig.subplots_adjust(left=0.16, right=0.62, bottom=0.15, top=0.88)
     for cert, style in ((True, dict(marker="o", color="tab:green", ls="none", label="certified")),
                         (False, dict(marker="x", color="tab:red", ls="none", label="not certified"))):
         pts = [(float(r["loss"]), ypos[(float(r["tau_lo"]), float(r["tau_hi"]))])
@@ -541,14 +542,14 @@ def delay_loss_figure(res: SweepResult) -> Any:
     ys = [ypos[rng] for rng in labels]
     ax.plot([pstar[rng] for rng in labels], ys, "s-", color="k", ms=6,
             label="MS boundary p* (fixed gain)")
-    ax.set_yticks(ys, [f"[{1e3 * lo:g}, {1e3 * hi:g}] ms" for lo, hi in labels])
-    ax.set_xlabel("packet-loss rate p = 1 - eta")
-    ax.set_ylabel("delay range")
+    ax.set_yticks(ys, [f"[{1e3 * lo:g}, {1e3 * hi:g}]" for lo, hi in labels])
+    ax.set_xlabel("packet-loss rate p = 1 - eta [1]", fontsize=11)
+    ax.set_ylabel("delay range [ms]", fontsize=11)
+    ax.tick_params(labelsize=10)
     ax.set_xlim(0, 1)
     ax.margins(y=0.25)
-    ax.legend(loc="center", fontsize=8)
-    ax.set_title("Certifiable (Theorems 1/2 corrected, Lemma 2) vs MS stable", fontsize=10)
-    fig.tight_layout()
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=10)
+    ax.set_title("Certifiable (Theorems 1/2 corrected, Lemma 2) vs MS stable", fontsize=12)
     return fig
 
 
