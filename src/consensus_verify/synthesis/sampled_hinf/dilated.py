@@ -302,9 +302,13 @@ class SampledHinfSynthesis:
         return float(self._v_margin.t.value)
 
     def feasible(self, alpha_1: float, alpha_2: float | None = None) -> bool:
-        """Whether the LMIs are (strictly, with margin ``mu``) feasible at these rates, gamma free.
+        """Whether THESE dilated LMIs are (strictly, with margin ``mu``) feasible at these rates, gamma free.
 
-        A solver failure (inaccurate status) counts as *not feasible* -- conservative.
+        A sufficient condition only: ``False`` means this LMI (slack ``G12 = 0``, ``L = K G11``)
+        has no solution, not that no gain and Lyapunov matrix satisfy (E.1) -- a pair accepted
+        by :func:`certify` can make it infeasible (the refinement of
+        :mod:`~consensus_verify.synthesis.sampled_hinf.refine` finds such pairs). A solver
+        failure (inaccurate status) counts as *not feasible* -- conservative.
         """
         try:
             return self.margin_at(alpha_1, alpha_2) > self.mu

@@ -43,10 +43,16 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..._validation import FloatArray, as_matrix, as_square_matrix, check_positive
-from ...certificate import Certificate, InfeasibleError, SynthesisError, solve_checked
+from ...certificate import (
+    DEFAULT_MARGIN,
+    Certificate,
+    InfeasibleError,
+    SynthesisError,
+    solve_checked,
+)
 from .certification import certify
 from .inequalities import _sym
-from .problem import DEFAULT_SOLVER_MARGIN, Mode, SampledConsensusProblem, input_normalisation
+from .problem import Mode, SampledConsensusProblem, input_normalisation
 
 __all__ = [
     "FixedGainLMI",
@@ -60,8 +66,16 @@ __all__ = [
 ]
 
 #: Smallest supply scale, as a fraction of ``T`` (with ``P <= I``: ``||P|| <= 1 / S_MIN_FRACTION``
-#: in the builder's normalisation ``s = T``).
-S_MIN_FRACTION = 1e-5
+#: in the builder's normalisation ``s = T``). The dilated solutions of the Fan robot
+#: (``T = 0.01``) have ``||P|| ~ 1e8`` in that normalisation and need ``s / T`` near 1e-7;
+#: at 1e-8 Clarabel already returns inaccurate statuses there (counted as infeasible).
+S_MIN_FRACTION = 1e-7
+
+#: Margin floor of (R.1)/(R.2): with ``P <= I`` and the T-scaling, the margin ``t`` is on the
+#: scale of :func:`certify`'s margins (which divide by ``T ||P||``), so the floor is twice the
+#: certificate's tolerance ``DEFAULT_MARGIN``: a point above it has room to pass the
+#: certificate, a point below would fail it anyway.
+REFINE_MARGIN = 2 * DEFAULT_MARGIN
 
 #: How far inside the boundary (relative, in ``log alpha_1``) the alternation takes its
 #: interior point: a boundary point has no margin left for the other half-step.
@@ -186,7 +200,7 @@ class FixedGainLMI:
     """(R.1): for a fixed gain ``K``, the largest margin over ``P <= I``, ``delta``, ``s``, ``g2``.
 
     Built once (rates and the ``gamma`` cap are cvxpy Parameters); :meth:`margin_at` solves.
-    Strict feasibility is ``margin > margin_floor`` (default the builder's ``1e-6``).
+    Strict feasibility is ``margin > margin_floor`` (default :data:`REFINE_MARGIN`).
     """
 
     def __init__(
@@ -197,7 +211,7 @@ class FixedGainLMI:
         mode: Mode = "ADS",
         gamma_cap: float = 1e4,
         solver: str = "CLARABEL",
-        margin_floor: float = DEFAULT_SOLVER_MARGIN,
+        margin_floor: float = REFINE_MARGIN,
     ) -> None:
         import cvxpy as cp
 
@@ -267,7 +281,7 @@ class FixedLyapunovLMI:
         mode: Mode = "ADS",
         gamma_cap: float = 1e4,
         solver: str = "CLARABEL",
-        margin_floor: float = DEFAULT_SOLVER_MARGIN,
+        margin_floor: float = REFINE_MARGIN,
         gain_bound: float = 1e4,
     ) -> None:
         import cvxpy as cp
@@ -377,7 +391,9 @@ class RefinedGain:
     """Result of :func:`refine_gain`: the gain, its Lyapunov matrix and the certified rates.
 
     ``alpha_1`` is certified (with ``alpha_2``) by ``certificate`` (:func:`certify` with
-    ``supply_scale``, ``gamma``); ``history`` lists ``(step, alpha_1)`` of the alternation
+    ``supply_scale``, ``gamma``): every matrix inequality passes; whether the rate meets
+    eq. (16) (``rate > 1``) is the caller's question (the certificate records it as its scalar
+    condition); ``history`` lists ``(step, alpha_1)`` of the alternation
     (``"K"``: a new gain by (R.2), ``"P"``: a new ``P`` by (R.1)).
     """
 
@@ -464,7 +480,7 @@ def refine_gain(
         raise InfeasibleError("fixed-gain LMI (R.1)", reason=f"no margin at the backed-off rate ({t:.3e})")
     P, s, gamma = fg.point()
     cert = certify(problem, K_best, P, gamma * 1.001, a_final, alpha_2, mode=mode, supply_scale=s, n_grid=n_grid)
-    if not cert.valid:
+    if not all(c.passed for c in cert.checks):  # the rate condition (16) is reported by `rate`
         raise InfeasibleError(
             "fixed-gain LMI (R.1)", reason=f"the solver point failed the certificate: {cert.failures()[:3]}"
         )

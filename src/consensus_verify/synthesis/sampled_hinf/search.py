@@ -99,6 +99,11 @@ def max_certifiable_alpha1(
 ) -> float:
     """Largest ``alpha_1`` (or ``alpha_ms``) at which the builder's LMIs are feasible, by bisection in ``log``.
 
+    The region this traces is where the *dilated* sufficient LMI is feasible -- an inner
+    estimate of the certifiable rates, not their boundary (for a fixed gain,
+    :func:`~consensus_verify.synthesis.sampled_hinf.refine.max_alpha1_fixed_gain` can go
+    further).
+
     Starts from ``alpha_1 = 1`` (or the largest feasible below if ``alpha = 1``
     is infeasible, down to ``exp(-1)``) and doubles ``log alpha_1`` until
     infeasible.  Returns ``nan`` if even the lower end is infeasible.  Feasibility

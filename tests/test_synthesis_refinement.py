@@ -1,0 +1,108 @@
+"""The fixed-gain refinement of the sampled H-infinity synthesis (synthesis.sampled_hinf.refine).
+
+The reproducer of the conservatism: single integrator, lambda = 1, T = 0.5, tau in [0.1, 0.45]
+(case A), eta = 0.6. The gain K = 0.75 with P = 100 R diag(1, e^2.25) R^T (R the rotation by
+0.9424778 rad), gamma = 1e3, passes certify() at alpha = (1.55, 0.595), while the dilated LMI
+(slack G12 = 0) is infeasible there. The refinement (R.1) -- an LMI in P for the fixed K --
+must accept it, and synthesize() must return a certified gain.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from consensus_verify.certificate import InfeasibleError
+from consensus_verify.synthesis.sampled_hinf import (
+    FixedGainLMI,
+    PaperTheorem2Result,
+    SampledConsensusProblem,
+    SampledHinfSynthesis,
+    certify,
+    fixed_gain_point,
+    max_alpha1_fixed_gain,
+    paper_theorem2_lmi,
+    refine_gain,
+    synthesize,
+)
+
+ALPHA = (1.55, 0.595)
+
+
+def _problem(T: float = 0.5, tau: tuple[float, float] = (0.1, 0.45)) -> SampledConsensusProblem:
+    return SampledConsensusProblem.create([[0.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, T, tau, 0.6, case="A")
+
+
+def _reproducer_P() -> np.ndarray:
+    th = 0.9424778
+    R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+    return 100 * R @ np.diag([1.0, math.exp(2.25)]) @ R.T
+
+
+@pytest.fixture(scope="module")
+def problem() -> SampledConsensusProblem:
+    return _problem()
+
+
+def test_reproducer_certified_but_dilated_lmi_infeasible(problem):
+    """The conservatism itself: certify() accepts (K, P) where the dilated sufficient LMI is infeasible."""
+    assert certify(problem, [[0.75]], _reproducer_P(), 1e3, *ALPHA).valid
+    assert not SampledHinfSynthesis(problem).feasible(*ALPHA)
+
+
+def test_fixed_gain_lmi_accepts_the_reproducer_and_its_point_certifies(problem):
+    """(R.1) for K = 0.75 is feasible at alpha = (1.55, 0.595) and its solution passes certify()."""
+    assert FixedGainLMI(problem, [[0.75]]).feasible(*ALPHA)
+    pt = fixed_gain_point(problem, [[0.75]], *ALPHA, n_grid=41)
+    assert pt.certificate.valid
+    # the returned P is in the builder's normalisation: certify re-checks it as it stands
+    assert certify(problem, pt.K, pt.P, pt.gamma, *ALPHA, n_grid=41).valid
+
+
+def test_fixed_gain_bound_fails_just_past_its_maximum(problem):
+    """max_alpha1_fixed_gain is a boundary: (R.1) is feasible 0.2 % below it in log alpha_1 and not 0.2 % above."""
+    a1 = max_alpha1_fixed_gain(problem, [[0.75]], ALPHA[1], rtol=1e-4)
+    assert a1 > ALPHA[0]  # better than the point of the issue
+    lmi = FixedGainLMI(problem, [[0.75]])
+    assert lmi.feasible(math.exp(math.log(a1) * 0.998), ALPHA[1])
+    assert not lmi.feasible(math.exp(math.log(a1) * 1.002), ALPHA[1])
+
+
+def test_refine_gain_never_lowers_the_rate(problem):
+    """Alternating (R.1)/(R.2) from a poor gain (K = 0.3) raises the certified alpha_1."""
+    r = refine_gain(problem, [[0.3]], ALPHA[1], iterations=2, n_grid=41)
+    first = r.history[0][1]
+    assert all(c.passed for c in r.certificate.checks)  # every inequality; the rate is < 1 here
+    assert r.alpha_1 >= math.exp(math.log(first) * 0.999)
+    assert max(a for step, a in r.history if step == "P") > first  # the alternation helped here
+
+
+@pytest.mark.parametrize(("T", "tau"), [(0.5, (0.1, 0.45)), (1.0, (0.0, 0.9))])
+def test_synthesize_certifies_the_reproducer(T, tau):
+    """synthesize() returns a certified gain with alpha_1^eta alpha_2^(1-eta) > 1 (it raised before)."""
+    prob = _problem(T, tau)
+    res = synthesize(prob, n_grid=41)
+    assert res.certificate.valid and res.alpha > 1
+    assert certify(prob, res.K, res.P, res.gamma, res.alpha_1, res.alpha_2, n_grid=41).valid
+
+
+def test_refinement_errors_are_worded_as_sufficient_conditions(problem):
+    with pytest.raises(ValueError, match="K0 must have 1 columns"):
+        refine_gain(problem, [[0.75, 0.0]], ALPHA[1])
+    # a destabilising gain: no P certifies it, and the error says what that means
+    with pytest.raises(InfeasibleError, match="sufficient LMI"):
+        refine_gain(problem, [[10.0]], ALPHA[1], iterations=0)
+
+
+def test_case_b_twin_runs_and_keeps_the_protocol_gain_structure():
+    """paper_theorem2_lmi (Fan et al., Theorem 2 structure): structured=True gives Kbar = [K, 0] when solved."""
+    prob = SampledConsensusProblem.create([[-1.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, 0.5, (0.6, 0.9), 0.6, case="B")
+    res = paper_theorem2_lmi(prob, 0.99, 0.99, structured=True, n_grid=5)
+    assert isinstance(res, PaperTheorem2Result)
+    assert np.isfinite(res.max_margin) or math.isnan(res.max_margin)
+    if res.Kbar is not None:
+        assert np.allclose(res.Kbar[:, 1:], 0.0)
+    with pytest.raises(ValueError, match="case B"):
+        paper_theorem2_lmi(_problem(), 0.99, 0.99, structured=True)
