@@ -91,13 +91,10 @@ def discretisation_enclosure(
     ET = _van_loan(Ai, BG, np.array([T]), np.array([T]))[0]
     out: dict[str, IMat] = {"Ad": ET[:n, :n], "BT": ET[:n, n : n + p]}
     out["Gd"] = ET[:n, n + p :] if G is not None else IMat(np.zeros((n, 0)))
-    # step lengths T - tau (one rounding: enclose) and tau (exact)
+    # step lengths: T - tau is one rounded subtraction (enclosed by its neighbours), tau is exact
     d = T - taus
     lo0 = np.maximum(np.nextafter(d, -np.inf), 0.0)
     hi0 = np.nextafter(d, np.inf)
-    exact = (d + taus == T) & (T - d == taus)  # Sterbenz-type exactness: then h is exactly d
-    lo0 = np.where(exact, d, lo0)
-    hi0 = np.where(exact, d, hi0)
     k = taus.shape[0]
     E = _van_loan(Ai, Bl, np.concatenate([lo0, taus]), np.concatenate([hi0, taus]))
     E0, E1 = E[:k], E[k:]
@@ -300,12 +297,10 @@ def _verify_sampled(
     Bl = _b_lambda(np.asarray(problem.B, dtype=float), problem.lam)
     disc = discretisation_enclosure(np.asarray(problem.A, dtype=float), Bl, problem.G, problem.T, taus)
     # congruence: T_w = W_i (float diagonal), its exact inverse as intervals
-    t = 1.0 / np.diag(Wc)
-    tinv_lo = np.nextafter(1.0 / t, -np.inf)
-    tinv_hi = np.nextafter(1.0 / t, np.inf)
-    exact_inv = (1.0 / t) * t == 1.0
-    tinv_lo = np.where(exact_inv & (t == 1.0), 1.0, tinv_lo)
-    tinv_hi = np.where(exact_inv & (t == 1.0), 1.0, tinv_hi)
+    t = 1.0 / np.diag(Wc)  # the float W_i of certify
+    inv = 1.0 / t  # one rounded division: the exact 1/t lies between its neighbours (exact for t = 1)
+    tinv_lo = np.where(t == 1.0, 1.0, np.nextafter(inv, -np.inf))
+    tinv_hi = np.where(t == 1.0, 1.0, np.nextafter(inv, np.inf))
     Tinv = _diag_iv(tinv_lo, tinv_hi)
     Tw = IMat(np.diag(t))
     col_t = IMat(t[None, :])
@@ -433,7 +428,9 @@ def _psi_residual(
     if mode == "MS":
         psi2_f = ucl.psi2(Kh)
         psi2_e = IMat(ucl.H2) + IMat(ucl.B2bar) @ (IMat(Kh) @ ucl.S)
-        d2 = (Iv.point(dAd) + dBT + dK + _nrm(psi2_e - psi2_f)).hi
+        hs = n + (m - 1) * p
+        dBT2 = _nrm(BT_hat - ucl.H2[:n, hs : hs + p])  # Psi_2 holds the float B_T of the loop itself
+        d2 = (Iv.point(dAd) + dBT2 + dK + _nrm(psi2_e - psi2_f)).hi
     return float(d1), float(d2)
 
 
