@@ -153,9 +153,11 @@ class Progress:
         """Record ``message`` for the log file only."""
         self.lines.append(self._stamp(message))
 
-    def counter(self, label: str, total: int | None = None) -> Counter:
+    def counter(
+        self, label: str, total: int | None = None, emit: Callable[[str], None] | None = None
+    ) -> Counter:
         """A counter line ``label: done/total (n outcome, ...)``; see :class:`Counter`."""
-        return Counter(self, label, total)
+        return Counter(self, label, total, emit)
 
 
 class Counter:
@@ -163,11 +165,19 @@ class Counter:
 
     On a terminal the line is rewritten in place after each item; elsewhere it is printed
     when ``progress.interval`` seconds have passed since the last print.  :meth:`close`
-    prints the final counts as a normal line (and records it in the log).
+    prints the final counts as a normal line (and records it in the log).  Step lines
+    (:meth:`interrupt`, the final count) go through ``emit`` (default: the progress itself).
     """
 
-    def __init__(self, progress: Progress, label: str, total: int | None = None) -> None:
+    def __init__(
+        self,
+        progress: Progress,
+        label: str,
+        total: int | None = None,
+        emit: Callable[[str], None] | None = None,
+    ) -> None:
         self.progress = progress
+        self.emit = emit if emit is not None else progress
         self.label = label
         self.total = total
         self.counts: dict[str, int] = {}
@@ -204,13 +214,13 @@ class Counter:
         if self._open and self.progress.enabled:
             print(file=self.progress.stream)
             self._open = False
-        self.progress(message)
+        self.emit(message)
 
     def close(self) -> None:
         if self._open and self.progress.enabled:
             print("\r\x1b[2K", end="", file=self.progress.stream)
             self._open = False
-        self.progress(self.text())
+        self.emit(self.text())
 
 
 def derive_seed(base_seed: int, paper: str, name: str) -> int:
@@ -817,7 +827,7 @@ def _run_all_properties(
 ) -> str:
     """Run the property checks of every paper at once; one counter line, details in the log."""
     say(f"properties: running tests marked paper({', '.join(wanted)}), profile {profile!r}")
-    counter = prog.counter("properties")
+    counter = prog.counter("properties", emit=say)
 
     def route(message: str) -> None:
         guard = _GUARD_RE.match(message)
