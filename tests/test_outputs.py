@@ -248,6 +248,22 @@ def test_counter_updates_one_line_on_a_terminal() -> None:
     assert "tests/t.py::test_1: passed" in "\n".join(p.lines)  # the details go to the log
 
 
+def test_a_failure_is_printed_above_the_counter_line() -> None:
+    buf, clock = io.StringIO(), FakeClock()
+    p = Progress(buf, clock=clock, tty=True)
+    c = p.counter("properties", total=2)
+    c.add("passed", "t::a")
+    c.add("failed", "t::b")
+    c.interrupt("property t::b: failed")
+    c.close()
+    screen = [line.rsplit("\x1b[2K", 1)[-1] for line in buf.getvalue().split("\n")]
+    assert screen == [
+        "[    0.0s] property t::b: failed",
+        "[    0.0s] properties: 2/2 done (1 failed, 1 passed)",
+        "",
+    ]
+
+
 def test_counter_prints_plain_periodic_lines_off_a_terminal() -> None:
     buf, clock = io.StringIO(), FakeClock()
     p = Progress(buf, clock=clock, tty=False, interval=10.0)

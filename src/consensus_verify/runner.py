@@ -201,20 +201,28 @@ class Counter:
         if not p.enabled:
             return
         if p.tty:
-            width = shutil.get_terminal_size((100, 20)).columns
-            line = p._stamp(self.text())[: max(width - 1, 20)]
-            print("\r\x1b[2K" + line, end="", file=p.stream, flush=True)
-            self._open = True
+            self._draw()
         elif p.elapsed() - self._last_print >= p.interval:
             print(p._stamp(self.text()), file=p.stream, flush=True)
             self._last_print = p.elapsed()
 
     def interrupt(self, message: str) -> None:
-        """Print a step line (e.g. a failure) without garbling the in-place line."""
-        if self._open and self.progress.enabled:
-            print(file=self.progress.stream)
+        """Print a step line (e.g. a failure) above the in-place line, then redraw it."""
+        p = self.progress
+        reopen = self._open and p.enabled
+        if reopen:
+            print("\r\x1b[2K", end="", file=p.stream)
             self._open = False
         self.emit(message)
+        if reopen:
+            self._draw()
+
+    def _draw(self) -> None:
+        p = self.progress
+        width = shutil.get_terminal_size((100, 20)).columns
+        line = p._stamp(self.text())[: max(width - 1, 20)]
+        print("\r\x1b[2K" + line, end="", file=p.stream, flush=True)
+        self._open = True
 
     def close(self) -> None:
         if self._open and self.progress.enabled:
