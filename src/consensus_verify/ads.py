@@ -350,6 +350,11 @@ class CorollaryBound:
         ``(1-p) ln(1/rho_1) + p ln(1/rho_2) > 0``, as ``(lo, hi)`` (open at the
         computed ends; ``None`` if empty).  Outside it no common quadratic ``V``
         can certify Lemma 2; inside it nothing is guaranteed.
+    precondition_holds : ``rho_1 < 1`` -- the Corollary presumes a received-event mode that
+        is Schur stable (a stabilising gain: eq. (16) needs ``alpha_1 > 1``, and Lemma 4's
+        ``alpha_1 < 1/rho_1`` then needs ``rho_1 < 1``). If it fails, ``paper_p_max`` is
+        ``nan``: the formula would give a "probability" outside ``[0, 1]`` (e.g. 2.41 for
+        ``rho = (2, 1.5)``, -1.41 for ``(1.5, 2)``) and no loss rate is admissible by it.
     """
 
     rho_1: float
@@ -357,6 +362,7 @@ class CorollaryBound:
     case: str
     paper_p_max: float
     necessary_interval: tuple[float, float] | None
+    precondition_holds: bool = True
 
 
 def _affine_interval(g0: float, g1: float) -> tuple[float, float] | None:
@@ -371,7 +377,7 @@ def _affine_interval(g0: float, g1: float) -> tuple[float, float] | None:
 
 
 def corollary_loss_bound(
-    psi1: ModeLike, psi2: ArrayLike, *, critical_tol: float = 1e-9
+    psi1: ModeLike, psi2: ArrayLike, *, critical_tol: float = 1e-9, strict: bool = False
 ) -> CorollaryBound:
     """Fan et al., Corollary: admissible loss probability from the spectral radii of the modes.
 
@@ -384,6 +390,10 @@ def corollary_loss_bound(
     ``necessary_interval``.  Case (i) is the paper's claim "for all p < 1"; with
     ``rho_2 = 1`` the necessary condition gives the same interval, but it is not
     a sufficient condition (compare :func:`ms_loss_threshold`).
+
+    Precondition ``rho_1 < 1`` (the received-event mode Schur stable; ``rho_1 >= 1 - critical_tol``
+    fails it): otherwise ``paper_p_max`` is ``nan`` and ``precondition_holds`` is ``False``
+    (``strict=True`` raises ``ValueError`` instead). ``necessary_interval`` is computed either way.
     """
     fam1 = as_mode_family(psi1, "psi1")
     fam2 = as_mode_family(psi2, "psi2", size=fam1.shape[1])
@@ -395,17 +405,27 @@ def corollary_loss_bound(
     g0 = -float(np.log(max(rho1, tiny)))
     g1 = -float(np.log(max(rho2, tiny)))
     case = "i" if rho2 <= 1.0 + critical_tol else "ii"
-    if case == "i":
+    holds = rho1 < 1.0 - critical_tol
+    if not holds:
+        if strict:
+            raise ValueError(
+                f"the Corollary needs a Schur-stable received-event mode, rho(Psi_1) < 1; got "
+                f"rho_1 = {rho1:.6g} (its formula would give {g0 / (g0 - g1) if g0 != g1 else float('nan'):.6g}, "
+                "not a probability)"
+            )
+        paper = float("nan")
+    elif case == "i":
         paper = 1.0
     else:
-        # ln rho_1/(ln rho_1 - ln rho_2) = g0/(g0 - g1)
-        paper = g0 / (g0 - g1) if g0 != g1 else float("nan")
+        # ln rho_1/(ln rho_1 - ln rho_2) = g0/(g0 - g1), in (0, 1) since g0 > 0 > g1
+        paper = g0 / (g0 - g1)
     return CorollaryBound(
         rho_1=rho1,
         rho_2=rho2,
         case=case,
         paper_p_max=float(paper),
         necessary_interval=_affine_interval(g0, g1),
+        precondition_holds=holds,
     )
 
 
