@@ -85,9 +85,11 @@ def test_clean_env_is_a_new_users(fresh: ModuleType, tmp_path: Path) -> None:
     venv = tmp_path / "venv"
     (venv / "bin").mkdir(parents=True)
     (venv / "pyvenv.cfg").write_text("home = /usr/bin\n")
+    old_home = tmp_path / "developer"
     base = {
-        "PATH": os.pathsep.join([str(venv / "bin"), "/root/.local/bin", "/usr/bin", "/bin"]),
-        "HOME": "/root",
+        "PATH": os.pathsep.join([str(venv / "bin"), str(old_home / ".local" / "bin"), "/usr/bin",
+                                 "/bin"]),
+        "HOME": str(old_home),
         "PIP_BREAK_SYSTEM_PACKAGES": "1",
         "VIRTUAL_ENV": str(venv),
         "UV_PYTHON": "3.12",
