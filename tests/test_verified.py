@@ -541,3 +541,47 @@ def test_fan_discretisation_enclosure_contains_the_exact_matrices() -> None:
     for k in range(3):
         gap = np.abs(S.mid[k] - disc["BT"].mid) - S.rad[k] - disc["BT"].rad
         assert np.all(gap <= 0)
+
+
+@pytest.mark.paper("fan")
+@pytest.mark.parametrize("case", ["A", "B"])
+def test_fan_enclosed_event_maps_match_the_library_ones(case: str) -> None:
+    """The enclosed ``Psi_1(tau)``, ``Psi_2`` contain (to rounding) :func:`closed_loop_modes`' matrices.
+
+    Guards the verified assembly against drifting from the library's model (Fan et al.,
+    eqs. (10), (11), (14)).
+    """
+    from test_synthesis_sampled_hinf import _robot
+
+    from consensus_verify.verified.sampled import _b_lambda, _psi_stack, discretisation_enclosure
+
+    prob = _robot(case)
+    rng = np.random.default_rng(3)
+    K = rng.standard_normal((prob.n_inputs, prob.n_states))
+    taus = prob.tau_grid(4)
+    Bl = _b_lambda(prob.B, prob.lam)
+    disc = discretisation_enclosure(prob.A, Bl, prob.G, prob.T, taus)
+    psi1 = _psi_stack(disc, K, prob.m, taus.size, 1)
+    psi2 = _psi_stack(disc, K, prob.m, 1, 2)
+    for k, t in enumerate(taus):
+        md = prob.modes(K, float(t))
+        assert np.all(np.abs(md.psi1 - psi1.mid[k]) <= psi1.rad[k] + 1e-13)
+        assert np.all(np.abs(md.psi2 - psi2.mid[0]) <= psi2.rad[0] + 1e-13)
+    assert psi1.width() < 1e-12
+
+
+@pytest.mark.paper("fan")
+def test_fan_non_centred_form_names_the_petersen_item_unproved() -> None:
+    """With the ``"generic"`` decomposition the all-delays item is not enclosed, and the reason says why."""
+    from test_synthesis_sampled_hinf import ROBOT_A, ROBOT_B, ROBOT_C, ROBOT_ETA, ROBOT_G, ROBOT_LAM, ROBOT_T
+
+    from consensus_verify.synthesis.sampled_hinf import SampledConsensusProblem, certify
+
+    prob = SampledConsensusProblem.create(ROBOT_A, ROBOT_B, ROBOT_C, ROBOT_G, ROBOT_LAM, ROBOT_T,
+                                          (0.0, ROBOT_T), ROBOT_ETA, case="A", form="generic")
+    K = np.array([[0.107, -0.109, -0.061], [0.107, 0.109, 0.061]]) * 0.2
+    cert = certify(prob, K, np.eye(5), 50.0, 1.0001, 0.9999, n_grid=3)
+    pet = next(i for i, c in enumerate(cert.checks) if "Petersen" in c.name)
+    v = cert.check_verification(pet)
+    assert v.status == "not-enclosed" and "centred" in v.reason
+    assert not cert.proved
