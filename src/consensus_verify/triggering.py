@@ -27,7 +27,19 @@ isolation:
   that the claim can be stated and tested; simulating it raises
   :class:`TriggerNotSimulableError`;
 * :class:`PeriodicSampler` -- time-triggered sampling with a fixed period (the
-  energy comparison with a periodic scheme).
+  energy comparison with a periodic scheme);
+* :class:`MixedTrigger` -- the *mixed* reading of (16) to which the paper's own
+  (42), (48) and its remark on static triggering point: trigger when
+  ``||Bhat|| ||e_i||^2 >= sigma_i zeta_i ||s_i||^2 + pi_i h_i`` with
+  ``h_i' = -beta_i h_i - nu (||Bhat|| ||e_i||^2 - sigma_i zeta_i ||s_i||^2)``;
+* :class:`RelativeStaticTrigger` -- the mixed rule with ``h_i`` excluded (the
+  paper: "excluding h_i reduces this scheme to a static ET mechanism"):
+  ``||Bhat|| ||e_i||^2 >= sigma_i zeta_i ||s_i||^2``.
+
+The last two depend on ``||s_i||^2`` as well, so they are not of the form
+:class:`TriggerCoefficients` describes; they expose :meth:`MixedTrigger.trigger_function`
+and :meth:`MixedTrigger.h_rate` of ``(||e_i||^2, ||s_i||^2, h_i)`` instead (the
+derivations of the readings are in ``reproductions/arsal2024/derivations.md``).
 
 The Zeno-exclusion bound of Theorem 3 (eqs. (46)-(49)) is evaluated by
 :func:`zeno_bound` in two forms, the paper's printed constant ``What_0`` and a
@@ -72,6 +84,8 @@ __all__ = [
     "StaticTrigger",
     "ZeroThresholdTrigger",
     "PeriodicSampler",
+    "MixedTrigger",
+    "RelativeStaticTrigger",
     "TriggerRule",
     "bhat_norm",
     "bhat_norm_from_gain",
@@ -351,6 +365,140 @@ class PeriodicSampler:
 
     def __repr__(self) -> str:
         return f"PeriodicSampler(period={self.period.tolist()})"
+
+
+class MixedTrigger:
+    """The mixed (relative + dynamic) reading of Arsal et al. (2024), eq. (16).
+
+    Agent ``i`` triggers at
+
+    .. math::
+
+        t_{k+1}^i = \\inf\\{t > t_k^i : ||\\hat B||\\,||e_i||^2 - \\sigma_i \\zeta_i ||s_i||^2
+        - \\pi_i h_i \\ge 0\\},
+        \\qquad \\dot h_i = -\\beta_i h_i - \\nu (||\\hat B||\\,||e_i||^2 - \\sigma_i \\zeta_i ||s_i||^2).
+
+    This is the reading under which the sigma_i of the printed (42) (``1 - sigma_M``)
+    and of (48) (``sigma_i zeta_i ||s_i||^2 + pi_i h_i``) are defined, and under which
+    "excluding h_i" leaves a simulable static rule (:class:`RelativeStaticTrigger`).
+    Between events ``||Bhat|| ||e_i||^2 - sigma_i zeta_i ||s_i||^2 <= pi_i h_i``, so the
+    paper's (17) and (18) hold unchanged: ``h_i(t) >= h_i(0) exp(-(beta_i + nu pi_i) t)``
+    (:meth:`h_lower_bound`).  ``sigma = 0`` is :class:`DynamicTrigger`.
+
+    Parameters: ``bhat_norm > 0``; ``sigma`` in ``[0, 1)`` (``1 - sigma_M > 0`` in (42));
+    ``zeta`` the positive left null vector used in ``W`` (length ``N``); ``pi, beta, h0 > 0``;
+    ``0 < nu < 1``.  Raises ``ValueError`` naming the parameter.
+    """
+
+    kind: Literal["mixed"] = "mixed"
+
+    def __init__(
+        self,
+        bhat_norm: float,
+        sigma: ArrayLike,
+        zeta: ArrayLike,
+        pi: ArrayLike,
+        beta: ArrayLike,
+        nu: float,
+        h0: ArrayLike,
+    ) -> None:
+        self.bhat_norm = check_positive(bhat_norm, "bhat_norm")
+        self.sigma = _per_agent(sigma, "sigma")
+        if np.any(self.sigma < 0) or np.any(self.sigma >= 1):
+            raise ValueError(f"sigma must lie in [0, 1) for every agent (1 - sigma_M > 0 in (42)), got {self.sigma.tolist()}")
+        self.zeta = _positive_per_agent(zeta, "zeta")
+        if self.zeta.ndim != 1:
+            raise ValueError("zeta must be a 1-D array with one entry per agent")
+        self.nu = check_probability(nu, "nu")
+        self.pi = _positive_per_agent(pi, "pi")
+        self.beta = _positive_per_agent(beta, "beta")
+        self.h0 = _positive_per_agent(h0, "h0 (h_i(0))")
+        self.n_agents = _agents_of(self.zeta, self.sigma, self.pi, self.beta, self.h0)
+
+    def _p(self, n_agents: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        if self.zeta.shape[0] != n_agents:
+            raise ValueError(f"zeta has {self.zeta.shape[0]} entries but the network has {n_agents} agents")
+        return (
+            _broadcast(self.sigma, n_agents, "sigma") * self.zeta,
+            _broadcast(self.pi, n_agents, "pi"),
+            _broadcast(self.beta, n_agents, "beta"),
+            _broadcast(self.h0, n_agents, "h0"),
+        )
+
+    def initial_h(self, n_agents: int) -> FloatArray:
+        """``h_i(0)`` for every agent."""
+        return self._p(n_agents)[3]
+
+    def trigger_function(self, e_sq: ArrayLike, s_sq: ArrayLike, h: ArrayLike) -> FloatArray:
+        """``g_i = ||Bhat|| ||e_i||^2 - sigma_i zeta_i ||s_i||^2 - pi_i h_i`` (an event when ``g_i >= 0``)."""
+        e2 = np.asarray(e_sq, dtype=float)
+        sz, pi, _, _ = self._p(e2.shape[-1])
+        return np.asarray(self.bhat_norm * e2 - sz * np.asarray(s_sq) - pi * np.asarray(h), dtype=float)
+
+    def h_rate(self, e_sq: ArrayLike, s_sq: ArrayLike, h: ArrayLike) -> FloatArray:
+        """``h_i' = -beta_i h_i - nu (||Bhat|| ||e_i||^2 - sigma_i zeta_i ||s_i||^2)``."""
+        e2 = np.asarray(e_sq, dtype=float)
+        sz, _, beta, _ = self._p(e2.shape[-1])
+        return np.asarray(
+            -beta * np.asarray(h) - self.nu * (self.bhat_norm * e2 - sz * np.asarray(s_sq)), dtype=float
+        )
+
+    def decay_condition(self) -> FloatArray:
+        """``beta_i - (1 - nu) pi_i``: the corrected (41) needs it positive (as for :class:`DynamicTrigger`)."""
+        return np.asarray(self.beta - (1.0 - self.nu) * self.pi, dtype=float)
+
+    def h_lower_bound(self, t: ArrayLike, n_agents: int) -> FloatArray:
+        """``h_i(0) exp(-(beta_i + nu pi_i) t)``, eq. (18) (it holds under this reading too)."""
+        _, pi, beta, h0 = self._p(n_agents)
+        return np.asarray(h0 * np.exp(-np.multiply.outer(np.asarray(t, dtype=float), beta + self.nu * pi)), dtype=float)
+
+    def __repr__(self) -> str:
+        return (
+            f"MixedTrigger(bhat_norm={self.bhat_norm}, sigma={self.sigma.tolist()}, pi={self.pi.tolist()}, "
+            f"beta={self.beta.tolist()}, nu={self.nu}, h0={self.h0.tolist()})"
+        )
+
+
+class RelativeStaticTrigger:
+    """A relative static rule: trigger when ``||Bhat|| ||e_i||^2 >= sigma_i zeta_i ||s_i||^2``.
+
+    :class:`MixedTrigger` with ``h_i`` excluded (Arsal et al. (2024), Sec. 3: "Excluding
+    h_i(t) reduces this scheme to a static ET mechanism"); unlike
+    :class:`ZeroThresholdTrigger` (the same deletion in the sigma-free reading) right after
+    an event ``g_i = -sigma_i zeta_i ||s_i||^2 < 0`` while ``s_i != 0``, so the rule
+    is simulable; no positive inter-event time is guaranteed near consensus
+    (``s_i -> 0``).  ``sigma`` in ``(0, 1)``; ``zeta > 0``.
+    """
+
+    kind: Literal["relative_static"] = "relative_static"
+
+    def __init__(self, bhat_norm: float, sigma: ArrayLike, zeta: ArrayLike) -> None:
+        self.bhat_norm = check_positive(bhat_norm, "bhat_norm")
+        self.sigma = _positive_per_agent(sigma, "sigma")
+        if np.any(self.sigma >= 1):
+            raise ValueError(f"sigma must lie in (0, 1) for every agent, got {self.sigma.tolist()}")
+        self.zeta = _positive_per_agent(zeta, "zeta")
+        self.n_agents = _agents_of(self.zeta, self.sigma)
+
+    def initial_h(self, n_agents: int) -> FloatArray:
+        """No internal variable: zeros."""
+        return np.zeros(n_agents)
+
+    def trigger_function(self, e_sq: ArrayLike, s_sq: ArrayLike, h: ArrayLike) -> FloatArray:
+        """``g_i = ||Bhat|| ||e_i||^2 - sigma_i zeta_i ||s_i||^2``."""
+        e2 = np.asarray(e_sq, dtype=float)
+        n = e2.shape[-1]
+        if self.zeta.shape[0] != n:
+            raise ValueError(f"zeta has {self.zeta.shape[0]} entries but the network has {n} agents")
+        sz = _broadcast(self.sigma, n, "sigma") * self.zeta
+        return np.asarray(self.bhat_norm * e2 - sz * np.asarray(s_sq), dtype=float)
+
+    def h_rate(self, e_sq: ArrayLike, s_sq: ArrayLike, h: ArrayLike) -> FloatArray:
+        """``0``: the static rule has no internal variable."""
+        return np.zeros_like(np.asarray(h, dtype=float))
+
+    def __repr__(self) -> str:
+        return f"RelativeStaticTrigger(bhat_norm={self.bhat_norm}, sigma={self.sigma.tolist()})"
 
 
 TriggerRule = DynamicTrigger | StaticTrigger | ZeroThresholdTrigger | PeriodicSampler
