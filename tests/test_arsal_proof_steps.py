@@ -1,7 +1,7 @@
-"""The numerically checkable steps of the proof of Arsal et al. (2024), Theorem 1 (notes e, steps 1-10).
+"""The numerically checkable steps of the proof of Arsal et al. (2024), Theorem 1 (steps 1-10).
 
 Each test checks one step on random data (hypothesis) in the exact form the proof
-uses, with the reconstructed signs of the reconstruction notes; the steps that
+uses, with the reconstructed signs of ``reproductions/arsal2024/derivations.md``; the steps that
 are false get an explicit witness.  Notation: N agents with p states, zeta the
 positive left null vector of the Laplacian L (||zeta||_2 = 1), Ups = diag(zeta),
 Lhat = (Ups L + L^T Ups)/2, Bhat = P B B^T P, s = -(L (x) I) xhat.
@@ -301,16 +301,6 @@ def test_step7_zeta_bounds(adj: np.ndarray) -> None:
         assert np.linalg.eigvalsh(hi - lo)[0] >= -RTOL * scale
 
 
-@given(zeta=st.lists(st.floats(0.01, 1.0), min_size=2, max_size=8), U=st.floats(0.0, 5.0))
-def test_step7_U_split(zeta: list[float], U: float) -> None:
-    """Step 7: U^2 = zeta_i zeta_i^-1 U^2 <= zeta_i zeta_m^-1 U^2 for every i."""
-    z = np.array(zeta)
-    zm = z.min()
-    for zi in z:
-        assert zi * (U**2 / zi) == pytest.approx(U**2, rel=1e-12, abs=1e-300)
-        assert _le(U**2, zi * U**2 / zm)
-
-
 @given(adj=sc_graphs, seed=seeds, p=st.integers(1, 3))
 def test_step7_kronecker_bound_37(adj: np.ndarray, seed: int, p: int) -> None:
     """Step 7, eq. (37) term: Ups L L^T Ups (x) P L_ob C C^T L_ob^T P <= zeta_M Lambda (Ups (x) P^2)."""
@@ -324,25 +314,44 @@ def test_step7_kronecker_bound_37(adj: np.ndarray, seed: int, p: int) -> None:
     assert np.linalg.eigvalsh(hi - lo)[0] >= -RTOL * max(1.0, np.abs(hi).max())
 
 
+# ------------------------------------------------------------------ step 8
+
+
+@given(adj=sc_graphs, seed=seeds)
+def test_step8_bracket_of_38_is_the_riccati_matrix_of_15(adj: np.ndarray, seed: int) -> None:
+    """Step 8, eq. (39): the bracket of (38) is zeta_i times the left side of (15) (library condition15_matrix)."""
+    from consensus_verify.synthesis.observer_consensus import ControllerLMIData, condition15_matrix
+
+    rng = _rng(seed)
+    L, zeta, _, _, a = _graph_data(adj)
+    P = _spd(rng, 6)
+    mu = float(rng.uniform(0.01, 1.0)) * 2 * a / (zeta.max() * np.linalg.norm(L, 2) ** 2)
+    Lob = rng.standard_normal((6, 3))
+    U = float(rng.uniform(0.0, 1.0))
+    nL2 = np.linalg.norm(L, 2) ** 2
+    Lam = nL2 * np.linalg.norm(Lob @ AUV_C, 2) ** 2
+    kappa = 2 * mu * a - mu**2 * zeta.max() * nL2
+    Bhat = P @ AUV_B @ AUV_B.T @ P
+    Ahat = (P @ AUV_A + AUV_A.T @ P) / 2
+    zM, zm = zeta.max(), zeta.min()
+    bracket = (2 * Ahat - 2 * a * mu * Bhat + zM * nL2 * mu**2 * Bhat + zM * Lam * P @ P
+               + zM * P @ AUV_H @ AUV_H.T @ P + U**2 / zm * np.eye(6))
+    M15 = condition15_matrix(AUV_A, AUV_B, AUV_H, P, ControllerLMIData(kappa, zM, zm, Lam, U))
+    np.testing.assert_allclose(bracket, M15, atol=1e-9 * max(1.0, np.abs(M15).max()))
+
+
 # ------------------------------------------------------------------ step 9
 
 
 def test_step9_needs_Q_above_identity(auv_observer: tuple) -> None:
-    """Step 9, eq. (40): -x~^T (Q - I) x~ <= 0 needs Q > I; with Q = I/2, (14) still holds but the term is > 0."""
+    """Step 9, eq. (40): with Q = I/2 (14) still holds, but the library's Q > I check rejects it (and accepts 1.01 I)."""
+    from consensus_verify.synthesis.observer_consensus import check_q_above_identity
+
     G, Lob, Q, eps = auv_observer
     Qs = 0.5 * np.eye(6)
     assert np.linalg.eigvalsh(condition14_matrix(AUV_A, AUV_C, AUV_H, Lob, G, Qs, eps, 0.45))[-1] < 0
-    xt = np.ones(6)
-    assert -xt @ (Qs - np.eye(6)) @ xt == pytest.approx(3.0)
-
-
-@given(seed=seeds)
-def test_step9_with_Q_above_identity(seed: int) -> None:
-    """Step 9, eq. (40): with Q > I, -x~^T Q x~ + x~^T x~ = -x~^T (Q - I) x~ < 0 for x~ != 0."""
-    rng = _rng(seed)
-    Q = _spd(rng, 6) + np.eye(6)
-    xt = rng.standard_normal(6)
-    assert -xt @ Q @ xt + xt @ xt < 0
+    assert not check_q_above_identity(Qs).passed
+    assert check_q_above_identity(1.01 * np.eye(6)).passed  # just past the boundary Q = I
 
 
 # ------------------------------------------------------------------ step 10
@@ -350,32 +359,36 @@ def test_step9_with_Q_above_identity(seed: int) -> None:
 
 @given(
     Bn=st.floats(0.1, 50.0),
-    e2=st.floats(1e-3, 10.0),
     nu=st.floats(0.01, 0.99),
     beta=st.floats(0.01, 5.0),
-    slack=st.floats(1.0, 10.0),
+    pi=st.floats(0.05, 5.0),
 )
-def test_step10_printed_41_drops_positive_term(
-    Bn: float, e2: float, nu: float, beta: float, slack: float
-) -> None:
-    """Step 10, eq. (41) as printed (W' <= ... - sum beta_i h_i) does not follow from (40), (16), (17) for nu < 1."""
-    # one agent at s = 0, x~ = 0: (40) gives V' <= ||Bhat|| ||e||^2 (taken with equality),
-    # (16) requires ||Bhat|| ||e||^2 <= pi h; take pi h = slack * ||Bhat|| ||e||^2, h = 1.
-    h = 1.0
-    pi = slack * Bn * e2 / h
-    V_dot = Bn * e2
-    h_dot = -beta * h - nu * Bn * e2  # the reconstructed rule (16)
-    W_dot = V_dot + h_dot
-    printed_41 = -beta * h
-    assert W_dot > printed_41  # the printed bound fails by (1 - nu) ||Bhat|| ||e||^2 > 0
-    assert W_dot == pytest.approx(printed_41 + (1 - nu) * Bn * e2)
-    corrected = -(beta - (1 - nu) * pi) * h  # corrected (41)
-    assert _le(W_dot, corrected)
+def test_step10_printed_41_drops_positive_term(Bn: float, nu: float, beta: float, pi: float) -> None:
+    """Step 10, eq. (41): at an event of the library's rule (16), V' + h' exceeds the printed -beta h by (1 - nu) pi h."""
+    import warnings
+
+    from consensus_verify.triggering import DynamicTrigger, UnstatedConditionWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnstatedConditionWarning)
+        c = DynamicTrigger(Bn, pi, beta, nu, 1.0).coefficients(1)
+    h = np.array([1.0])
+    e2 = np.array([pi / Bn])  # at the event: ||Bhat|| ||e||^2 = pi h (g = 0)
+    assert abs(float(c.trigger_function(e2, h)[0])) <= 1e-12 * max(1.0, pi)
+    w_dot = Bn * e2[0] + float(c.h_rate(e2, h)[0])  # (40) at s = 0, x~ = 0, plus h'
+    assert w_dot == pytest.approx(-beta + (1 - nu) * pi, rel=1e-9, abs=1e-12)
+    assert w_dot > -beta  # the printed (41) fails by (1 - nu) pi h > 0
+    assert w_dot <= -(beta - (1 - nu) * pi) + 1e-12 * (1 + pi)  # the corrected (41) holds
 
 
-def test_step10_needs_beta_above_1_minus_nu_pi() -> None:
-    """Step 10: with beta_i <= (1 - nu) pi_i the corrected (41) bound is >= 0 -- no decay is proved."""
-    Bn, nu, pi, beta, h = 2.0, 0.5, 1.0, 0.2, 1.0
-    e2 = pi * h / Bn  # at the triggering threshold ||Bhat|| ||e||^2 = pi h
-    W_dot = Bn * e2 - beta * h - nu * Bn * e2
-    assert W_dot == pytest.approx((1 - nu) * pi * h - beta * h) and W_dot > 0
+def test_step10_decay_condition_boundary() -> None:
+    """Step 10: the library's decay condition beta > (1 - nu) pi fails at beta = (1 - nu) pi - 1e-9 and holds just above."""
+    import warnings
+
+    from consensus_verify.triggering import DynamicTrigger, UnstatedConditionWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnstatedConditionWarning)
+        below = DynamicTrigger(2.0, 1.0, 0.5 - 1e-9, 0.5, 1.0)
+    above = DynamicTrigger(2.0, 1.0, 0.5 + 1e-9, 0.5, 1.0)
+    assert not below.satisfies_decay_condition and above.satisfies_decay_condition
