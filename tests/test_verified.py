@@ -573,7 +573,15 @@ def test_fan_enclosed_event_maps_match_the_library_ones(case: str) -> None:
 @pytest.mark.paper("fan")
 def test_fan_non_centred_form_names_the_petersen_item_unproved() -> None:
     """With the ``"generic"`` decomposition the all-delays item is not enclosed, and the reason says why."""
-    from test_synthesis_sampled_hinf import ROBOT_A, ROBOT_B, ROBOT_C, ROBOT_ETA, ROBOT_G, ROBOT_LAM, ROBOT_T
+    from test_synthesis_sampled_hinf import (
+        ROBOT_A,
+        ROBOT_B,
+        ROBOT_C,
+        ROBOT_ETA,
+        ROBOT_G,
+        ROBOT_LAM,
+        ROBOT_T,
+    )
 
     from consensus_verify.synthesis.sampled_hinf import SampledConsensusProblem, certify
 
