@@ -780,7 +780,9 @@ def claim_convergence_times(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                                           {c: imp[c].scale for c in ("A", "B")}),
         "Convergence times (2 % settling of the expected disagreement, eta = 0.9) when our certified gain "
         "is scaled by s; dotted lines: the published times of Figs. 6 (A) and 8 (B). On the guessed robot only "
-        "a ~100x smaller gain gives the paper's azimuth times, and no scale gives its line-velocity times.",
+        "a ~100x smaller gain gives the paper's azimuth times, and no scale gives its line-velocity times. A time "
+        "that is infinite (not settled within the horizon) is not plotted on the log axis; it is marked by a "
+        "triangle at the top edge.",
     )
 
 

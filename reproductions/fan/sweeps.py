@@ -559,11 +559,15 @@ def delay_loss_caption(res: SweepResult) -> str:
     text = ", ".join(
         f"p = {p:g}: {'none' if math.isnan(d) else f'{1e3 * d:g} ms'}" for p, d in sorted(best.items())
     )
+    nan_note = ""
+    if any(not math.isfinite(float(r["p_star_fixed_gain"])) for r in res.rows):
+        nan_note = (" Where the fixed gain stays mean-square stable up to p = 1 the threshold p* is NaN and "
+                    "not plotted.")
     return (
         "Sweep over (delay range, loss rate): circles are points where the corrected LMIs with "
         "Lemma 2's rate condition gave a certificate (re-checked without the solver); the black line "
-        "is the loss rate beyond which a fixed certified case-A gain is not mean-square stable (exact test). "
-        f"Largest certifiable delay on the grid: {text}. Table: sweep-delay-loss.csv."
+        "is the loss rate beyond which a fixed stabilising case-A gain is not mean-square stable (exact test). "
+        f"Largest certifiable delay on the grid: {text}. Table: sweep-delay-loss.csv.{nan_note}"
     )
 
 
