@@ -60,6 +60,12 @@ from .intervals import IMat, Iv, expm_enclosure, iv_exp, iv_log, iv_phi, norm2_u
 
 __all__ = ["sampled_certificate_verifier", "discretisation_enclosure", "centred_residual_bound"]
 
+_METHOD = (
+    "enclosed from the problem data: Van Loan discretisation (interval Taylor expm with remainder, "
+    "scaling and squaring), midpoint-radius assembly (gamma_n product bounds), verified Cholesky "
+    "(Rump's criterion, binary64 round-to-nearest)"
+)
+
 def _iv_of(x: float) -> Iv:
     return Iv.point(float(x))
 
@@ -365,7 +371,11 @@ def _verify_sampled(
                 f"subtracted ||P|| ||dPsi|| = {penalties[ipet[0]]:.2e}"
             )
             items.append((ipet[0], _petersen(ucl, Km, su, Gt, Ct, Pn, a_1, g2, sn, eps, mode, problem.eta), "neg"))
-    verify_matrix_items(cert, items, penalties=penalties, caveats=caveats)
+    for i in grid_idx if len(grid_idx) == k else []:
+        caveats[i] = (
+            "proved at this delay (the grid is sampled); every delay of the range rests on the Petersen item"
+        )
+    verify_matrix_items(cert, items, method=_METHOD, penalties=penalties, caveats=caveats)
     if ipet and pet_reason:
         cert.set_check_verification(ipet[0], Verification("not-enclosed", None, "", pet_reason))
     for i in find_check(cert, lambda nm: True):
