@@ -278,6 +278,23 @@ def test_well_conditioned_matrices_are_proved_with_a_tight_bound(n: int, seed: i
     assert est - 1e-12 * cond * n <= res.lower + 1e-12 * cond * n and res.lower <= est + 1e-13 * cond
 
 
+def test_float_cholesky_success_alone_is_not_a_proof() -> None:
+    """``[[7, 1], [1, fl(1/7)]]`` is exactly indefinite (``fl(1/7) < 1/7``), yet float Cholesky completes.
+
+    A naive "Cholesky succeeded, so PD" rule would prove it; the ``gamma_{n+1} ||R||_F^2``
+    term of the criterion is what keeps the bound below zero.
+    """
+    from consensus_verify.verified.definite import _lower_bounds, float_cholesky
+
+    A = np.array([[7.0, 1.0], [1.0, 1.0 / 7.0]])
+    assert not exact_is_positive_definite(A)
+    R, _ = float_cholesky(A)
+    assert R is not None and not np.isnan(R).any()  # the float factorisation runs to completion
+    L, _ = _lower_bounds(A[None], np.zeros((1, 2, 2)), np.zeros(1))
+    assert L[0] < 0
+    assert not verify_positive_definite(A)[0].proved
+
+
 def test_below_the_resolution_is_undecided_never_wrong() -> None:
     """``lambda_min = 2^-53`` is below the method's resolution (``gamma_3 tr ~ 7e-16``): undecided, both sides."""
     for sign in (1.0, -1.0):
