@@ -654,6 +654,45 @@ def claim_augmented_loop_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
     )
 
 
+def claim_region_attribution(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Figs. 6-9 insets: the delay uncertainty alone leaves no region; the noise sets it, not gamma."""
+    rows: dict[str, Any] = {}
+    worst = 0.0
+    for case in ("A", "B"):
+        r0 = sh.sim(case, sh.eta, noisy=False)
+        late = r0.t >= 0.75 * sh.horizon(case)
+        rel = r0.spread[:, late, :].max(axis=(0, 1)) / r0.spread[0, 0]
+        worst = max(worst, float(np.max(rel)))
+        rows[f"case {case}, no noise (random delays and losses only): late disagreement / initial (v, theta, omega)"] = _r(rel, 3)
+    rms = {f"q={r['q']:g}, G={r['disturbance']}": _r(r["disagreement_rms"], 3) for r in sh.noise_sweep.rows}
+    rows["with noise: stationary rms disagreement (v, theta, omega), the same gain, across q (scales with sqrt(q))"] = rms
+    rows["gamma of the designs: ADS (per-event), mean-square"] = _r([sh.synth_a.gamma, sh.synth_ms.gamma], 4)
+    floor = 1e-9
+    ledger.check(
+        "region-attribution",
+        predicate=Predicate("the delay uncertainty alone (no noise) leaves a disagreement above round-off: largest "
+                            "late disagreement relative to the initial one, minus 1e-9", worst - floor),
+        method="consensus_verify.sim.networked.simulate_network without noise (random delays and losses) + sweeps.noise_point",
+        inputs=sh.robot_inputs(**{"gain K (the suite's certified gains)": "reconstructed"}),
+        witness=Witness(values={"noise": "none", "delays": "uniform on the case's range", "eta": sh.eta,
+                                "horizon [s]": [sh.horizon("A"), sh.horizon("B")]},
+                        relation="late disagreement / initial disagreement >= 1e-9 (a region)", lhs=worst, rhs=floor),
+        computed={"largest relative late disagreement without noise": worst},
+        headline=(f"the region is not caused by the delay uncertainty (without noise the agents agree to "
+                  f"{worst:.1g} of the initial spread) and not set by gamma: it scales with the noise intensity"),
+        explanation=(
+            "Read with 'uncertainties' as the model's uncertainties (the random delay, written as F(tau), and the "
+            "noise): the delay uncertainty alone leaves no region -- the loop is exponentially stable in mean "
+            "square and the disagreement decays to round-off (witness). The region comes from the noise; its size "
+            "scales with sqrt(q) and is fixed by the loop's second-moment dynamics (rows), not by the H-infinity "
+            "level, which bounds finite-energy inputs only (claims noise-l2, hinf-unweighted-bound; derivations.md, "
+            "Noise: white noise is not in L2). If 'uncertainties' means the noise only, the first half of the "
+            "sentence holds (claim noise-convergence-region) and the attribution to H-infinity control still fails."
+        ),
+        evidence=Evidence(numbers=rows, figures=["fig6-states", "fig8-states"]),
+    )
+
+
 def claim_case_b_delay_wording(ledger: Ledger, ctx: Context, sh: Any) -> None:
     """Fig. 9's text calls the case-B delay 'short' (a delay within one sampling period)."""
     lo, hi = sh.tau_range("B")
@@ -688,5 +727,6 @@ CHECK_CLAIMS = [
     claim_corollary_ii,
     claim_hinf_unweighted_bound,
     claim_hinf_mean_square,
+    claim_region_attribution,
     claim_case_b_delay_wording,
 ]

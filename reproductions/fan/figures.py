@@ -86,7 +86,8 @@ def states_figure(
         ax.set_title(f"({'abc'[c]}) {STATE_LABELS[c]}")
         # the azimuth settles high in its panel, v and omega low: put the inset where the curves are not
         loc = "lower right" if consensus[c] > 0.5 * (ax.get_ylim()[0] + ax.get_ylim()[1]) else "upper right"
-        ins = inset_axes(ax, width="48%", height="40%", loc=loc, borderpad=1.2)
+        # lower insets sit higher: their tick and axis labels must not reach the panel's own x labels
+        ins = inset_axes(ax, width="48%", height="38%", loc=loc, borderpad=1.2 if loc == "upper right" else 3.0)
         sel = (t >= zoom[0]) & (t <= zoom[1])
         for i in range(x.shape[1]):
             ins.plot(t[sel], x[sel, i, c], lw=0.7, color=AGENT_COLOURS[i % 5])
