@@ -610,3 +610,66 @@ def test_fan_non_centred_form_names_the_petersen_item_unproved() -> None:
     v = cert.check_verification(pet)
     assert v.status == "not-enclosed" and "centred" in v.reason
     assert not cert.proved
+
+
+@pytest.mark.paper("fan")
+@pytest.mark.parametrize("case", ["A", "B"])
+def test_fan_decomposition_residual_bound_holds_at_many_delays(case: str) -> None:
+    """``rho >= ||B_0(tau) - B0bar - D F(tau) E||`` with ``B_0`` and the exact centred ``F`` in 60 digits.
+
+    The bound is uniform in ``tau`` (module :mod:`consensus_verify.verified.sampled`); here it
+    is compared with the residual at 9 delays of the range, computed independently.
+    """
+    from test_synthesis_sampled_hinf import _robot
+
+    from consensus_verify.synthesis.sampled_hinf import input_normalisation
+    from consensus_verify.verified.sampled import centred_residual_bound
+
+    prob = _robot(case)
+    su, _ = input_normalisation(prob)
+    unc = prob.uncertain_loop(su).unc
+    rho, why = centred_residual_bound(unc, IMat(unc.B))
+    assert rho is not None, why
+    A, B = unc.A, unc.B
+    n, p = B.shape
+    T = Decimal(unc.T)
+    lo, hi = (Decimal(x) for x in unc.tau_range)
+    lam = [Decimal(float(x)) for x in unc.eigenvalues]
+
+    def g(li: Decimal, h: Decimal) -> Decimal:
+        return h if li == 0 else ((li * h).exp() - 1) / li
+
+    worst = 0.0
+    for tau in np.linspace(float(lo), float(hi), 9):
+        h = T - Decimal(float(tau))
+        M = np.zeros((n + p, n + p))
+        M[:n, :n], M[:n, n:] = A, B
+        # the exponential of h*M in decimals: scale the float matrix by the exact decimal h
+        Md = [[Decimal(float(x)) * h for x in row] for row in M]
+        E = _dec_expm_d(Md)
+        f = []
+        for li in lam:
+            c = (g(li, T - lo) + g(li, T - hi)) / 2
+            d = (g(li, T - lo) - g(li, T - hi)) / 2
+            f.append(Decimal(0) if d == 0 else (g(li, h) - c) / d)
+        res = np.zeros((n, p))
+        for i in range(n):
+            for j in range(p):
+                rep = Decimal(float(unc.B0bar[i, j])) + sum(
+                    (Decimal(float(unc.D[i, k])) * f[k] * Decimal(float(unc.E[k, j])) for k in range(n)), Decimal(0)
+                )
+                res[i, j] = float(E[i][n + j] - rep)
+        worst = max(worst, float(np.linalg.norm(res, 2)))
+    print(f"case {case}: max residual {worst:.3e} <= rho {rho:.3e}")
+    assert worst <= rho * 1.01 + 1e-300
+    assert rho < 1e-13  # and it is small: the Petersen item keeps its margin
+
+
+def _dec_expm_d(Md: list[list[Decimal]], terms: int = 40) -> list[list[Decimal]]:
+    n = len(Md)
+    term = [[Decimal(int(i == j)) for j in range(n)] for i in range(n)]
+    out = [row[:] for row in term]
+    for k in range(1, terms):
+        term = [[sum((term[i][m] * Md[m][j] for m in range(n)), Decimal(0)) / k for j in range(n)] for i in range(n)]
+        out = [[out[i][j] + term[i][j] for j in range(n)] for i in range(n)]
+    return out
