@@ -634,6 +634,7 @@ def test_fan_decomposition_residual_bound_holds_at_many_delays(case: str) -> Non
     n, p = B.shape
     T = Decimal(unc.T)
     lo, hi = (Decimal(x) for x in unc.tau_range)
+    assert unc.eigenvalues is not None
     lam = [Decimal(float(x)) for x in unc.eigenvalues]
 
     def g(li: Decimal, h: Decimal) -> Decimal:
