@@ -374,12 +374,14 @@ def test_each_claim_has_a_headline_badges_and_collapsed_evidence(written: tuple[
         headline = re.search(r'<span class="headline">([^<]+)</span>', c)
         assert headline and headline.group(1).strip(), cid
     eigs = card(html, "eigs")
-    assert "adjacency: verbatim" in eigs and ">independent<" in eigs
-    assert "<details>" in eigs and "<summary>Evidence</summary>" in eigs
+    assert 'title="adjacency"' in eigs and ">1 verbatim</span>" in eigs and ">independent<" in eigs
+    assert "<details>\n<summary>" in eigs and "evidence</span></span></summary>" in eigs
+    assert "</span> adjacency</td>" in eigs  # each input by name inside the evidence
     assert ">[5, 5, 5, 5] 1/s computed vs [5, 5, 5, 5] published<" in eigs
     assert "not independent: fitted" in card(html, "theta")
     robust = card(html, "intervals-shrink")
-    assert "pi: guess" in robust and "robust 3/8 (38 %)" in robust
+    assert 'title="pi, beta"' in robust and ">2 guess</span>" in robust
+    assert "robust 3/8 (38 %)" in robust
     assert "consistent" in robust and "pi in [0.5, 2]" in robust
     assert "proved certificate" in card(html, "lmi-44")
     assert ">needs the simulator<" in card(html, "never-recorded")
@@ -400,7 +402,8 @@ def test_property_checks_are_grouped_by_what_they_guard(written: tuple[Path, str
     _, html = written
     section = html[html.index('id="properties"') : html.index('id="coverage"')]
     groups = re.findall(r'<details class="group" id="([^"]+)">', section)
-    assert groups == ["guards-Demo-Lemma-2", "guards-Demo-eq-4-1", "guards-other-checks"]
+    assert groups == ["guards-Demo-Lemma-2", "guards-Demo-eq-4-1",
+                      "guards-tests-test_x-py-step-not-named"]
     lemma = section[section.index('id="guards-Demo-Lemma-2"') : section.index('id="guards-Demo-eq')]
     assert "exhibits a flaw" in lemma and 'href="#claim-lemma-2"' in lemma
     eq = section[section.index('id="guards-Demo-eq-4-1"') :]

@@ -101,7 +101,7 @@ OUTCOME_COLOURS: dict[str, str] = {
 }
 
 #: How many claims the "main numbers" table shows when published.toml flags none as main.
-MAIN_NUMBERS = 8
+MAIN_NUMBERS = 6
 
 _ENV: jinja2.Environment | None = None
 
@@ -126,6 +126,8 @@ def _env() -> jinja2.Environment:
         env.filters["slug"] = _slug
         env.filters["percent"] = lambda x: f"{100 * float(x):.0f} %"
         env.filters["unprefix"] = _unprefix
+        env.filters["by_status"] = _by_status
+        env.filters["first_sentence"] = _first_sentence
         _ENV = env
     return _ENV
 
@@ -221,6 +223,22 @@ def _unprefix(headline: str, verdict: str) -> str:
     return headline[len(prefix):] if headline.startswith(prefix) else headline
 
 
+def _by_status(inputs: Mapping[str, str]) -> list[tuple[str, list[str]]]:
+    """The input names per reconstruction status, in the order of :class:`ReconstructionStatus`."""
+    out = []
+    for status in ReconstructionStatus:
+        names = [n for n, s in inputs.items() if s == status.value]
+        if names:
+            out.append((status.value, names))
+    return out
+
+
+def _first_sentence(text: str) -> str:
+    """The first sentence of a caption (up to the first '. ' after 20 characters)."""
+    m = re.search(r"(?<=[.;:])\s", text[20:])
+    return text if m is None else text[: 20 + m.start()]
+
+
 def _slug(text: Any) -> str:
     return re.sub(r"[^A-Za-z0-9_-]+", "-", str(text)).strip("-") or "x"
 
@@ -304,7 +322,11 @@ def _summary_view(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _group_key(check: PropertyCheck) -> str:
-    return check.guards or "other checks"
+    """The step a check guards; without a ``guards`` marker, its test module."""
+    if check.guards:
+        return check.guards
+    module = check.test.split("::", 1)[0]
+    return f"{module} (step not named)"
 
 
 def _claim_property_groups(checks: Iterable[PropertyCheck]) -> dict[str, list[dict[str, str]]]:
@@ -338,7 +360,7 @@ def _property_groups(checks: Iterable[PropertyCheck], claim_ids: set[str]) -> li
     for g in out:
         g["known_claims"] = [cid for cid in g["claims"] if cid in claim_ids]
         g["ok"] = all(k in ("passed", "xfailed", "skipped") for k in g["counts"])
-    out.sort(key=lambda g: (not g["exhibits_flaw"], g["guards"] == "other checks"))
+    out.sort(key=lambda g: (not g["exhibits_flaw"], g["guards"].endswith("(step not named)")))
     return out
 
 
