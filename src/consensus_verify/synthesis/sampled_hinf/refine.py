@@ -200,6 +200,9 @@ class FixedGainLMI:
     """(R.1): for a fixed gain ``K``, the largest margin over ``P <= I``, ``delta``, ``s``, ``g2``.
 
     Built once (rates and the ``gamma`` cap are cvxpy Parameters); :meth:`margin_at` solves.
+    An ``optimal_inaccurate`` status is accepted in the search (these problems are badly
+    scaled for the robot's ``T = 0.01``); nothing is trusted without :func:`certify`, which
+    :func:`refine_gain` and :func:`fixed_gain_point` apply to the point they return.
     Strict feasibility is ``margin > margin_floor`` (default :data:`REFINE_MARGIN`).
     """
 
@@ -252,7 +255,7 @@ class FixedGainLMI:
             self.a2.value = check_positive(alpha_2, "alpha_2") ** -2
         if gamma is not None:
             self.g2cap.value = check_positive(gamma, "gamma") ** 2
-        solve_checked(self._prob, solver=self.solver, what="fixed-gain LMI (R.1)")
+        solve_checked(self._prob, solver=self.solver, what="fixed-gain LMI (R.1)", accept_inaccurate=True)
         return _val(self.t)
 
     def feasible(self, alpha_1: float, alpha_2: float | None = None) -> bool:
@@ -321,7 +324,7 @@ class FixedLyapunovLMI:
             if alpha_2 is None:
                 raise ValueError("alpha_2 is required for mode='ADS'")
             self.a2.value = check_positive(alpha_2, "alpha_2") ** -2
-        solve_checked(self._prob, solver=self.solver, what="fixed-Lyapunov LMI (R.2)")
+        solve_checked(self._prob, solver=self.solver, what="fixed-Lyapunov LMI (R.2)", accept_inaccurate=True)
         return _val(self.t)
 
     def feasible(self, alpha_1: float, alpha_2: float | None = None) -> bool:
@@ -473,17 +476,26 @@ def refine_gain(
         if gain <= 10 * rtol * max(abs(math.log(a_cur)), 1e-3):
             break
     a_best, K_best = best
-    a_final = math.exp(math.log(a_best) * back_off) if a_best > 1 else a_best * back_off
     fg = FixedGainLMI(problem, K_best, mode=mode, solver=solver, gamma_cap=gamma_cap)
-    t = fg.margin_at(a_final, alpha_2)
-    if t <= fg.mu:
-        raise InfeasibleError("fixed-gain LMI (R.1)", reason=f"no margin at the backed-off rate ({t:.3e})")
-    P, s, gamma = fg.point()
-    cert = certify(problem, K_best, P, gamma * 1.001, a_final, alpha_2, mode=mode, supply_scale=s, n_grid=n_grid)
-    if not all(c.passed for c in cert.checks):  # the rate condition (16) is reported by `rate`
-        raise InfeasibleError(
-            "fixed-gain LMI (R.1)", reason=f"the solver point failed the certificate: {cert.failures()[:3]}"
-        )
+    why = "no back-off tried"
+    for bo in (back_off, 0.99, 0.95, 0.9):  # further inside if the boundary point fails
+        a_final = math.exp(math.log(a_best) * bo) if a_best > 1 else a_best * bo
+        try:
+            t = fg.margin_at(a_final, alpha_2)
+        except SynthesisError as exc:
+            why = str(exc)
+            continue
+        if t <= fg.mu:
+            why = f"no margin at the backed-off rate ({t:.3e})"
+            continue
+        P, s, gamma = fg.point()
+        cert = certify(problem, K_best, P, gamma * 1.001, a_final, alpha_2, mode=mode, supply_scale=s,
+                       n_grid=n_grid)
+        if all(c.passed for c in cert.checks):  # the rate condition (16) is reported by `rate`
+            break
+        why = f"the solver point failed the certificate: {cert.failures()[:3]}"
+    else:
+        raise InfeasibleError("fixed-gain LMI (R.1)", reason=why)
     return RefinedGain(
         K=K_best, P=P, gamma=gamma * 1.001, supply_scale=s, alpha_1=a_final, alpha_2=alpha_2,
         rate=_rate(problem.eta, a_final, alpha_2), certificate=cert, history=history,
