@@ -205,6 +205,12 @@ def claim_directed_graphs(ledger: Ledger, ctx: Context, sh: Any) -> None:
              for lv in lams]
     Bl = -lams[0] * pl.B
     refused = f"B_lambda = -lambda B has imaginary parts up to {float(np.max(np.abs(Bl.imag))):.3g}: the real LMIs are not defined"
+    chain = np.zeros_like(ring)
+    for i in range(1, chain.shape[0]):
+        chain[i, i - 1] = float(i)  # a directed weighted chain: agent i receives from i-1 with weight i
+    lam_c = np.sort(np.linalg.eigvals(reduced_laplacian(laplacian(chain))).real)
+    radii_c = [analysis.subsystem_ms_radius(pl.A, pl.B, complex(lv), sh.T, sh.problem("A").frac_range, K, sh.eta)
+               for lv in lam_c]
     sim = simulate_network(pl.A, pl.B, K, ring, sh.x0, T=sh.T, tau_range=sh.tau_range("A"), eta=sh.eta,
                            horizon=60.0, runs=4, seed=ctx.seed("directed-ring"), store="final")
     spread = float(np.max(sim.final.max(axis=1) - sim.final.min(axis=1)))
@@ -213,6 +219,8 @@ def claim_directed_graphs(ledger: Ledger, ctx: Context, sh: Any) -> None:
         "Theorem 1's subsystem with a complex lambda": refused,
         "case-A gain on each complex subsystem: mean-square radius (common events)": _r(radii, 5),
         "full network on the ring, case-A gain, 60 s: largest final disagreement (4 runs)": _r(spread, 3),
+        "directed weighted chain (a_{i,i-1} = i - 1): eigenvalues of Lbar (real, unequal)": _r(lam_c, 6),
+        "case-A gain on each chain subsystem: mean-square radius": _r(radii_c, 5),
         "across the plausible robots: case-A gain MS-stable on the ring's subsystems": [
             bool(r["directed_ms_stable"]) for r in sh.robot_sweep.rows],
     }
