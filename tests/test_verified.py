@@ -674,3 +674,40 @@ def _dec_expm_d(Md: list[list[Decimal]], terms: int = 40) -> list[list[Decimal]]
         term = [[sum((term[i][m] * Md[m][j] for m in range(n)), Decimal(0)) / k for j in range(n)] for i in range(n)]
         out = [[out[i][j] + term[i][j] for j in range(n)] for i in range(n)]
     return out
+
+
+@pytest.mark.paper("arsal2024")
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_arsal_enclosures_contain_the_library_matrices(seed: int) -> None:
+    """(14), (15) + theta I, (45) in both forms: the enclosures contain the float matrices of the library."""
+    from consensus_verify.synthesis.observer_consensus import (
+        ControllerLMIData,
+        condition14_matrix,
+        condition15_matrix,
+        lmi45_matrix,
+    )
+    from consensus_verify.verified.assembly import (
+        condition14_enclosure,
+        condition15_enclosure,
+        lmi45_enclosure,
+    )
+
+    rng = np.random.default_rng(seed)
+    n, m, r = 4, 2, 2
+    A, B, H, C = (rng.standard_normal(s) for s in ((n, n), (n, m), (n, m), (r, n)))
+    L = rng.standard_normal((n, r))
+    X = rng.standard_normal((n, n))
+    G = X @ X.T + np.eye(n)
+    Q = np.eye(n) * 1.5
+    P = G / 3.0
+    d = ControllerLMIData(kappa=0.7, zeta_max=0.6, zeta_min=0.2, Lambda=3.0, U=0.4)
+
+    def inside(E: IMat, M: np.ndarray) -> bool:
+        return bool(np.all(np.abs(E.mid - M) <= E.rad + 4e-16 * np.abs(M).max()))
+
+    assert inside(condition14_enclosure(A, C, H, L, G, Q, 0.9, 0.4), condition14_matrix(A, C, H, L, G, Q, 0.9, 0.4))
+    M15 = condition15_matrix(A, B, H, P, d) + 0.3 * np.eye(n)
+    assert inside(condition15_enclosure(A, B, H, P, 0.3, d.kappa, d.zeta_max, d.zeta_min, d.Lambda, d.U), M15)
+    for form in ("printed", "congruence"):
+        E45 = lmi45_enclosure(A, B, H, G, 2.0, d.kappa, d.zeta_max, d.zeta_min, d.Lambda, d.U, form=form)
+        assert inside(E45, lmi45_matrix(A, B, H, G, 2.0, d, form=form))  # type: ignore[arg-type]

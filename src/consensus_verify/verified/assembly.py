@@ -62,15 +62,10 @@ def condition14_enclosure(
     GA = IMat(G) @ Ac
     e = Iv.point(float(eps))
     u = Iv.point(float(U))
-    top = GA + GA_T(GA, G, Ac) + IMat(np.eye(n)).scale(e * (u * u)) + IMat(_f(Q))
+    top = GA + Ac.T @ G + IMat(np.eye(n)).scale(e * (u * u)) + IMat(_f(Q))  # Gamma need not be symmetric
     GH = IMat(G) @ H_
     HG = IMat(H_.T) @ G
     return IMat.block([[top, GH], [HG, IMat(np.eye(m)).scale(-e)]])
-
-
-def GA_T(GA: IMat, G: np.ndarray, Ac: IMat) -> IMat:
-    """``A_c^T Gamma`` (enclosed separately: ``Gamma`` need not be symmetric)."""
-    return Ac.T @ G
 
 
 def condition15_enclosure(
@@ -89,22 +84,12 @@ def condition15_enclosure(
     M = (
         IMat(A_.T) @ P_
         + Pi @ A_
-        - (PB @ PB_T(P_, B_)).scale(k)
+        - (PB @ (IMat(B_.T) @ P_)).scale(k)
         + (Pi @ P_).scale(zM * La)
-        + (PH @ PH_T(P_, H_)).scale(zM)
+        + (PH @ (IMat(H_.T) @ P_)).scale(zM)
         + I.scale(u * u / zm + th)
     )
     return M.sym()
-
-
-def PB_T(P: np.ndarray, B: np.ndarray) -> IMat:
-    """``B^T P`` as an enclosure."""
-    return IMat(B.T) @ P
-
-
-def PH_T(P: np.ndarray, H: np.ndarray) -> IMat:
-    """``H^T P`` as an enclosure."""
-    return IMat(H.T) @ P
 
 
 def lmi45_enclosure(
