@@ -14,10 +14,11 @@ number; sums whose result is subnormal are exact).
 Let ``A`` be any real symmetric matrix with ``|A - mid| <= rad`` entrywise
 (``mid`` symmetric float, ``rad >= 0`` symmetric).  Pick a shift ``c`` and let
 ``At = fl(mid - c I)`` (only the diagonal is rounded).  Run the textbook
-Cholesky factorisation on ``At`` in floating point (:func:`float_cholesky`:
-column by column, each entry ``r_ij = (a_ij - sum_k r_ki r_kj) / r_ii``, the
-diagonal with one square root; the sums in any order).  If it runs to completion
-(every computed radicand ``> 0``) with factor ``R``, then
+Cholesky factorisation ``At ~ R^T R`` (``R`` upper triangular) in floating point
+(:func:`float_cholesky`: row ``j`` of ``R`` after rows ``< j``,
+``r_jj = sqrt(a_jj - sum_{k<j} r_kj^2)`` and ``r_ji = (a_ji - sum_{k<j} r_kj r_ki) / r_jj``
+for ``i > j``; each sum in any order, one division, one square root).  If it runs
+to completion (every computed radicand ``> 0``) with factor ``R``, then
 
 1. (Demmel) ``R^T R = At + dA`` with ``|dA| <= gamma_{n+1} |R^T| |R|``,
    ``gamma_k = k u / (1 - k u)``;
@@ -35,10 +36,10 @@ Hence, for every ``A`` of the enclosure,
 
 and every term is evaluated with a rounding step in the safe direction
 (:mod:`.intervals`).  ``L >= 0`` proves ``A`` positive definite, with the
-rigorous lower bound ``L`` of its smallest eigenvalue.  (Rump's own constant
-takes ``c ~ gamma_{n+1} tr(mid)`` so that ``L ~ 0``; choosing ``c`` just below a
-float estimate of ``lambda_min(mid)`` instead, as here, returns a useful lower
-bound: ``c = lambda_est - 2 gamma_{n+1} tr|mid|`` first, then ``8`` and ``64`` times that
+rigorous lower bound ``L`` of its smallest eigenvalue.  (Rump's test fixes the
+shift from the dimension and the diagonal -- of the order of ``gamma_{n+1} tr(mid)``
+-- and only decides definiteness; choosing ``c`` just below a float estimate of
+``lambda_min(mid)`` instead, as here, also returns a useful lower bound: ``c = lambda_est - 2 gamma_{n+1} tr|mid|`` first, then ``8`` and ``64`` times that
 distance; ``lambda_est`` only chooses ``c``, the bound does not depend on it.)
 
 "Proved not": with ``x`` a float eigenvector of ``lambda_min(mid)``, an upper bound
