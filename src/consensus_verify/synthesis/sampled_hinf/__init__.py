@@ -19,7 +19,7 @@ divided by ``T`` (same ``gamma``) and keeps ``P`` of order one.
 What is here
 ------------
 * :func:`paper_theorem_lmi`: the paper's Theorem 1 structure as reconstructed
-  (``fan_reconstruction.md`` E1, (17R)/(18R): coordinates ``[z; zbar]``, one
+  (``reproductions/fan/derivations.md``, "Theorem 1 as printed is infeasible", (17R)/(18R): coordinates ``[z; zbar]``, one
   Lyapunov block ``X`` for both, ``Xtil = diag(X, X)``, ``Y = K X``), solved.
 * :func:`paper_theorem2_lmi`: its case-B twin (Fan et al., Theorem 2, eqs. (25)-(27) as far as
   they are readable; ``structured=True`` imposes the protocol's gain ``Kbar = [K, 0]``).
@@ -49,7 +49,7 @@ Numerics (exact transformations only)
   singular.  The congruence ``row_zeta <- (row_zeta - row_zeta') / sqrt(T)`` (for
   the MS form with the weights ``sqrt(eta), sqrt(1-eta)``) removes that; it does
   not change the feasible set.  This is what made Clarabel reliable near the
-  boundary (notes J; measured in the tests' regressions).
+  boundary (measured in the tests' regressions).
 * **Input scaling.**  The inputs are rescaled so that ``B_lambda`` has unit
   columns (``u = S_u^{-1} u_hat``); ``K``, ``P``, ``X``, ``G`` are mapped back.
 * **Margins.**  Strict LMIs are imposed as ``M >= mu I`` in the scaled form; the

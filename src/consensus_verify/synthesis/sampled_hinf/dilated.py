@@ -80,7 +80,7 @@ class _Vars:
 class SampledHinfSynthesis:
     """Certified H-infinity consensus synthesis for one subsystem, built once, re-solved per rate.
 
-    The LMIs (notes E1 "T1R" for case A, E2 "T2R" for case B; ``> 0`` form), in
+    The LMIs (the corrected Theorems 1 (case A) and 2 (case B) of ``reproductions/fan/derivations.md``; ``> 0`` form), in
     minimal coordinates with ``X = P^{-1}`` full, ``G = [[G11, 0], [G21, G22]]``,
     ``L = K G11`` (so ``K S G = [L, 0]``):
 

@@ -80,7 +80,7 @@ def dilated_inequality(
     gamma: float,
     s: float = 1.0,
 ) -> FloatArray:
-    """The dilated form (notes E1, T1R without uncertainty) -- must be ``> 0``.
+    """The dilated form (the corrected Theorem 1 without uncertainty, ``reproductions/fan/derivations.md``) -- must be ``> 0``.
 
     ``[[a (G + G^T - X), 0, (Psi G)^T, sqrt(s) (Ctil G)^T], [0, s gamma^2 I, Gtil^T, 0],
     [Psi G, Gtil, X, 0], [sqrt(s) Ctil G, 0, 0, I]] > 0`` implies (E.1) with
@@ -115,7 +115,7 @@ def ms_pform_inequality(
     gamma: float,
     s: float = 1.0,
 ) -> FloatArray:
-    """Mean-square inequality (notes E1, "MS variant") -- must be ``< 0``.
+    """Mean-square inequality (the mean-square variant, ``reproductions/fan/derivations.md``, "What the per-event inequalities prove") -- must be ``< 0``.
 
     ``eta [Psi1, Gt]^T P [Psi1, Gt] + (1 - eta) [Psi2, Gt]^T P [Psi2, Gt]
     - diag(a P - s Ct^T Ct, s gamma^2 I)``: ``E V(k+1) - a V(k) + s|y|^2 - s gamma^2|w|^2 < 0``

@@ -38,7 +38,7 @@ from .search import _rate
 
 @dataclass
 class PaperTheoremResult:
-    """Outcome of the paper's Theorem 1 structure (notes E1 (17R)/(18R)) at one rate pair.
+    """Outcome of the paper's Theorem 1 structure ((17R)/(18R)) at one rate pair.
 
     ``status``: the solver status of the plain feasibility problem (as the paper
     would run it); ``max_margin``: the largest ``t`` with ``-(17R) >= t I`` and
@@ -73,7 +73,7 @@ def paper_theorem_lmi(
     solver: str = "CLARABEL",
     margin: float = DEFAULT_SOLVER_MARGIN,
 ) -> PaperTheoremResult:
-    """Solve Fan et al.'s Theorem 1 structure as reconstructed (notes E1, (17R)/(18R)); case A only.
+    """Solve Fan et al.'s Theorem 1 structure as reconstructed ((17R)/(18R), ``reproductions/fan/derivations.md``); case A only.
 
     Coordinates ``[z; zbar]``, ``Xtil = diag(X, X)``, ``Y = K X``::
 
@@ -341,7 +341,7 @@ def paper_theorem2_lmi(
 
 @dataclass
 class ObstructionResult:
-    """Gap 2 of the paper's structure, evaluated for one ``P = Q`` and gain ``K`` (notes E1).
+    """Gap 2 of the paper's structure, evaluated for one ``P = Q`` and gain ``K`` (``reproductions/fan/derivations.md``, "Theorem 1 as printed is infeasible").
 
     For ``Ptil = diag(P, P)`` in the coordinates ``[z; zbar]``:
 

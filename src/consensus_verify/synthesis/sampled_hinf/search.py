@@ -29,7 +29,7 @@ from .refine import RefinedGain, best_rate_fixed_gain, fixed_gain_point, refine_
 
 @dataclass
 class SynthesisResult:
-    """A certified gain (Fan et al., Theorems 1/2 corrected; notes E1 T1R / E2 T2R).
+    """A certified gain (Fan et al., Theorems 1/2 corrected: ``reproductions/fan/derivations.md``, "The corrected Theorem 1/2").
 
     ``alpha = alpha_1^eta alpha_2^(1-eta)`` (ADS) or the mean-square rate (MS);
     ``certificate`` is from :func:`certify`; ``solve_reports`` every solver call
@@ -420,7 +420,7 @@ def synthesize_case_a(
     mode: Mode = "ADS",
     **kw: Any,
 ) -> SynthesisResult:
-    """Case A (short delay ``0 <= tau <= T``): certified gain (notes E1 T1R; Fan et al., Theorem 1 corrected).
+    """Case A (short delay ``0 <= tau <= T``): certified gain (Fan et al., Theorem 1 corrected).
 
     See :func:`synthesize` for ``alphas``, ``mode`` and the other options.
     ``ValueError`` if ``tau_range`` is not inside ``[0, T]``, ``eta`` not in
@@ -448,7 +448,7 @@ def synthesize_case_b(
     mode: Mode = "ADS",
     **kw: Any,
 ) -> SynthesisResult:
-    """Case B (long delay ``(m-1)T < tau < mT``, ``m >= 2``): certified gain (notes E2 T2R; Theorem 2 corrected)."""
+    """Case B (long delay ``(m-1)T < tau < mT``, ``m >= 2``): certified gain (Fan et al., Theorem 2 corrected)."""
     prob = SampledConsensusProblem.create(
         A, B, C, G, lam, T, tau_range, eta, form=form, case="B", form_options=form_options
     )
