@@ -108,6 +108,9 @@ Store = Literal["all", "spread", "final"]
 
 #: Steps of events drawn at once (chunking does not change the random streams' use).
 _CHUNK = 256
+#: samples of Gaussian increments drawn at once by the compiled loop (a buffer of
+#: ``_NOISE_CHUNK x rank x N x block`` doubles that stays in cache)
+_NOISE_CHUNK = 16
 
 
 # =============================================================================================
@@ -598,7 +601,7 @@ def _run_block(
         reg_arr[:] = S[n:]
         F = noise_factor if noise_factor is not None else np.zeros((n, 0))
         rank = F.shape[1]
-        wbuf = np.empty((min(_CHUNK, steps), rank, N * R)) if noise_factor is not None else np.zeros((1, 1, 1))
+        wbuf = np.empty((min(_NOISE_CHUNK, steps), rank, N * R)) if noise_factor is not None else np.zeros((1, 1, 1))
         reg_ptr = 0
         for k0 in range(0, steps, _CHUNK):
             src._draw(k0)
@@ -612,18 +615,23 @@ def _run_block(
                 if rec_lev is not None:
                     rec_lev[k0 : k0 + kc] = lev_c
             shp = (kc, 1, R) if kind == "common" else (kc, N, R)
-            w = wbuf[:kc]
-            if noise_factor is not None:
-                assert noise_rng is not None
-                noise_rng.standard_normal(out=w)
-            reg_ptr, S_cur = _mc_kernel.run_chunk(  # type: ignore[call-arg]
-                S, S2, reg_arr, reg_ptr, k0, kc, coupling, K, AB, tabT,
-                np.ascontiguousarray(lev_c.reshape(shp), dtype=np.int64), np.ascontiguousarray(rec_c.reshape(shp)),
-                kind != "common", F, w, noise_factor is not None, thr, last_above, save_slot, sp_buf,
-                sp_store is not None, MX, U,
-            )
-            if S_cur is not S:
-                S, S2 = S2, S
+            lev3 = np.ascontiguousarray(lev_c.reshape(shp), dtype=np.int64)
+            rec3 = np.ascontiguousarray(rec_c.reshape(shp))
+            # the normals in small chunks (a buffer that stays in cache; the same stream order)
+            for j0 in range(0, kc, _NOISE_CHUNK):
+                kj = min(_NOISE_CHUNK, kc - j0)
+                w = wbuf[:kj]
+                if noise_factor is not None:
+                    assert noise_rng is not None
+                    noise_rng.standard_normal(out=w)
+                reg_ptr, S_cur = _mc_kernel.run_chunk(  # type: ignore[call-arg]
+                    S, S2, reg_arr, reg_ptr, k0 + j0, kj, coupling, K, AB, tabT,
+                    lev3[j0 : j0 + kj], rec3[j0 : j0 + kj],
+                    kind != "common", F, w, noise_factor is not None, thr, last_above, save_slot, sp_buf,
+                    sp_store is not None, MX, U,
+                )
+                if S_cur is not S:
+                    S, S2 = S2, S
     for k in range(0 if use_kernel else steps):
         lev, tau, received = src.get(k)
         if rec_tau is not None and rec_rec is not None:
