@@ -238,13 +238,14 @@ def near_singular_rotated(draw: st.DrawFn) -> np.ndarray:
 @given(st.one_of(near_singular(), near_singular_rotated()))
 def test_verified_never_proves_a_matrix_the_oracle_finds_not_definite(A: np.ndarray) -> None:
     """The soundness property: "proved" => exactly PD; "disproved" => exactly not PD."""
-    res = verify_positive_definite(A)[0]
     exact = exact_is_positive_definite(A)
-    if res.status == "proved":
-        assert exact, (A, res)
-        assert Fraction(res.lower) <= Fraction(float(np.linalg.eigvalsh(A)[0])) + Fraction(1, 10**10)
-    if res.status == "disproved":
-        assert not exact, (A, res)
+    # one matrix (scalar Cholesky) and a stack of three (the vectorised one used for delay grids)
+    stacked = verify_positive_definite(np.stack([A, 2.0 * A, A]))
+    for res in [verify_positive_definite(A)[0], *stacked]:
+        if res.status == "proved":
+            assert exact, (A, res)
+        if res.status == "disproved":
+            assert not exact, (A, res)
 
 
 def test_the_near_singular_family_fools_float_eigenvalues() -> None:

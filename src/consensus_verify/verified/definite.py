@@ -51,6 +51,7 @@ bounded above).  Otherwise the result is "undecided".
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Literal
@@ -107,6 +108,8 @@ def float_cholesky(At: np.ndarray) -> tuple[np.ndarray | None, bool]:
     """
     A = np.asarray(At, dtype=float)
     n = A.shape[-1]
+    if A.ndim == 2 or (A.ndim == 3 and A.shape[0] == 1 and n <= 32):
+        return _scalar_cholesky(A)
     R = np.zeros_like(A)
     NUM = np.zeros_like(A)  # every radicand and numerator, checked for range at the end
     ok = np.ones(A.shape[:-2], dtype=bool)
@@ -127,6 +130,47 @@ def float_cholesky(At: np.ndarray) -> tuple[np.ndarray | None, bool]:
     range_ok = bool(allv.size == 0 or (allv.min() >= _LO and allv.max() <= _HI))
     R[~ok] = np.nan
     return R, range_ok
+
+
+def _scalar_cholesky(At: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The same algorithm as :func:`float_cholesky` for one matrix, in Python floats (binary64).
+
+    (Faster than array operations for the small matrices of a certificate; Python floats
+    round to nearest like numpy's.)
+    """
+    single = At.ndim == 2
+    A = At if single else At[0]
+    n = A.shape[0]
+    a = A.tolist()
+    R = [[0.0] * n for _ in range(n)]
+    vals: list[float] = []
+    ok = True
+    for j in range(n):
+        colj = [R[k][j] for k in range(j)]
+        acc = 0.0
+        for x in colj:
+            acc += x * x
+        s = a[j][j] - acc
+        vals.append(s)
+        if not s > 0:
+            ok = False
+            break
+        rjj = math.sqrt(s)
+        R[j][j] = rjj
+        for i in range(j + 1, n):
+            acc = 0.0
+            for k in range(j):
+                acc += colj[k] * R[k][i]
+            num = a[j][i] - acc
+            vals.append(num)
+            R[j][i] = num / rjj
+    Ra = np.array(R, dtype=float)
+    if not ok:
+        Ra[:] = np.nan
+    allv = np.abs(np.concatenate([A.ravel(), np.array(vals, dtype=float), Ra.ravel()]))
+    allv = allv[(allv != 0) & np.isfinite(allv)]
+    range_ok = bool(allv.size == 0 or (allv.min() >= _LO and allv.max() <= _HI))
+    return (Ra if single else Ra[None]), range_ok
 
 
 def _lower_bounds(mid: np.ndarray, rad: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, bool]:

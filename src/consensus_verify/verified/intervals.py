@@ -116,12 +116,12 @@ def _inv_one_minus_gamma(k: int) -> float:
 
 def up(x: ArrayLike) -> np.ndarray:
     """The successor of each entry (an upper bound of the exact result of ONE rounded operation)."""
-    return np.nextafter(np.asarray(x, dtype=float), _INF)
+    return np.nextafter(x, _INF)  # type: ignore[no-any-return]
 
 
 def down(x: ArrayLike) -> np.ndarray:
     """The predecessor of each entry (a lower bound of the exact result of one rounded operation)."""
-    return np.nextafter(np.asarray(x, dtype=float), -_INF)
+    return np.nextafter(x, -_INF)  # type: ignore[no-any-return]
 
 
 def mm_up(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
