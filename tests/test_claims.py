@@ -693,7 +693,9 @@ def test_matplotlib_figure_becomes_inline_svg(ledger: Ledger) -> None:
     ax.plot([0, 1], [0, 1])
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("state x (m)")
+    ax.set_title("A line")
     stored = ledger.add_figure("line", fig, "a line")
+    assert stored.checked
     assert stored.svg.startswith("<svg") and stored.svg.rstrip().endswith("</svg>")
     assert not plt.fignum_exists(fig.number)  # closed after conversion
 

@@ -291,6 +291,7 @@ def make_report(tmp_path: Path) -> Path:
     ledger = make_ledger(tmp_path)
     write_paper_report(ledger, make_provenance(), out)
     write_index(out, {"demo": ledger.spec})
+    (out / "benchmarks.json").write_text(json.dumps(BENCH), encoding="utf-8")
     write_performance(out, root=tmp_path)
     return out
 
@@ -677,7 +678,16 @@ def test_add_figure_refuses_a_figure_with_problems(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match=r"figure 'bad' is refused: the x axis of 'axes 1' has no"):
         ledger.add_figure("bad", fig, "caption")
     assert "bad" not in ledger.figures and not plt.fignum_exists(fig.number)
-    ledger.add_figure("svg", "<svg></svg>", "an SVG string is stored as it is")
+    assert ledger.figures["second"].checked
+    assert not ledger.add_figure("svg", "<svg></svg>", "an SVG string is stored as it is").checked
+    with pytest.raises(ValueError, match="needs a caption"):
+        ledger.add_figure("bare", "<svg></svg>", " ")
+    page = write_paper_report(ledger, make_provenance(), tmp_path / "out").read_text()
+    fig = page[page.index('<figure id="fig-svg"') :]
+    assert ">not checked</span>" in fig[: fig.index("</figure>")]
+    summary = json.loads((tmp_path / "out" / "demo" / "summary.json").read_text())
+    assert summary["figures"]["svg"] == {"checked": False}
+    assert summary["figures"]["second"] == {"checked": True}
 
 
 # -- derivations ---------------------------------------------------------------------------

@@ -234,6 +234,21 @@ def test_demo_pages_read_well(demo_report: Path, tmp_path: Path) -> None:
     screenshots(demo_report, ["demo"], tmp_path, "demo")
 
 
+def test_every_report_figure_passed_the_figure_checks(paper_reports: Path) -> None:
+    """Every figure of the papers' reports came as a matplotlib Figure and passed figure_lint.
+
+    (No legend over data, units on every axis, a title, fonts >= 10 px, inf/NaN explained:
+    ``Ledger.add_figure`` refuses a figure that fails; an SVG string cannot be checked.)
+    """
+    unchecked = {}
+    for pid in discover_papers(REPO):
+        summary = json.loads((paper_reports / pid / "summary.json").read_text(encoding="utf-8"))
+        names = [n for n, f in summary["figures"].items() if not f["checked"]]
+        if names:
+            unchecked[pid] = names
+    assert not unchecked, f"figures given as SVG strings, not checked: {unchecked}"
+
+
 def test_paper_pages_read_well(paper_reports: Path, tmp_path: Path) -> None:
     papers = list(discover_papers(REPO))
     for pid in papers:

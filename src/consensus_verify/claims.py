@@ -648,12 +648,16 @@ class Change:
 
 @dataclass(frozen=True)
 class Figure:
-    """A regenerated figure, stored as an SVG string (inlined in the report)."""
+    """A regenerated figure, stored as an SVG string.
+
+    ``checked`` is true when the figure came as a matplotlib Figure and passed
+    :func:`consensus_verify.figure_lint.figure_problems`; an SVG string cannot be checked.
+    """
 
     name: str
     caption: str
     svg: str
-    problems: tuple[str, ...] = ()
+    checked: bool = False
 
 
 @dataclass(frozen=True)
@@ -1037,16 +1041,22 @@ class Ledger:
         self.timings[name] = float(seconds)
 
     # -- figures, properties ------------------------------------------------------------
-    def add_figure(self, name: str, figure: Any, caption: str) -> Figure:
-        """Store a figure (a matplotlib Figure, closed afterwards, or an SVG string).
+    def add_figure(self, name: str, figure: Any, caption: str, *, tight: bool = True) -> Figure:
+        """Store a figure: a matplotlib Figure (checked, rendered to SVG, closed) or an SVG string.
 
         A matplotlib Figure is checked first (:func:`consensus_verify.figure_lint.figure_problems`:
         legend over data, axis without units, no title, text under 10 px, unexplained inf/NaN);
-        a figure with problems is refused with a ``ValueError`` listing them.
+        a figure with problems is refused with a ``ValueError`` listing them.  ``tight=False``
+        saves without ``bbox_inches="tight"`` (one draw less, for fixed layouts).  An SVG string
+        is stored unchecked (``Figure.checked`` false, flagged on the report).
         """
         if name in self.figures:
             raise ValueError(f"figure {name!r} added twice")
-        if not isinstance(figure, str):
+        if not caption.strip():
+            raise ValueError(f"figure {name!r} needs a caption")
+        if isinstance(figure, str):
+            fig = Figure(name, caption, figure, checked=False)
+        else:
             from .figure_lint import figure_problems
 
             problems = figure_problems(figure, caption)
@@ -1055,8 +1065,7 @@ class Ledger:
 
                 plt.close(figure)
                 raise ValueError(f"figure {name!r} is refused: " + "; ".join(problems))
-        svg = figure if isinstance(figure, str) else _figure_to_svg(figure)
-        fig = Figure(name, caption, svg)
+            fig = Figure(name, caption, _figure_to_svg(figure, tight=tight), checked=True)
         self.figures[name] = fig
         return fig
 
@@ -1164,13 +1173,13 @@ def _method_name(method: str | Callable[..., Any]) -> str:
     return f"{mod}.{qual}" if mod else qual
 
 
-def _figure_to_svg(fig: Any) -> str:
+def _figure_to_svg(fig: Any, *, tight: bool = True) -> str:
     import io
 
     import matplotlib.pyplot as plt
 
     buf = io.StringIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight")
+    fig.savefig(buf, format="svg", bbox_inches="tight" if tight else None)
     plt.close(fig)
     text = buf.getvalue()
     start = text.find("<svg")

@@ -401,6 +401,7 @@ def _figure_view(ledger: Ledger, rows: list[dict[str, Any]]) -> list[dict[str, A
             "anchor": f"fig-{_slug(f.name)}",
             "file": f"figures/{_slug(f.name)}.svg",
             "caption": f.caption,
+            "checked": f.checked,
             "claims": cited.get(f.name, []),
         }
         for f in ledger.figures.values()
@@ -459,6 +460,7 @@ def _summary_data(ledger: Ledger, provenance: Provenance, error: str | None) -> 
         "coverage": cov,
         "properties": _property_counts(ledger.properties),
         "exhibits_flaw": sum(1 for p in ledger.properties if p.exhibits_flaw),
+        "figures": {f.name: {"checked": f.checked} for f in ledger.figures.values()},
         "error": error,
         "date": provenance.date,
         "commit": provenance.commit,
