@@ -392,6 +392,21 @@ def test_certificate_verifications_survive_copying_and_a_failing_verifier() -> N
     assert b.proved
 
 
+def test_certificate_pickles_with_its_verifications() -> None:
+    """Verifiers are closures; pickling materialises the verifications (worker processes, caches)."""
+    import pickle
+
+    cert = Certificate()
+    cert.add(check_definite(-np.eye(2), "(a)", enclosure=lambda: IMat(-np.eye(2))))
+    cert.add(check_definite(-np.eye(2), "(b)"))
+    cert.add_scalar("x > 0", 1.0, 0.0, exact=True)
+    cert.add_scalar("y > 0", 1.0, 0.0, verification=lambda: Verification("proved", 1.0))
+    back = pickle.loads(pickle.dumps(cert))
+    assert back.as_record() == cert.as_record()
+    assert back.checks == cert.checks and back.scalars == cert.scalars
+    assert pickle.loads(pickle.dumps(cert.checks[0])).verifier is None  # a lone check: not-enclosed after
+
+
 def test_exact_comparison_boundary() -> None:
     assert exact_comparison(1.0 + 2**-52, 1.0).verified
     assert not exact_comparison(1.0, 1.0).verified

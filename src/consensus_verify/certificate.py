@@ -90,6 +90,13 @@ class InequalityCheck:
     def passed(self) -> bool:
         return bool(self.margin > self.tol)
 
+    def __getstate__(self) -> dict[str, Any]:
+        # the lazy verifier is usually a closure: not pickled (a certificate materialises its
+        # verifications before pickling, see Certificate.__getstate__)
+        state = dict(self.__dict__)
+        state["verifier"] = None
+        return state
+
     def as_dict(self) -> dict[str, Any]:
         return {
             "name": self.name,
@@ -198,6 +205,10 @@ class ScalarCondition(tuple):  # type: ignore[type-arg]
         obj = super().__new__(cls, (name, value, threshold, passed))
         obj.verification = verification
         return obj
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        v = self.verification if isinstance(self.verification, Verification) else None
+        return (ScalarCondition, (*tuple(self), v))
 
 
 def exact_comparison(value: float, threshold: float, *, greater: bool = True) -> Verification:
@@ -313,6 +324,17 @@ class Certificate:
             f"certificate {state}: {len(self.checks)} matrix checks, min margin "
             f"{self.min_margin:.3e}; {len(self.scalars)} scalar conditions"
         )
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickling materialises every verification first (verifiers are closures, not pickled)."""
+        for i in range(len(self.checks)):
+            self.check_verification(i)
+        for i in range(len(self.scalars)):
+            self.scalar_verification(i)
+        state = dict(self.__dict__)
+        state["_verifier"] = None
+        state["_verified_done"] = True
+        return state
 
     # ------------------------------------------------------------------ verification
     def set_verifier(self, verifier: Callable[[Certificate], None]) -> None:
