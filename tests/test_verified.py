@@ -727,3 +727,20 @@ def test_arsal_enclosures_contain_the_library_matrices(seed: int) -> None:
     for form in ("printed", "congruence"):
         E45 = lmi45_enclosure(A, B, H, G, 2.0, d.kappa, d.zeta_max, d.zeta_min, d.Lambda, d.U, form=form)
         assert inside(E45, lmi45_matrix(A, B, H, G, 2.0, d, form=form))  # type: ignore[arg-type]
+
+
+@pytest.mark.paper("arsal2024")
+def test_arsal_controller_certificate_is_proved() -> None:
+    """Arsal et al. (2024), LMI (45) (congruence form) and (15) at ``P = S^-1`` on a feasible instance."""
+    from consensus_verify.synthesis.observer_consensus import (
+        ControllerLMIData,
+        synthesize_controller,
+    )
+
+    A = np.array([[0.0, 1.0], [-1.0, -1.0]])
+    B = np.array([[0.0], [1.0]])
+    d = ControllerLMIData(kappa=5.0, zeta_max=0.5, zeta_min=0.3, Lambda=0.1, U=0.2)
+    cert = synthesize_controller(A, B, B, d, mu=0.2).certificate
+    assert cert.valid and cert.proved, cert.unproved()
+    names = [i["name"] for i in cert.as_record()["inequalities"]]
+    assert "(45) congruence" in names and "(15) LHS + theta I" in names
