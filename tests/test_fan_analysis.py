@@ -138,3 +138,24 @@ def test_lemma_checks_hold_on_a_certified_loop_and_fail_past_the_rate(certified:
     assert min(ok.values()) >= 0
     bad = analysis.lemma_checks(prob, res.K, res.P, (1.2, a[1]), res.gamma, seed=5, n_grid=5, steps=300)  # type: ignore[attr-defined]
     assert bad["lemma2_sequence"] < 0 and bad["lemma1_petersen"] < 0
+
+
+def test_mean_trajectory_readings_and_bad_names() -> None:
+    """The expected-trajectory times under both readings of h0 and of the delay distribution; bad names refused."""
+    prob = _problem()
+    x0 = np.column_stack([INPUTS["initial"][k] for k in ("v", "theta", "omega")]).astype(float)
+    base = analysis.mean_trajectory_settling(prob, K0, 0.9, x0, 20.0)
+    for h0 in ("zero", "initial"):
+        for delays in ("uniform", "ends"):
+            t = analysis.mean_trajectory_settling(prob, K0, 0.9, x0, 20.0, h0=h0, delays=delays)
+            assert np.all(np.isfinite(t)) and np.all(t > 0)
+    assert np.array_equal(base, analysis.mean_trajectory_settling(prob, K0, 0.9, x0, 20.0, h0="zero", delays="uniform"))
+    # the averaged map with a one-level 'range' reduces to that delay's maps
+    M = analysis.averaged_mode(prob, K0, 0.9, delays="ends")
+    lo, hi = prob.frac_range
+    ref = 0.9 * 0.5 * (prob.modes(K0, lo).psi1 + prob.modes(K0, hi).psi1) + 0.1 * prob.modes(K0, lo).psi2
+    assert np.allclose(M, ref, atol=1e-14)
+    with pytest.raises(ValueError, match="h0 must be"):
+        analysis.mean_trajectory_settling(prob, K0, 0.9, x0, 1.0, h0="held")
+    with pytest.raises(ValueError, match="delays must be"):
+        analysis.averaged_mode(prob, K0, 0.9, delays="gamma")

@@ -30,9 +30,19 @@ def delay_levels(problem: SampledConsensusProblem, n_levels: int) -> np.ndarray:
     return lo + (np.arange(n_levels) + 0.5) * (hi - lo) / n_levels
 
 
-def averaged_mode(problem: SampledConsensusProblem, K: np.ndarray, eta: float, n_levels: int = 64) -> np.ndarray:
-    """``eta E_tau[Psi_1(tau)] + (1 - eta) Psi_2`` (minimal coordinates, uniform delays)."""
-    taus = delay_levels(problem, n_levels)
+def averaged_mode(problem: SampledConsensusProblem, K: np.ndarray, eta: float, n_levels: int = 64,
+                  delays: str = "uniform") -> np.ndarray:
+    """``eta E_tau[Psi_1(tau)] + (1 - eta) Psi_2`` (minimal coordinates).
+
+    ``delays``: ``"uniform"`` on the fractional range (cell midpoints), or ``"ends"`` (half
+    the packets at each end of the range: the two-point reading of 'random delay').
+    """
+    if delays == "uniform":
+        taus = delay_levels(problem, n_levels)
+    elif delays == "ends":
+        taus = np.array(problem.frac_range, dtype=float)
+    else:
+        raise ValueError(f"delays must be 'uniform' or 'ends', got {delays!r}")
     modes = [problem.modes(K, float(t)) for t in taus]
     psi1 = np.mean([md.psi1 for md in modes], axis=0)
     return np.asarray(eta * psi1 + (1.0 - eta) * modes[0].psi2, dtype=float)
@@ -58,12 +68,17 @@ def mean_trajectory_settling(
     fraction: float = 0.02,
     n_levels: int = 64,
     block: int = 256,
+    *,
+    h0: str = "zero",
+    delays: str = "uniform",
 ) -> np.ndarray:
     """Settling times ``(n,)`` of the expected agents' disagreement (the simulator's definition).
 
     Reduced coordinates ``z_i = x_i - x_1`` (``i = 2..N``; ``Lbar = lambda I`` so each
     ``z_i`` is one subsystem of ``problem``), held input and register initially zero
-    (the simulator's ``h0="zero"``).  The spread of coordinate ``c`` is
+    (the simulator's ``h0="zero"``; ``h0="initial"``: the held input and the in-flight
+    register start at ``K z(0)``, as if a packet with the initial state had been applied;
+    ``delays`` as in :func:`averaged_mode`).  The spread of coordinate ``c`` is
     ``max(0, max_i z_ic) - min(0, min_i z_ic)`` (``z_1 = 0``); the settling time is
     ``T (k* + 1)`` with ``k*`` the last sample whose spread exceeds ``fraction`` times
     the initial one (``inf`` if the last sample does, ``0`` if the initial spread is 0),
@@ -75,8 +90,14 @@ def mean_trajectory_settling(
     d = problem.n_states + problem.m * problem.n_inputs
     Z = np.zeros((d, N - 1))
     Z[:n] = (x0[1:] - x0[0]).T
+    if h0 == "initial":
+        for j in range(problem.m):
+            o = n + j * problem.n_inputs
+            Z[o : o + problem.n_inputs] = K @ Z[:n]
+    elif h0 != "zero":
+        raise ValueError(f"h0 must be 'zero' or 'initial', got {h0!r}")
     steps = int(round(horizon / problem.T))
-    M = averaged_mode(problem, K, eta, n_levels)
+    M = averaged_mode(problem, K, eta, n_levels, delays)
     stack, Mb = _block_powers(M, n, block)
 
     def spread(zz: np.ndarray) -> np.ndarray:  # zz (..., n, N-1)

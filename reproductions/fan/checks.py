@@ -545,7 +545,7 @@ def claim_four_node_laplacian(ledger: Ledger, ctx: Context, sh: Any) -> None:
         "four-node-laplacian",
         L.tolist(),
         method=laplacian,
-        tolerance=Tolerance(0.0, "abs", "integer matrix, exact"),
+        tolerance=Tolerance(1e-12, "abs", "integer matrix; floating-point round-off only"),
         inputs={"adjacency 11' - I (Fig. 1, printed)": "verbatim"},
         evidence=Evidence(numbers={"L": L.tolist()}),
     )

@@ -821,12 +821,15 @@ def claim_longer_delay_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                             "every loss rate; each case with its own theorem's gain)", slack, strict=True),
         method="simulate_network medians (own gains) + mean-trajectory times (same gain)",
         inputs=sh.robot_inputs(**{"gain K (the suite's certified gains; the paper's are garbled)": "reconstructed",
-                                  "noise intensity q": "guess", "definition of the convergence time": "guess"}),
+                                  "noise intensity q": "guess", "definition of the convergence time": "guess",
+                                  "initial held input h0": "guess", "delay distribution": "guess"}),
         robustness=sh.robot_robustness(
             "longer_delay_slower", "the expected-trajectory times of case B exceed those of case A in every "
             "coordinate at every loss rate (each case with the gain certified for that robot)",
             **{"noise intensity q": "does not enter the expected trajectory (zero-mean noise)",
-               "definition of the convergence time": sh.varied("settle_fraction")["settle_fraction"]}),
+               "definition of the convergence time": sh.varied("settle_fraction")["settle_fraction"],
+               "initial held input h0": sh.varied("h0")["h0"],
+               "delay distribution": sh.varied("delay_distribution")["delay_distribution"]}),
         computed={"smallest case-B minus case-A median [s]": slack},
         headline=(f"case B slower by at least {slack:.2g} s; with one and the same gain the longer delay "
                   f"{'also slows' if same_ok else 'does not slow'} the loop" if ok else
@@ -880,13 +883,16 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         method="simulate_network with coupled events (same seed: a packet lost at eta 0.9 is lost at 0.85 too)",
         inputs=sh.robot_inputs(**{"gain K (the suite's certified gains; the paper's are garbled)": "reconstructed",
                                   "second loss rate": "guess", "noise intensity q": "guess",
-                                  "definition of the convergence time": "guess"}),
+                                  "definition of the convergence time": "guess",
+                                  "initial held input h0": "guess", "delay distribution": "guess"}),
         robustness=sh.robot_robustness(
             "more_loss_slower", "the expected-trajectory times at both second rates exceed those at eta = 0.9 "
             "in every coordinate, both cases (each with the gain certified for that robot)",
             **{"second loss rate": sh.varied("second_eta")["second_eta"],
                "noise intensity q": "does not enter the expected trajectory (zero-mean noise)",
-               "definition of the convergence time": sh.varied("settle_fraction")["settle_fraction"]}),
+               "definition of the convergence time": sh.varied("settle_fraction")["settle_fraction"],
+               "initial held input h0": sh.varied("h0")["h0"],
+               "delay distribution": sh.varied("delay_distribution")["delay_distribution"]}),
         computed={"smallest paired change minus 2 standard errors [s]": slack,
                   "the same with per-node events [s]": min(indep_slacks)},
         headline=("a higher loss rate slows every coordinate" if ok else

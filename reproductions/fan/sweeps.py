@@ -371,7 +371,9 @@ def robot_point(params: dict[str, Any], seed: int) -> dict[str, Any]:
         for case, res in (("A", ra), ("B", rb_res)):
             for e in etas:
                 pe = problem(case, e)
-                times[(case, e)] = an.mean_trajectory_settling(pe, res.K, e, x0, float(sim[f"horizon_{case}"]), frac)
+                times[(case, e)] = an.mean_trajectory_settling(
+                    pe, res.K, e, x0, float(sim[f"horizon_{case}"]), frac,
+                    h0=str(params.get("h0", "zero")), delays=str(params.get("delays", "uniform")))
         out["longer_delay_slower"] = bool(all(np.all(times[("B", e)] > times[("A", e)]) for e in etas))
         out["more_loss_slower"] = bool(all(
             np.all(times[(c, e2)] > times[(c, eta)]) for c in ("A", "B") for e2 in etas[1:]))
@@ -444,8 +446,10 @@ def noise_point(params: dict[str, Any], seed: int) -> dict[str, Any]:
 def robot_points(n: int, seed: int, quick: bool = False) -> list[dict[str, Any]]:
     """``n`` robots drawn log-uniformly from the plausible ranges of ``published.toml`` ``[ranges]``.
 
-    The first point is the reproduction's own guess ([inputs.robot]); the others
-    alternate the two readings of ``G`` (``[ranges.disturbance]``).
+    The first point is the reproduction's own guess ([inputs.robot], ``G`` as read, zero
+    initial held input, uniform delays); the others alternate the two readings of ``G``
+    (``[ranges.disturbance]``), of the initial held input (``[ranges.h0]``) and of the delay
+    distribution (``[ranges.delay_distribution]``), which enter the expected-trajectory times.
     """
     data = tomllib.loads((HERE / "published.toml").read_text(encoding="utf-8"))
     ranges = data.get("ranges", {})
@@ -455,14 +459,19 @@ def robot_points(n: int, seed: int, quick: bool = False) -> list[dict[str, Any]]
     if missing:
         raise ValueError(f"published.toml lacks [ranges.{missing[0]}] (the plausible range of a guessed robot parameter)")
     readings = list(ranges.get("disturbance", {}).get("values", [rb["disturbance"]]))
+    h0s = list(ranges.get("h0", {}).get("values", ["zero"]))
+    dels = list(ranges.get("delay_distribution", {}).get("values", ["uniform"]))
     rng = np.random.default_rng(seed)
-    pts = [{**{k: float(rb[k]) for k in names}, "disturbance": str(rb["disturbance"]), "quick": quick}]
+    pts = [{**{k: float(rb[k]) for k in names}, "disturbance": str(rb["disturbance"]), "h0": h0s[0],
+            "delays": dels[0], "quick": quick}]
     for i in range(1, n):
         p: dict[str, Any] = {}
         for k in names:
             lo, hi = float(ranges[k]["low"]), float(ranges[k]["high"])
             p[k] = float(round(math.exp(rng.uniform(math.log(lo), math.log(hi))), 6))
         p["disturbance"] = str(readings[i % len(readings)])
+        p["h0"] = str(h0s[(i // 2) % len(h0s)])
+        p["delays"] = str(dels[(i // 4) % len(dels)])
         p["quick"] = quick
         pts.append(p)
     return pts
