@@ -259,6 +259,14 @@ def test_paper_pages_read_well(paper_reports: Path, tmp_path: Path) -> None:
     screenshots(paper_reports, papers, tmp_path, "paper")
 
 
+def test_paper_reports_refer_only_to_the_repository(paper_reports: Path) -> None:
+    """No notes outside the repository, absolute paths or missing source texts in the reports."""
+    from test_references import repository_names, scan_report
+
+    problems = scan_report(paper_reports, repository_names())
+    assert not problems, "\n".join(problems[:40])
+
+
 BAD_PAGE = """<!DOCTYPE html><html><head><meta charset="utf-8"></head><body>
 <div style="height: 1200px">spacer</div>
 <section id="summary"><nav class="toc"><a href="#a">a</a><a href="#b">b</a><a href="#c">c</a>
