@@ -72,6 +72,9 @@ def test_quick_start_parsing_rejects_a_readme_without_the_two_commands(fresh: Mo
 
 def test_ci_runs_the_fresh_check_without_user_overrides() -> None:
     script = (REPO / ".ci" / "run").read_text(encoding="utf-8")
+    syntax = subprocess.run(["bash", "-n", str(REPO / ".ci" / "run")], capture_output=True,
+                            text=True)
+    assert syntax.returncode == 0, syntax.stderr
     code = "\n".join(ln for ln in script.splitlines() if not ln.lstrip().startswith("#"))
     assert ".ci/fresh.py" in code
     assert "PIP_BREAK_SYSTEM_PACKAGES" not in code and "--break-system-packages" not in code
