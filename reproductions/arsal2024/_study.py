@@ -54,13 +54,28 @@ from consensus_verify.synthesis.observer_consensus import (
 )
 from consensus_verify.triggering import (
     DynamicTrigger,
+    MixedTrigger,
     PeriodicSampler,
+    RelativeStaticTrigger,
     StaticTrigger,
     UnstatedConditionWarning,
     bhat_norm_from_gain,
 )
 
 GRAPH_GUESS = "candidate G* (a guess: Fig. 1 is not in the source)"
+
+
+def _paper_module(name: str) -> Any:
+    """A sibling module of this folder (loaded by path, see runner.import_paper_module)."""
+    from pathlib import Path
+
+    from consensus_verify.runner import import_paper_module
+
+    return import_paper_module(Path(__file__).resolve().parent, name)
+
+
+def _readings() -> Any:
+    return _paper_module("_readings")
 
 
 def published_value(spec: PaperSpec, claim_id: str) -> Any:
@@ -71,74 +86,15 @@ def published_value(spec: PaperSpec, claim_id: str) -> Any:
     return pub.value
 
 
-# -- metrics on trajectories -----------------------------------------------------------------
-
-
-def disagreement(X: np.ndarray) -> np.ndarray:
-    """``max_{i,j} ||X_i(t) - X_j(t)||_2`` for a stack ``(T, N, d)``: the consensus error (2)."""
-    D = X[:, :, None, :] - X[:, None, :, :]
-    return np.asarray(np.sqrt((D**2).sum(axis=-1)).max(axis=(1, 2)), dtype=float)
-
-
-def settling_time(t: np.ndarray, err: np.ndarray, eps: float) -> float:
-    """First time after which ``err`` stays below ``eps`` up to the horizon (``inf`` if never)."""
-    above = np.flatnonzero(err >= eps)
-    if above.size == 0:
-        return float(t[0])
-    k = int(above[-1]) + 1
-    return float(t[k]) if k < t.size else math.inf
-
-
-def decay_rate(t: np.ndarray, y: np.ndarray, t0: float, t1: float) -> float:
-    """Least-squares exponential rate ``r`` of ``y ~ c exp(-r t)`` on ``[t0, t1]``."""
-    m = (t >= t0) & (t <= t1) & (y > 0)
-    if m.sum() < 2:
-        return math.nan
-    slope = np.polyfit(t[m], np.log(y[m]), 1)[0]
-    return float(-slope)
-
-
-def window_counts(times: tuple[np.ndarray, ...], t_end: float, width: float) -> np.ndarray:
-    """Events per agent per window ``[k w, (k+1) w)`` -> array ``(n_windows, N)``."""
-    edges = np.arange(0.0, t_end + 1e-9, width)
-    return np.array([np.histogram(ti, bins=edges)[0] for ti in times]).T
-
-
-def window_mean_interval(
-    times: tuple[np.ndarray, ...], t_end: float, width: float
-) -> np.ndarray:
-    """Mean inter-event time per agent per window (by the interval's end time); nan if none."""
-    edges = np.arange(0.0, t_end + 1e-9, width)
-    out = np.full((edges.size - 1, len(times)), np.nan)
-    for i, ti in enumerate(times):
-        tau = np.diff(ti)
-        ends = ti[1:]
-        for k in range(edges.size - 1):
-            m = (ends >= edges[k]) & (ends < edges[k + 1])
-            if m.any():
-                out[k, i] = float(tau[m].mean())
-    return out
-
-
-def window_min_interval(times: tuple[np.ndarray, ...], t_end: float, width: float) -> np.ndarray:
-    """Smallest inter-event time over all agents per window (by the interval's end)."""
-    edges = np.arange(0.0, t_end + 1e-9, width)
-    out = np.full(edges.size - 1, np.nan)
-    for k in range(edges.size - 1):
-        vals = []
-        for ti in times:
-            tau, ends = np.diff(ti), ti[1:]
-            m = (ends >= edges[k]) & (ends < edges[k + 1])
-            if m.any():
-                vals.append(float(tau[m].min()))
-        if vals:
-            out[k] = min(vals)
-    return out
-
-
-def value_at(t: np.ndarray, y: np.ndarray, when: float) -> Any:
-    """``y`` at the grid point nearest to ``when``."""
-    return y[int(np.argmin(np.abs(t - when)))]
+# -- metrics on trajectories (defined in _readings.py, which the sweep workers can unpickle) --------
+_m = _readings()
+disagreement = _m.disagreement
+settling_time = _m.settling_time
+decay_rate = _m.decay_rate
+window_counts = _m.window_counts
+window_mean_interval = _m.window_mean_interval
+window_min_interval = _m.window_min_interval
+value_at = _m.value_at
 
 
 @dataclass(frozen=True)
@@ -215,6 +171,7 @@ class Study:
         self.pi, self.beta = float(trig["pi"]), float(trig["beta"])
         self.nu, self.h0 = float(trig["nu"]), float(trig["h0"])
         self.static_pi, self.static_h0 = float(trig["static_pi"]), float(trig["static_h0"])
+        self.sigma = float(trig["sigma"])
         self.failures = [
             LinkFailure(
                 float(f["start"]),
@@ -232,6 +189,10 @@ class Study:
         ]
         self.sweep_horizon = float(sw["quick_horizon" if ctx.quick else "horizon"])
         self.sweep_max_events = int(sw["max_events"])
+        self.robust_n = int(sw["quick_robust_points" if ctx.quick else "robust_points"])
+        self.robust_horizon = float(sw["quick_robust_horizon" if ctx.quick else "robust_horizon"])
+        self.robust_period = float(sw["robust_period"])
+        self.robust_max_events = int(sw["robust_max_events"])
         self.drag = CubicDrag(self.k_drag, self.v_max, state_dim=self.A.shape[0], indices=self.drag_idx)
         self.U_design = self.drag.U  # = 3 k v_max^2, the slope bound on the chosen region
         self.bhat = bhat_norm_from_gain(self.K, self.mu)
@@ -306,6 +267,10 @@ class Study:
         return LyapunovSpec(self.P, self.observer_certificate.Gamma, self.zeta)
 
     # -- simulations -------------------------------------------------------------------------
+    def _fast_drag(self, X: np.ndarray) -> np.ndarray:
+        """``-k v^3`` on the drag components, rows of ``X`` (the same values as :attr:`drag`)."""
+        return -self.k_drag * X[:, list(self.drag_idx)] ** 3
+
     def _scenario(
         self,
         name: str,
@@ -316,13 +281,22 @@ class Study:
         dt: float | None = None,
         lyapunov: LyapunovSpec | None = None,
         max_events: int = 1_000_000,
+        readings: bool = False,
     ) -> Scenario:
         self.ctx.progress(f"simulating '{name}' ({horizon:g} s)")
         t_start = time.perf_counter()
-        res = simulate(
-            net, rule, self.x0, self.xhat0, horizon, dt=self.dt if dt is None else dt,
-            n_eval=int(round(horizon * self.rate)) + 1, lyapunov=lyapunov, max_events=max_events,
-        )  # fmt: skip
+        if readings:  # the mixed / relative static readings of (16): _readings.simulate_rule
+            res = _readings().simulate_rule(
+                self.A, self.B, self.C, self.H, self.K, self.L_ob, self.adjacency, self._fast_drag, rule,
+                self.x0, self.xhat0, horizon, dt=self.dt if dt is None else dt,
+                n_eval=int(round(horizon * self.rate)) + 1, max_events=max_events,
+                lyapunov=None if lyapunov is None else (lyapunov.P, lyapunov.Gamma, lyapunov.zeta),
+            )  # fmt: skip
+        else:
+            res = simulate(
+                net, rule, self.x0, self.xhat0, horizon, dt=self.dt if dt is None else dt,
+                n_eval=int(round(horizon * self.rate)) + 1, lyapunov=lyapunov, max_events=max_events,
+            )  # fmt: skip
         half = self.A.shape[0] // 2
         both = np.concatenate([res.x, res.xhat], axis=1)  # (T, 2N, p): true and observer states
         region = check_region(self.drag, both, res.t)
@@ -342,7 +316,7 @@ class Study:
                 "horizon_s": horizon,
                 "events": int(res.events_per_agent().sum()),
                 "rk4_steps": int(res.stats["n_steps"]),
-                "simulate_s": float(res.stats["wall_time"]),
+                "simulate_s": time.perf_counter() - t_start,
                 "with_metrics_s": time.perf_counter() - t_start,
                 "max_abs_v": sc.max_abs_v,
             }
@@ -367,6 +341,57 @@ class Study:
         """Constant threshold ||Bhat|| ||e_i||^2 >= pi h(0) (Figs. 13-16), long horizon."""
         rule = StaticTrigger(self.bhat, self.static_pi, self.static_h0)
         return self._scenario("static threshold", self.network, rule, self.long_horizon)
+
+    @cached_property
+    def mixed(self) -> Scenario:
+        """The mixed reading of (16) (threshold sigma zeta_i ||s_i||^2 + pi h_i), figure horizon."""
+        rule = MixedTrigger(self.bhat, self.sigma, self.zeta, self.pi, self.beta, self.nu, self.h0)
+        return self._scenario("mixed reading of (16)", self.network, rule, self.horizon, readings=True,
+                              lyapunov=self.lyapunov)
+
+    @cached_property
+    def relative(self) -> Scenario:
+        """The relative static rule (the mixed rule with h excluded), figure horizon."""
+        rule = RelativeStaticTrigger(self.bhat, self.sigma, self.zeta)
+        return self._scenario("relative static rule", self.network, rule, self.horizon, readings=True)
+
+    @cached_property
+    def region_exit(self) -> Scenario:
+        """The dynamic rule from larger initial conditions (|p| <= 5 m, |v| <= 1 m/s, xhat(0) = 0)."""
+        rng = self.ctx.rng("region-exit")
+        N, half = self.adjacency.shape[0], self.A.shape[0] // 2
+        saved = self.x0, self.xhat0
+        self.x0 = np.hstack([rng.uniform(-5, 5, (N, half)), rng.uniform(-1, 1, (N, half))])
+        self.xhat0 = np.zeros_like(self.x0)
+        try:
+            return self._scenario("dynamic, larger initial conditions", self.network, self.rule, 5.0)
+        finally:
+            self.x0, self.xhat0 = saved
+
+    @cached_property
+    def repaired(self) -> Any:
+        """A feasible instance of the corrected Theorems 1-2 (steps.repaired_instance), simulated."""
+        self.ctx.progress("corrected Theorems 1-2 on a feasible instance (rescaled zeta, small U)")
+        rp = _paper_module("_steps").repaired_instance(
+            self, c=0.01, U=0.005, cert_scale=10.0, horizon=1.0 if self.quick else 2.0, dt=1e-3
+        )
+        return rp
+
+    @cached_property
+    def robust(self) -> Any:
+        """The robustness sweep (sweeps.robust_point) across the [ranges] of published.toml."""
+        sw = _paper_module("sweeps")
+        base = {
+            "graph_index": -1 if self.candidate_index is None else int(self.candidate_index),
+            "adjacency": self.adjacency.astype(int).tolist(),
+            "pi": self.pi, "beta": self.beta, "nu": self.nu, "h0": self.h0, "sigma": self.sigma,
+            "static_threshold": self.static_pi * self.static_h0,
+            "pos_range": self.pos_range, "vel_range": self.vel_range, "window": self.window,
+            "period": self.robust_period, "max_events": self.robust_max_events, "ic_draw": 0,
+        }  # fmt: skip
+        pts = sw.robustness_points(self.ctx.inputs, self.spec.ranges, self.family, self.robust_n,
+                                   self.ctx.seed("robustness-points"), self.robust_horizon, base)
+        return sw.run_robustness(self.ctx, pts)
 
     @cached_property
     def periodic(self) -> dict[float, Scenario]:
@@ -465,8 +490,11 @@ class Study:
         if self.sweep_horizon > self.normal.horizon + 1e-9:
             raise ValueError("the sweep horizon must not exceed the long horizon (the base point is reused)")
         base_row = {**base, "seed": None, **self._sweep_row(self.normal, self.rule, self.sweep_horizon)}
-        others = [p for p in self.sweep_points if p != base]
+        # the horizon is part of each point, so quick and full rows never share a cache entry
+        others = [dict(p, horizon=self.sweep_horizon) for p in self.sweep_points if p != base]
         res = run_sweep(
-            self.sweep_point, others, seed=self.ctx.seed("sweep"), backend="serial", progress=False
+            self.sweep_point, others, seed=self.ctx.seed("sweep"), backend="serial", progress=False,
+            cache_dir=self.ctx.cache_dir,
         )
-        return [base_row, *res.rows]
+        rows = [{k: v for k, v in r.items() if k != "horizon"} for r in res.rows]
+        return [base_row, *rows]

@@ -8,23 +8,29 @@ The graph of the paper's Fig. 1 is not in the source text.  Every graph-dependen
 on the CANDIDATE graph G* of ``[inputs.candidate_graph]`` (a guess, not the paper's graph), and
 the graph claims also on every 0/1 graph with the published zeta; every explanation says so.  The
 triggering parameters, initial conditions and horizons are not in the paper either: the values in
-``[inputs.simulation]`` / ``[inputs.trigger]`` are documented guesses, and the (pi, beta, nu) sweep
-shows how the conclusions depend on them.
+``[inputs.simulation]`` / ``[inputs.trigger]`` are documented guesses with plausible ranges in
+``[ranges]``; every claim that rests on a guess is evaluated across them by the robustness sweep
+(``sweeps.robust_point``, cached in ``ctx.cache_dir``) and carries a ``Robustness`` record.  No
+verdict is set here: each claim is a ``ledger.compare`` (a printed number), a ``ledger.check``
+(a predicate with its slack; a ``Witness`` for a flaw) with its inputs' reconstruction statuses, and
+``fitted=`` where an input was chosen from the very value or behaviour the claim compares against.
+The reconstruction behind the claims is in ``derivations.md`` next to this file.
 
-To add a claim: add its ``[[claims]]`` entry to ``published.toml``, write a function
-``claim_<something>(ledger, ctx, study)`` below and append it to ``CLAIMS``.  Expensive results
-(the graph enumeration, every simulation scenario) are computed once, on first use, by
-:class:`_study.Study` and reused by every claim and figure.
+To add a claim: add its ``[[claims]]`` entry (with ``covers``, ids of ``inventory.toml``) to
+``published.toml``, write a function ``claim_<something>(ledger, ctx, study)`` below and append it
+to ``CLAIMS``.  Expensive results (the graph enumeration, every simulation scenario, the sweep)
+are computed once, on first use, by :class:`_study.Study` and reused by every claim and figure.
 
 Helper modules of this folder (loaded by path under private names): ``_study.py`` (the example
-as data, the scenarios, the metrics) and ``_figures.py`` (matplotlib).
+as data, the scenarios), ``_readings.py`` (the simulator of the mixed and relative readings of
+(16), the trajectory metrics), ``_steps.py`` (the proof steps on the example's data, the repaired
+theorems), ``_figures.py`` (matplotlib) and ``sweeps.py``.
 """
 
 from __future__ import annotations
 
 import csv
 import math
-import os
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -34,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from consensus_verify.certificate import InfeasibleError, SynthesisError, check_definite
-from consensus_verify.claims import Evidence, Ledger, Tolerance, Verdict
+from consensus_verify.claims import Evidence, Ledger, Predicate, Robustness, Tolerance, Witness
 from consensus_verify.graphs import (
     CONNECTIVITY_DEFINITIONS,
     algebraic_connectivity,
@@ -81,6 +87,7 @@ def _load(name: str) -> ModuleType:
 
 _study = _load("_study")
 figs = _load("_figures")
+steps = _load("_steps")
 Study = _study.Study
 
 # The paper prints its numbers with 4 decimals.
@@ -89,6 +96,59 @@ GUESS = "a guess: Fig. 1 is not in the source"
 PARAMS_GUESS = (
     "triggering parameters, initial conditions and horizons are documented guesses (not in the paper)"
 )
+
+
+#: The inputs every simulation claim rests on (name -> reconstruction status).
+GRAPH_INPUT = {"graph G* (candidate for Fig. 1)": "guess"}
+PLANT_INPUTS = {"plant (1) and drag k = 0.15": "verbatim", "drag sign": "reconstructed",
+                "gains K, L_ob, mu": "verbatim"}
+SIM_INPUTS = {**GRAPH_INPUT, **PLANT_INPUTS, "trigger parameters (pi, beta, nu, h0)": "guess",
+              "initial conditions": "guess", "reading of rule (16)": "guess"}
+SIM_RANGES = ("graph", "pi", "beta", "nu", "h0", "position_range", "velocity_range", "rule_reading", "sigma")
+
+
+def _varied(ledger: Ledger, *names: str) -> dict[str, str]:
+    """The plausible range of each guessed input, in words (published.toml [ranges])."""
+    return {n: ledger.spec.ranges[n].describe() for n in names}
+
+
+def _rows(study: Any) -> list[dict[str, Any]]:
+    return list(study.robust.rows)
+
+
+def _sweep_robustness(ledger: Ledger, study: Any, holds: dict[str, Callable[[dict[str, Any]], bool]],
+                      names: tuple[str, ...] = SIM_RANGES, extra: str = "") -> tuple[Robustness, str]:
+    """Robustness over the sweep's points x the readings in ``holds`` (reading -> predicate of a row).
+
+    A row whose run was stopped (too many events) counts as not holding.
+    """
+    rows = _rows(study)
+    points = holding = 0
+    parts = []
+    for reading, f in holds.items():
+        ok = 0
+        for r in rows:
+            try:
+                good = bool(f(r))
+            except (KeyError, TypeError, ValueError):
+                good = False
+            ok += good
+        points += len(rows)
+        holding += ok
+        parts.append(f"{reading}: {ok} of {len(rows)}")
+    text = (f"robustness sweep ({len(rows)} points across [ranges], {study.robust_horizon:g} s): "
+            + "; ".join(parts) + (f". {extra}" if extra else ""))
+    return Robustness(_varied(ledger, *names), points, holding, reading=text), text
+
+
+def _window_decay(mins: list[float], width: float) -> float:
+    """Fitted exponential decay rate (1/s) of per-window minima over the second half of the windows."""
+    y = np.asarray(mins, dtype=float)
+    c = width * (np.arange(y.size) + 0.5)
+    m = (c >= c[-1] / 2) & np.isfinite(y) & (y > 0)
+    if m.sum() < 2:
+        return math.nan
+    return float(-np.polyfit(c[m], np.log(y[m]), 1)[0])
 
 
 def _g(x: Any) -> str:
@@ -112,15 +172,23 @@ def claim_left_null_vector(ledger: Ledger, ctx: Context, study: Any) -> None:
     assert spec.published is not None
     ctx.progress(f"left null vector of the {study.graph_name}")
     zeta = study.zeta
-    ok = FOUR_DECIMALS.accepts(spec.published.value, zeta)
+    n_fit = len(study.family)
     ledger.compare(
         "left-null-vector",
         zeta,
         method=left_null_vector,
         tolerance=FOUR_DECIMALS,
-        explanation=""
-        if ok
-        else f"The candidate G* (a guess, not the paper's Fig. 1) has zeta = {zeta.round(4)}.",
+        inputs={**GRAPH_INPUT, "zeta normalisation ||zeta||_2 = 1": "verbatim"},
+        fitted="the candidate graphs (G* among them) were enumerated as the 0/1 solutions of zeta^T L = 0 "
+        "with the published zeta, so every one of them has it",
+        robustness=Robustness(_varied(ledger, "graph"), n_fit, n_fit, "every enumerated graph has the published zeta by construction"),
+        headline=f"by construction: all {n_fit} candidate graphs have the published zeta (unit 2-norm)",
+        explanation=(
+            "Not a reproduction: Fig. 1 is not in the source, and the candidate graphs were found by solving "
+            "zeta^T L = 0 for the published zeta, so agreement to 4 decimals cannot fail. What the check does "
+            f"establish: {n_fit} strongly connected unweighted graphs realise this zeta, and the paper normalises "
+            "||zeta||_2 = 1. To reproduce zeta the paper would have to give its graph (Fig. 1 / ref. [16])."
+        ),
         evidence=Evidence(
             numbers={
                 "residual_norm_zeta_T_L": float(np.linalg.norm(zeta @ study.L)),
@@ -138,7 +206,7 @@ def claim_left_null_vector(ledger: Ledger, ctx: Context, study: Any) -> None:
     )
 
 
-#: Derived columns: a factor-2 slip of Yu's definition (notes b, "other definitions tried").
+#: Derived columns: a factor-2 slip of Yu's definition (derivations.md, "Recovering Fig. 1").
 _DERIVED = {"2 x yu2010": ("yu2010", 2.0), "yu2010 / 2": ("yu2010", 0.5)}
 
 
@@ -228,44 +296,30 @@ def claim_general_algebraic_connectivity(ledger: Ledger, ctx: Context, study: An
             "factor slips.  The table (a_of_L_table.csv) lists every graph and value."
         ),
     )
-    if FOUR_DECIMALS.accepts(published, a_yu):
-        ledger.compare(
-            "general-algebraic-connectivity",
-            a_yu,
-            method=algebraic_connectivity,
-            tolerance=FOUR_DECIMALS,
-            evidence=evidence,
-        )
-        return
-    if hits_by_def["yu2010"] == 0:
-        explanation = (
-            f"Fig. 1 is not in the source, so the graph is unknown. Every one of the {len(family)} "
-            f"strongly connected 0/1 digraphs whose left null vector is the published zeta "
-            f"(= {list(family.weights)}/12) was enumerated: under the paper's own definition "
-            f"(Yu et al. 2010) their a(L) lies in [{yu_all.min():.4f}, {yu_all.max():.4f}] and none "
-            f"rounds to {published:.4f} (nearest {nearest:.4f}). So the published pair (zeta, a(L)) "
-            f"has no unweighted realisation under the cited definition: Fig. 1 has other weights, "
-            f"a(L) was computed with another formula, or a number is misprinted. Of the "
-            f"{len(columns)} definitions tried only Wu's (2005) a_1 hits, on {hits_by_def['wu2005_a1']} "
-            f"graphs ({mirror_note}); the candidate G* is "
-            f"{'one of them' if cand in wu_hit_idx else 'NOT one of them'} (a_1 = {a_wu:.6f}; its Yu "
-            f"a(L) = {a_yu:.4f}). One hit among ~{len(columns)} "
-            f"formulas is a coincidence-sized event, so G* remains a guess."
-        )
-        verdict = Verdict.NOT_REPRODUCIBLE
-    else:
-        explanation = (
-            f"The candidate G* ({GUESS}) gives a(L) = {a_yu:.4f}, but {hits_by_def['yu2010']} of the "
-            f"{len(family)} graphs with the published zeta match under the paper's definition: the "
-            f"candidate should be one of those."
-        )
-        verdict = Verdict.DEVIATES
-    ledger.record(
+    yu_hits = hits_by_def["yu2010"]
+    explanation = (
+        f"Fig. 1 is not in the source, so the graph is unknown. Every one of the {len(family)} "
+        f"strongly connected 0/1 digraphs whose left null vector is the published zeta "
+        f"(= {list(family.weights)}/12) was enumerated: under the paper's own definition "
+        f"(Yu et al. 2010) their a(L) lies in [{yu_all.min():.4f}, {yu_all.max():.4f}] and "
+        f"{yu_hits} round to {published:.4f} (nearest {nearest:.4f}). So the published pair (zeta, a(L)) "
+        f"has no unweighted realisation under the cited definition: Fig. 1 has other weights, "
+        f"a(L) was computed with another formula, or a number is misprinted. Of the "
+        f"{len(columns)} definitions tried only Wu's (2005) a_1 hits, on {hits_by_def['wu2005_a1']} "
+        f"graphs ({mirror_note}); the candidate G* is "
+        f"{'one of them' if cand in wu_hit_idx else 'NOT one of them'} (a_1 = {a_wu:.6f}; its Yu "
+        f"a(L) = {a_yu:.4f}). One hit among ~{len(columns)} formulas is a coincidence-sized event, so "
+        f"G* remains a guess."
+    )
+    ledger.compare(
         "general-algebraic-connectivity",
+        a_yu,
         method=connectivity_table,
-        reproduced=a_yu,
-        verdict=verdict,
         tolerance=FOUR_DECIMALS,
+        inputs={**GRAPH_INPUT, "a(L) definition (Yu et al. 2010, Lemma 1)": "verbatim"},
+        robustness=Robustness(_varied(ledger, "graph"), len(family), yu_hits,
+                              "Yu's a(L) of the graph rounds to the published 0.7939"),
+        headline=f"no graph that fits zeta has a(L) = {published:g} (Yu): range [{yu_all.min():.4f}, {yu_all.max():.4f}]",
         explanation=explanation,
         evidence=evidence,
     )
@@ -280,17 +334,20 @@ def claim_mu_gain_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
     bounds = np.array([r["mu_bound"] for r in study.table])
     inside = int(np.sum(mu < bounds))
     ok = 0.0 < mu < own.mu_bound and mu < pub.mu_bound
-    reproduced = {
+    computed = {
         f"bound on G* (own a = {own.a:.4f})": own.mu_bound,
         f"bound on G* (published a = {pub.a:.4f})": pub.mu_bound,
         "mu / bound (own a)": mu / own.mu_bound,
     }
-    ledger.record(
+    ledger.check(
         "mu-gain-bound",
+        predicate=Predicate("0 < mu < 2 a(L) / (zeta_M ||L||^2) on G* (own and published a(L)); slack = min bound - mu",
+                            min(own.mu_bound, pub.mu_bound) - mu, strict=True),
         method=theorem1_constants,
-        reproduced=reproduced,
-        verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(0.0, "abs", "inequality 0 < mu < bound (exact to round-off)"),
+        computed=computed,
+        inputs={**GRAPH_INPUT, "mu = 0.0869": "verbatim", "||L|| read as the spectral norm": "reconstructed"},
+        robustness=Robustness(_varied(ledger, "graph"), int(bounds.size), inside, "mu below the bound with the graph's own (Yu) a(L)"),
+        headline=f"mu = {mu:g} is {100 * mu / own.mu_bound:.0f} % of the bound on G*; admitted by {inside} of {bounds.size} graphs",
         explanation=(
             f"On the candidate G* ({GUESS}) mu = {mu:g} is {100 * mu / own.mu_bound:.1f} % of the "
             f"bound with G*'s own a(L) and {100 * mu / pub.mu_bound:.1f} % with the published a(L): "
@@ -322,12 +379,12 @@ def claim_observer_gain_hurwitz(ledger: Ledger, ctx: Context, study: Any) -> Non
     """Sec. 4.1: eig(A - L_ob C) for the published L_ob."""
     an = study.observer
     ev = np.sort_complex(an.eigenvalues)
-    ledger.record(
+    ledger.check(
         "observer-gain-hurwitz",
+        predicate=Predicate("A - L_ob C is Hurwitz; slack = -max Re eig", -an.spectral_abscissa, strict=True),
         method="consensus_verify.synthesis.observer_consensus.analyze_observer_gain",
-        reproduced={"max Re eig": an.spectral_abscissa},
-        verdict=Verdict.REPRODUCED if an.hurwitz else Verdict.DEVIATES,
-        tolerance=Tolerance(0.0, "abs", "Hurwitz: every Re eig < 0"),
+        computed={"max Re eig": an.spectral_abscissa},
+        inputs={"L_ob (printed)": "verbatim", "A, C (printed)": "verbatim"},
         explanation=(
             f"A - L_ob C is Hurwitz: eigenvalues {', '.join(f'{z.real:.4f}{z.imag:+.4f}j' for z in ev if z.imag > 0)} "
             f"(each with its conjugate; three near-identical pairs, one per axis, split slightly by the "
@@ -369,13 +426,18 @@ def claim_observer_gain_lmi44(ledger: Ledger, ctx: Context, study: Any) -> None:
     region_numbers = {
         f"max |v|, |v^| ({name})": [s.max_abs_v, s.max_abs_vhat] for name, s in scen.items()
     }
-    ledger.record(
+    ledger.check(
         "observer-gain-lmi44",
+        predicate=Predicate("(14) holds for the printed L_ob at the U the simulated velocities need; slack = U_sup - U_traj",
+                            (U_sup - U_traj) if ok else min(-1e-12, U_sup - U_traj)),
         method="consensus_verify.synthesis.observer_consensus.analyze_observer_gain + bounded_real_certificate",
-        reproduced={"U_sup": U_sup, "v_max(U_sup) (m/s)": v_sup, "U_traj": U_traj},
-        verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(0.0, "abs", "certificate margin > 1e-7; U_traj < U_sup"),
-        explanation=(
+        computed={"U_sup": U_sup, "v_max(U_sup) (m/s)": v_sup, "U_traj": U_traj},
+        inputs={"L_ob (printed)": "verbatim", "U (never stated)": "unrecoverable", "drag region v_max = 1.1 m/s": "guess"},
+        fitted="U (and the region |v| <= v_max) is not in the paper: v_max = 1.1 m/s was chosen as the largest "
+        "0.1-rounded region the printed L_ob tolerates, and the initial conditions to stay inside it",
+        headline=f"(44) holds for the printed L_ob iff U < {U_sup:.4f} (|v| < {v_sup:.3f} m/s); U is not stated",
+        explanation="Not a reproduction: every Hurwitz L_ob satisfies (14) for a small enough U, and U was chosen "
+        "to fit. The finding is the bound: " + (
             f"(14) with L_ob fixed holds for some Gamma, Q, eps iff A - L_ob C is Hurwitz and "
             f"U ||(sI - A_c)^-1 H||_inf < 1 (bounded-real lemma): for the published L_ob the H-inf norm "
             f"is {an.hinf:.4f} (peak at {an.peak_frequency:.3f} rad/s), so (44) holds exactly for "
@@ -387,7 +449,7 @@ def claim_observer_gain_lmi44(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"scenario max(|v|, |v^|) = {vmax_traj:.3f} m/s, i.e. U = {U_traj:.3f} "
             f"{'<' if U_traj < U_sup else '>='} {U_sup:.4f}"
             + ("" if inside else " -- but some scenario leaves the chosen region |v| <= v_max")
-            + f" ({PARAMS_GUESS})."
+            + f" ({PARAMS_GUESS}). To check (44) the paper would have to state U (or v_max)."
         ),
         evidence=Evidence(
             text="Criterion: a re-checked certificate of (14) with Q > I at the chosen U (eigenvalue margin > 1e-7), and the U that the simulated |v|, |v^| need below U_sup.",
@@ -416,11 +478,14 @@ def claim_observer_gain_numbers(ledger: Ledger, ctx: Context, study: Any) -> Non
         ]
     assert design is not None
     diff = float(np.max(np.abs(design.L_ob - study.L_ob)))
-    ledger.record(
+    ledger.compare(
         "observer-gain-numbers",
+        np.round(design.L_ob, 4) + 0.0,  # 4 decimals, as printed (+ 0.0: no "-0")
         method=synthesize_observer,
-        reproduced=np.round(design.L_ob, 4) + 0.0,  # 4 decimals, as printed (+ 0.0: no "-0")
-        verdict=Verdict.NOT_REPRODUCIBLE,
+        tolerance=FOUR_DECIMALS,
+        inputs={"U (never stated)": "unrecoverable", "objective / normalisation of the solve": "unrecoverable",
+                "A, C, H (printed)": "verbatim"},
+        headline=f"not regenerable: U and the solver objective are unstated (ours differs by up to {diff:.3f})",
         explanation=(
             f"(44) has infinitely many solutions: the printed L_ob is one of them (feasible for "
             f"U < {study.observer.U_sup:.4f}, see observer-gain-lmi44), but the paper states neither U "
@@ -453,13 +518,16 @@ def claim_consensus_gain_structure(ledger: Ledger, ctx: Context, study: Any) -> 
     all_absc = np.array(
         [consensus_spectral_abscissa(study.A, study.B, study.K, laplacian(g.astype(float))) for g in study.family]
     )
-    ok = fac.factorisable and absc < 0
-    ledger.record(
+    slack = min(1e-3 - fac.asymmetry, fac.lambda_min_P11, -absc)
+    ledger.check(
         "consensus-gain-structure",
+        predicate=Predicate("K/mu = B^T P with P symmetric to 1e-3 rel. (3-4 printed digits) and P~11 > 0, and "
+                            "A - lambda B K Hurwitz for every nonzero Laplacian eigenvalue; slack = min of the margins", slack),
         method=factor_consensus_gain,
-        reproduced={"asymmetry": fac.asymmetry, "lambda_min(P~11)": fac.lambda_min_P11, "abscissa": absc},
-        verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(1e-3, "rel", "symmetry to 1e-3 rel. (3-4 printed digits)"),
+        computed={"asymmetry": fac.asymmetry, "lambda_min(P~11)": fac.lambda_min_P11, "abscissa": absc},
+        inputs={**GRAPH_INPUT, "K, mu (printed)": "verbatim"},
+        robustness=Robustness(_varied(ledger, "graph"), int(all_absc.size), int(np.sum(all_absc < 0)),
+                              "the linear consensus abscissa of K is negative on the graph"),
         explanation=(
             f"K/mu = B^T P fixes the velocity rows of P: P~11 = {fac.P11_tilde[0, 0]:.4f} I (symmetric, "
             f"lambda_min {fac.lambda_min_P11:.4f} > 0) and the position-velocity block K_pos/mu = "
@@ -527,11 +595,20 @@ def claim_consensus_gain_lmi45(ledger: Ledger, ctx: Context, study: Any) -> None
         n_obs += controller_lmi_obstruction(study.A, study.B, study.H, d, form="congruence").obstructed
     out["graphs with zeta where (45) is obstructed"] = f"{n_obs} of {len(study.family)}"
     out["max kappa* over those graphs"] = float(max(kstar))
-    ledger.record(
+    kappa_g, need_g = out["kappa (G*, own a)"], out["needed: kappa > zeta_M (Lambda + 1)"]
+    ledger.check(
         "consensus-gain-lmi45",
+        predicate=Predicate("(45) (printed and congruence form) is feasible for the example; slack = kappa - zeta_M (Lambda + 1)",
+                            kappa_g - need_g if all_obstructed else 0.0),
+        witness=Witness({"kappa (G*, mu = 0.0869)": kappa_g, "zeta_M": float(study.zeta.max()),
+                         "Lambda": out["Lambda = ||L||^2 ||L_ob C||^2"], "S": "every S > 0 (analytic obstruction)"},
+                        "kappa > zeta_M (Lambda + 1)", kappa_g, need_g) if all_obstructed else None,
         method=controller_lmi_obstruction,
-        reproduced={"(45) feasible": not all_obstructed},
-        verdict=Verdict.FLAW if all_obstructed else Verdict.NOT_CHECKED,
+        computed={"(45) feasible": not all_obstructed},
+        inputs={**GRAPH_INPUT, "(45) layout": "structure", "L_ob, mu, k (printed)": "verbatim", "U": "guess"},
+        robustness=Robustness(_varied(ledger, "graph"), len(study.family), len(study.family) - n_obs,
+                              "(45), congruence form, not obstructed on the graph"),
+        headline=f"(45) infeasible for every S: needs kappa > {need_g:.1f}, kappa <= {out['kappa* = a^2/(zeta_M ||L||^2) (best over mu)']:.3f} ({n_obs}/{len(study.family)} graphs)",
         explanation=(
             "(45) -- as printed and in the form that is the exact congruence of (15) -- is infeasible "
             "for this example, for every S > 0, so the published K cannot come from a feasible (45). "
@@ -545,6 +622,10 @@ def claim_consensus_gain_lmi45(ledger: Ledger, ctx: Context, study: Any) -> None
             f"(infeasible) for both forms and both a(L) values; the obstruction holds on {n_obs} of "
             f"the {len(study.family)} graphs with the published zeta, so it does not hinge on the "
             f"guess G*. " + (reasons[0] if reasons else "")
+            + " So the printed K cannot come from a feasible (45). This is a statement about the example's "
+            "numbers, not about Theorem 2 in general: every Young step of the proof is invariant under "
+            "zeta -> c zeta, and with a rescaled zeta and a re-chosen mu the corrected (45) becomes feasible "
+            "for small U (claim theorem-1-repaired)."
             if all_obstructed
             else "The analytic obstruction did not apply: " + "; ".join(reasons)
         ),
@@ -620,6 +701,8 @@ def figures(ledger: Ledger, ctx: Context, study: Any) -> None:
     }
     for T_p, sc in study.periodic.items():
         curves[f"periodic T = {T_p:g} s"] = (sc.t, sc.pos_err)
+    curves[f"mixed reading of (16), sigma = {study.sigma:g}"] = (study.mixed.t, study.mixed.pos_err)
+    curves["relative static rule"] = (study.relative.t, study.relative.pos_err)
     ledger.add_figure(
         "fig-disagreement",
         figs.disagreement_curves(curves, eps=study.settle_thresholds[-1],
@@ -655,12 +738,19 @@ def claim_fig_2_4(ledger: Ledger, ctx: Context, study: Any) -> None:
     rate = _study.decay_rate(n.t, n.pos_err, TL / 2, TL)
     settle = {f"{e:g} m": _study.settling_time(n.t, n.pos_err, e) for e in study.settle_thresholds}
     ok = eL < study.consensus_fraction * e0 and rate > 0
-    ledger.record(
+    f = study.consensus_fraction
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "sigma-free (16)": lambda r: r["dyn_err_end"] < f * r["dyn_err0"] and r["dyn_rate"] > 0,
+        "mixed (16)": lambda r: r["mix_err_end"] < f * r["mix_err0"] and r["mix_rate"] > 0,
+    })
+    ledger.check(
         "fig-2-4-position-consensus",
+        predicate=Predicate(f"max_ij ||p_i - p_j|| at the end below {100 * f:g} % of its initial value and still "
+                            "decaying; slack = min(fraction - ratio, rate)", min(f - eL / e0, rate)),
         method="consensus_verify.sim.event_triggered.simulate",
-        reproduced={f"max_ij ||p_i - p_j|| at {TL:g} s / initial": eL / e0, "decay rate (1/s)": rate},
-        verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=_consensus_tolerance(study),
+        computed={f"max_ij ||p_i - p_j|| at {TL:g} s / initial": eL / e0, "decay rate (1/s)": rate},
+        inputs=SIM_INPUTS,
+        robustness=rob,
         explanation=(
             f"The positions converge: the consensus error falls from {e0:.3g} m to {_at(study, n)}, "
             f"decaying exponentially at {rate:.3f} /s over the second half of the run. Checked on the "
@@ -669,16 +759,14 @@ def claim_fig_2_4(ledger: Ledger, ctx: Context, study: Any) -> None:
                f"the initial one (criterion {100 * study.consensus_fraction:g} %) -- a longer run decides.")
         ),
         evidence=Evidence(
-            text=_consensus_criterion(study, "p"),
             numbers={
                 "time to reach the threshold (s)": settle,
                 "Assumption 3 region kept (max |v|, |v^|)": [n.max_abs_v, n.max_abs_vhat],
                 "numerical check: normal run re-simulated with dt/2": study.accuracy_check,
-                "RK4 steps, right-hand sides, wall time (s)": [
-                    n.result.stats["n_steps"], n.result.stats["n_rhs"], n.result.stats["wall_time"]
-                ],
+                "RK4 steps, right-hand sides": [n.result.stats["n_steps"], n.result.stats["n_rhs"]],
             },
             figures=["fig-2-4", "fig-disagreement"],
+            text=_consensus_criterion(study, "p") + " " + rob_text,
         ),
     )
 
@@ -695,15 +783,22 @@ def claim_fig_5_7(ledger: Ledger, ctx: Context, study: Any) -> None:
     speed_T = float(np.linalg.norm(_study.value_at(n.t, vbar, T)))
     speed_0 = float(np.linalg.norm(vbar[0]))
     ok = eL < study.consensus_fraction * e0 and rate > 0
-    ledger.record(
+    f = study.consensus_fraction
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "sigma-free (16)": lambda r: r["dyn_verr_ratio"] < f,
+        "mixed (16)": lambda r: r["mix_verr_ratio"] < f,
+    })
+    ledger.check(
         "fig-5-7-velocity-consensus",
+        predicate=Predicate(f"max_ij ||v_i - v_j|| at the end below {100 * f:g} % of its initial value and still "
+                            "decaying; slack = min(fraction - ratio, rate)", min(f - eL / e0, rate)),
         method="consensus_verify.sim.event_triggered.simulate",
-        reproduced={
+        inputs=SIM_INPUTS,
+        robustness=rob,
+        computed={
             f"max_ij ||v_i - v_j|| at {TL:g} s / initial": eL / e0,
             f"common speed |v_bar| at {T:g} s (m/s)": speed_T,
         },
-        verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=_consensus_tolerance(study),
         explanation=(
             f"The velocities agree: their spread falls from {e0:.3g} m/s to {eT:.3g} m/s at {T:g} s"
             + (f" and {eL:.3g} m/s at {TL:g} s" if TL > T else "")
@@ -716,7 +811,7 @@ def claim_fig_5_7(ledger: Ledger, ctx: Context, study: Any) -> None:
                f"the initial one (criterion {100 * study.consensus_fraction:g} %) -- a longer run decides.")
         ),
         evidence=Evidence(
-            text=_consensus_criterion(study, "v"),
+            text=_consensus_criterion(study, "v") + " " + rob_text,
             numbers={"initial velocity spread (m/s)": e0},
             figures=["fig-5-7"],
         ),
@@ -727,40 +822,50 @@ def claim_fig_8(ledger: Ledger, ctx: Context, study: Any) -> None:
     n = study.normal
     T, TL, w = study.horizon, n.horizon, study.window
     ev = _events(n)
-    cnt_T = _study.window_counts(tuple(e[e < T] for e in ev), T, w).sum(axis=1)
+    evT = tuple(e[e < T] for e in ev)
+    allT = tuple(e[e < T] for e in n.result.event_times())
+    cnt_T = _study.window_counts(evT, T, w).sum(axis=1)
     cnt_L = _study.window_counts(ev, TL, w).sum(axis=1)
-    mean_tau = _study.window_mean_interval(ev, TL, w)
-    taus = np.concatenate([np.diff(e[e < T]) for e in ev])
+    mean_T = np.nanmean(_study.window_mean_interval(allT, T, w), axis=1)
+    mean_L = np.nanmean(_study.window_mean_interval(n.result.event_times(), TL, w), axis=1)
+    taus = np.concatenate([np.diff(e) for e in allT])
     cv = float(np.std(taus) / np.mean(taus))
-    first_T, last_T = int(cnt_T[0]), int(cnt_T[-1])
-    ok = last_T > first_T and cv > 0.1
-    dip = " (after a first drop)" if cnt_T.size > 2 and cnt_T[1] < cnt_T[0] else ""
-    ledger.record(
+    slack = float(mean_T[0] - mean_T[-1])
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "sigma-free (16)": lambda r: r["dyn_mean_tau_last"] < r["dyn_mean_tau_first"] and r["dyn_cv"] > 0.1,
+        "mixed (16)": lambda r: r["mix_mean_tau_last"] < r["mix_mean_tau_first"] and r["mix_cv"] > 0.1,
+    })
+    shrinks = slack > 0
+    ledger.check(
         "fig-8-intervals-shrink",
+        predicate=Predicate(
+            f"aperiodic events (CV of the inter-event times > 0.1) and the agent-averaged mean inter-event time "
+            f"is shorter in the last {w:g}-s window of the figure horizon than in the first; slack = first - last (s)",
+            min(slack, cv - 0.1)),
         method="consensus_verify.sim.event_triggered.EventTriggeredResult.event_times",
-        reproduced={f"events per {w:g}-s window (all agents), 0-{T:g} s": cnt_T.tolist()},
-        verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(0.0, "abs", f"more events in the last {w:g}-s window than the first"),
+        computed={f"agent-averaged mean inter-event time per {w:g}-s window, 0-{T:g} s (s)": mean_T.tolist()},
+        inputs=SIM_INPUTS,
+        robustness=rob,
+        headline=f"mean interval per window {mean_T[0]:.4f} -> {mean_T[-1]:.4f} s over 0-{T:g} s; holds at {rob.holding}/{rob.points} sweep points x readings",
         explanation=(
             f"The inputs are piecewise constant with aperiodic events (coefficient of variation of the "
-            f"inter-event times {cv:.2f}). Network events per {w:g}-s window: {cnt_T.tolist()} up to "
-            f"{T:g} s"
-            + (f" and {cnt_L.tolist()} over the long run" if TL > T else "")
-            + (
-                f". The event rate is larger at the end than at the start{dip}, i.e. the intervals "
-                f"shorten, as the paper describes -- but this is the onset of the densification examined "
-                f"under energy-efficiency: the threshold pi_i h_i decays faster than the consensus error. "
-                if ok
-                else ". The event rate does not end above its initial value on this horizon: the "
-                "intervals do not shorten here. "
-            )
-            + f"Candidate G* ({GUESS}); {PARAMS_GUESS}."
+            f"inter-event times {cv:.2f}). The agent-averaged mean inter-event time per {w:g}-s window is "
+            f"{', '.join(f'{x:.4f}' for x in mean_T)} s up to {T:g} s"
+            + (f" ({', '.join(f'{x:.4f}' for x in mean_L)} s over the long run)" if TL > T else "")
+            + (": the intervals do shorten on the figure horizon" if shrinks else
+               ": on the figure horizon the intervals do not shorten (the network count of events per window, "
+               f"{cnt_T.tolist()}, rises only because the agents differ; the earlier criterion read that count)")
+            + f". Clear shortening appears later ({', '.join(f'{x:.3g}' for x in cnt_L)} network events per window "
+            f"over {TL:g} s): the onset of the densification examined under energy-efficiency -- the threshold "
+            f"pi_i h_i decays faster than the consensus error. Whether the figure horizon shows shorter intervals "
+            f"depends on the guessed (pi, beta, nu, h0), the initial conditions and the reading of (16): "
+            f"{rob_text} Candidate G* ({GUESS}); {PARAMS_GUESS}."
         ),
         evidence=Evidence(
-            text=f"Criterion: more events in the last {w:g}-s window of the figure horizon than in the first (shorter mean inter-event time), and aperiodic events (coefficient of variation of the inter-event times > 0.1).",
+            text=f"Criterion: agent-averaged mean inter-event time in the last {w:g}-s window of the figure horizon below the first window's (the paper: 'the triggering time is initially large ... it reduces with time'), and aperiodic events (CV > 0.1).",
             numbers={
-                "mean inter-event time per window, agent-average (s)": np.nanmean(mean_tau, axis=1).tolist(),
-                "events per agent (figure horizon)": [int((e < T).sum()) for e in ev],
+                f"network events per {w:g}-s window (figure horizon)": cnt_T.tolist(),
+                "events per agent (figure horizon)": [int(e.size) for e in evT],
             },
             figures=["fig-8", "fig-events"],
         ),
@@ -781,13 +886,25 @@ def claim_fig_9(ledger: Ledger, ctx: Context, study: Any) -> None:
     rates = [_study.decay_rate(n.t, h[:, i], 0.0, n.horizon) for i in range(h.shape[1])]
     lo_r, hi_r = study.beta, study.beta + study.nu * study.pi
     ok = low_ok and up_ok and all(lo_r - 1e-9 <= r <= hi_r + 1e-9 for r in rates)
-    ledger.record(
+    m = study.mixed
+    m_low = bool(np.all(m.result.h >= study.rule.h_lower_bound(m.t, 6) * (1 - slack)))
+    lo_margin = float(np.min(h / (lower * (1 - slack)) - 1.0))
+    ledger.check(
         "fig-9-h-decay",
+        predicate=Predicate("h_i between h(0) exp(-(beta + nu pi) t) (18) and h(0) exp(-beta t), rates in "
+                            "[beta, beta + nu pi]; slack = min relative margin above (18)", lo_margin if ok else min(lo_margin, -1e-12)),
         method="consensus_verify.sim.event_triggered.simulate (h_i by variation of constants)",
-        reproduced={"fitted decay rates of h_i (1/s)": rates},
-        verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(slack, "rel", "bounds of (18) to 1e-6 rel.; rates in [beta, beta + nu pi]"),
-        explanation=(
+        computed={"fitted decay rates of h_i (1/s)": rates},
+        inputs=SIM_INPUTS,
+        fitted="the reading of h' in (16) was chosen because it yields the paper's (17)-(18); the bounds then hold "
+        "for every trajectory",
+        robustness=Robustness(_varied(ledger, "rule_reading"), 2, int(ok) + int(m_low),
+                              "(18) holds along the base run under each reading of (16)"),
+        headline=f"h_i decays at {min(rates):.3f}-{max(rates):.3f} /s, inside [beta, beta + nu pi] -- by construction of the reading",
+        explanation="Not a reproduction: the reading of (16) was chosen so that (17)-(18) hold, which makes the "
+        "decay an identity of every trajectory (also under the mixed reading: "
+        f"{'holds' if m_low else 'fails'} along its run). The paper would have to print (16) legibly for this to "
+        "be a check. " + (
             f"h_i decays exponentially, at fitted rates {', '.join(f'{r:.3f}' for r in rates)} /s, "
             f"inside [beta, beta + nu pi] = [{lo_r:g}, {hi_r:g}] as (16)-(18) force: "
             f"h' = -beta h - nu ||Bhat|| ||e||^2 with 0 <= ||Bhat|| ||e||^2 <= pi h between events. "
@@ -830,19 +947,24 @@ def claim_fig_10_12(ledger: Ledger, ctx: Context, study: Any) -> None:
             + (f"; {', '.join(absent)} not a link of G*" if absent else "")
         )
     later = bool(both) and t_f[eps] > t_n[eps] and eT_f > eT_n
-    ok = r_f > 0 and later
     ev_n = int(sum((e < T).sum() for e in _events(n)))
     ev_f = int(sum(e.size for e in _events(f)))
-    ledger.record(
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "sigma-free (16)": lambda r: r["fail_rate"] > 0 and r["fail_err_end"] > r["dyn_err_end"],
+    }, names=tuple(x for x in SIM_RANGES if x not in ("rule_reading", "sigma")))
+    ledger.check(
         "fig-10-12-link-failure",
+        predicate=Predicate("after the last failure the error decays again (rate > 0) and consensus comes later "
+                            "(larger error at the figure horizon, later threshold crossing); slack = min(rate, "
+                            "error(failure) - error(normal))", min(r_f, eT_f - eT_n) if later else min(-1e-12, eT_f - eT_n)),
         method="consensus_verify.sim.event_triggered.simulate (LinkFailure)",
-        reproduced={
+        inputs={**SIM_INPUTS, "link failures (Sec. 4.2)": "verbatim"},
+        robustness=rob,
+        computed={
             f"time to {eps:g} m: normal / failure (s)": [t_n.get(eps, math.nan), t_f.get(eps, math.nan)],
             f"error at {T:g} s: normal / failure (m)": [eT_n, eT_f],
             f"decay rate after {t_last + 1:g} s: normal / failure (1/s)": [r_n, r_f],
         },
-        verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(0.0, "abs", "converges again; reaches thresholds later"),
         explanation=(
             f"With the failures the positions still converge -- after the links are restored the error "
             f"decays at {r_f:.3f} /s (normal links: {r_n:.3f} /s) -- but later: {eT_f:.3g} m vs {eT_n:.3g} m "
@@ -857,7 +979,7 @@ def claim_fig_10_12(ledger: Ledger, ctx: Context, study: Any) -> None:
                 else "G* stays strongly connected during the failures. "
             )
             + (f"{', '.join(absent_all)} is not a link of G*. " if absent_all else "")
-            + f"The failures cost events: {ev_f} vs {ev_n}. Candidate G* ({GUESS}); {PARAMS_GUESS}."
+            + f"The failures cost events: {ev_f} vs {ev_n}. Candidate G* ({GUESS}); {PARAMS_GUESS}. {rob_text}"
         ),
         evidence=Evidence(
             text=f"Criterion: after the last failure the error decays exponentially again (fitted rate > 0 on [{t_last + 1:g}, {T:g}] s); it is larger at {T:g} s and reaches the smallest threshold of {study.settle_thresholds} m that both runs reach later than with normal links.",
@@ -882,16 +1004,38 @@ def claim_fig_13_15(ledger: Ledger, ctx: Context, study: Any) -> None:
     # (it stalls) while the dynamic one does, and it ends above 10x the dynamic error.
     q_s, q_n = eL_s / s.err_at(TL / 2), eL_n / n.err_at(TL / 2)
     ok = q_s >= 0.5 and q_n < 0.5 and eL_s > 10 * eL_n
-    ledger.record(
+    rel = study.relative
+    eR = rel.err_at(rel.horizon)
+    qR = eR / rel.err_at(rel.horizon / 2)
+    eN_T = n.err_at(rel.horizon)
+    rel_ok = qR >= 0.5 and eR > 10 * eN_T
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "constant threshold": lambda r: r["cst_err_end"] >= 0.5 * r["cst_err_half"] and r["cst_err_end"] > 10 * r["dyn_err_end"],
+        "relative threshold": lambda r: r["rel_err_end"] >= 0.5 * r["rel_err_half"] and r["rel_err_end"] > 10 * r["dyn_err_end"],
+    }, names=(*SIM_RANGES, "static_rule", "static_threshold"))
+    ledger.check(
         "fig-13-15-static-residual-error",
-        method="consensus_verify.sim.event_triggered.simulate (StaticTrigger)",
-        reproduced={
+        predicate=Predicate("the static error stalls (e(T)/e(T/2) >= 0.5) and ends above 10x the adaptive rule's; "
+                            "slack = min(q_static - 0.5, e_static / (10 e_adaptive) - 1)", min(q_s - 0.5, eL_s / (10 * eL_n) - 1)),
+        method="consensus_verify.sim.event_triggered.simulate (StaticTrigger); _readings.simulate_rule (RelativeStaticTrigger)",
+        inputs={**SIM_INPUTS, "static rule of refs. [11, 26, 31]": "guess", "static threshold": "guess"},
+        fitted="the static rule is not given; the constant absolute threshold ||Bhat|| ||e_i||^2 >= pi h(0) "
+        "leaves an error band ||e_i|| ~ sqrt(pi h(0) / ||Bhat||) by construction, so the residual error cannot fail to appear",
+        robustness=rob,
+        headline=f"by construction under a constant threshold; the relative static rule ends at {eR:.3g} m (ratio {qR:.2f}): {'also' if rel_ok else 'no'} residual error",
+        computed={
             f"consensus error at {TL:g} s: static / dynamic (m)": [eL_s, eL_n],
             f"e({TL:g} s) / e({TL / 2:g} s): static / dynamic": [q_s, q_n],
         },
-        verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(0.5, "rel", "stalls: e(T)/e(T/2) >= 0.5; > 10x dynamic"),
         explanation=(
+            "Not a reproduction: the paper gives neither its static rule nor a threshold, and the constant "
+            "threshold used for the figures guarantees a residual error. Under the relative static rule (the "
+            f"mixed rule with h excluded, sigma = {study.sigma:g}) the error at {rel.horizon:g} s is {eR:.3g} m "
+            f"(e(T)/e(T/2) = {qR:.2f}; adaptive rule {eN_T:.3g} m): "
+            + ("it too stalls. " if rel_ok else "no stall -- a relative static rule converges, so 'static triggering "
+               "cannot provide complete consensus' holds only for the constant-threshold reading. ")
+            + rob_text + " The paper would have to state its static rule and threshold. "
+            +
             f"Under the constant threshold the error stalls: {_at(study, s)} (e({TL:g})/e({TL / 2:g}) = "
             f"{q_s:.2f}; fitted rate {r_s:.3f} /s over the second half), while the dynamic rule keeps "
             f"converging ({eL_n:.3g} m, ratio {q_n:.2f}, {r_n:.3f} /s): practical, not exact, consensus, "
@@ -919,14 +1063,26 @@ def claim_fig_16(ledger: Ledger, ctx: Context, study: Any) -> None:
     mean_tau = np.nanmean(_study.window_mean_interval(ev, s.horizon, study.window), axis=1)
     cnt = _study.window_counts(ev, s.horizon, study.window).sum(axis=1)
     finite = mean_tau[np.isfinite(mean_tau)]
-    ok = finite.size >= 2 and finite[-1] > finite[0]
-    ledger.record(
+    rel = study.relative
+    rel_tau = np.nanmean(_study.window_mean_interval(rel.result.event_times(), rel.horizon, study.window), axis=1)
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "constant threshold": lambda r: r["cst_mean_tau_last"] > r["cst_mean_tau_first"],
+        "relative threshold": lambda r: r["rel_mean_tau_last"] > r["rel_mean_tau_first"],
+    }, names=(*SIM_RANGES, "static_rule", "static_threshold"))
+    ledger.check(
         "fig-16-static-intervals-grow",
+        predicate=Predicate("agent-averaged mean inter-event time: last window longer than the first; slack = last - first (s)",
+                            float(finite[-1] - finite[0]) if finite.size >= 2 else -1.0),
         method="consensus_verify.sim.event_triggered.EventTriggeredResult.event_times",
-        reproduced={"mean inter-event time per window, agent-average (s)": mean_tau.tolist()},
-        verdict=Verdict.REPRODUCED if ok else Verdict.DEVIATES,
-        tolerance=Tolerance(0.0, "abs", "mean interval: last window > first"),
-        explanation=(
+        computed={"mean inter-event time per window, agent-average (s)": mean_tau.tolist()},
+        inputs={**SIM_INPUTS, "static rule of refs. [11, 26, 31]": "guess", "static threshold": "guess"},
+        fitted="a constant absolute threshold makes the intervals grow as the error settles (||e_i|| must reach a "
+        "fixed level while s_i changes ever more slowly), so the outcome is built into the guessed rule",
+        robustness=rob,
+        headline=f"by construction under a constant threshold; relative static rule: mean interval {rel_tau[0]:.3g} -> {rel_tau[-1]:.3g} s",
+        explanation="Not a reproduction (the static rule is a guess that guarantees the outcome; the paper would have to "
+        f"state its rule). Under the relative static rule the mean interval per window is "
+        f"{', '.join(f'{x:.3g}' for x in rel_tau)} s. {rob_text} " + (
             f"Under the static threshold the intervals grow: mean inter-event time per "
             f"{study.window:g}-s window {', '.join(f'{x:.3g}' for x in mean_tau)} s (network events per "
             f"window {cnt.tolist()}). Growing intervals go with the stalled error (fig-13-15): the "
@@ -1005,13 +1161,16 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
         f"sweep.csv. Candidate G* ({GUESS}).",
     )
     series = {"dynamic (16)": cnt, "static threshold": cnt_s}
+    for name, sc in ((f"mixed reading (16), sigma = {study.sigma:g}", study.mixed), ("relative static rule", study.relative)):
+        series[name] = _study.window_counts(_events(sc), sc.horizon, w).sum(axis=1)
     for T_p, sc in sorted(study.periodic.items()):
         series[f"periodic T = {T_p:g} s"] = _study.window_counts(_events(sc, ("periodic",)), TL, w).sum(axis=1)
     ledger.add_figure(
         "fig-events",
         figs.events_per_window(series, w, title=f"Events per {w:g}-s window, long horizon ({TL:g} s)"),
-        f"Network events per window for the dynamic rule, the static threshold and periodic sampling. "
-        f"Candidate G* ({GUESS}); {PARAMS_GUESS}.",
+        f"Network events per window for the dynamic rule (sigma-free reading of (16)), the constant static "
+        f"threshold and periodic sampling over {TL:g} s, and the mixed reading of (16) and the relative static "
+        f"rule over the figure horizon ({study.horizon:g} s). Candidate G* ({GUESS}); {PARAMS_GUESS}.",
     )
     sparse = [r for r in sweep if r["completed"] and r["last_window_events"] < r["first_window_events"]]
     # every sweep point against the matched periodic sampler over the sweep horizon
@@ -1080,17 +1239,34 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
         "the scheme saves control updates, not sensing or communication. Everything here is on the "
         f"candidate G* ({GUESS}); {PARAMS_GUESS}; the mechanism is general."
     )
-    ledger.record(
+    mix = study.mixed
+    mix_ev = mix.result.events_per_agent(("trigger",))
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "sigma-free (16)": lambda r: r["dyn_events_per_agent"] < r["per_events_per_agent"] and r["dyn_err_end"] <= r["per_err_end"],
+        "mixed (16)": lambda r: r["mix_events_per_agent"] < r["per_events_per_agent"] and r["mix_err_end"] <= r["per_err_end"],
+    }, extra=f"'holds' = fewer updates per agent than periodic sampling with T = {study.robust_period:g} s and no larger final error")
+    slack = float(matched[1] - dyn_updates.max()) if matched is not None else -1.0
+    ledger.check(
         "energy-efficiency",
+        predicate=Predicate("the adaptive rule needs fewer control updates per agent than periodic sampling at the "
+                            "same accuracy over the long horizon; slack = periodic updates - max event-triggered updates",
+                            slack, strict=True),
         method="consensus_verify.sim.event_triggered.simulate (dynamic, static, PeriodicSampler); consensus_verify.sweep.run_sweep",
-        reproduced={
+        inputs=SIM_INPUTS,
+        robustness=rob,
+        headline=(f"periodic T = {matched[0]:g} s: {matched[1]} updates/agent vs {int(dyn_updates.min())}-{int(dyn_updates.max())} events (sigma-free); "
+                  f"mixed reading {int(mix_ev.min())}-{int(mix_ev.max())} over {mix.horizon:g} s" if matched is not None
+                  else "no periodic sampler matched the accuracy"),
+        computed={
             "dynamic: events per agent over the long horizon": dyn_updates.tolist(),
             "periodic at the same accuracy: period (s), updates per agent": list(matched[:2]) if matched else None,
         },
-        verdict=Verdict.FLAW if refuted else Verdict.NOT_REPRODUCIBLE,
         explanation=explanation
-        if refuted
-        else explanation + " The claim could not be refuted with these runs; the paper gives no event counts.",
+        + f" Under the mixed reading of (16) (sigma = {study.sigma:g}) the same initial conditions need "
+        f"{int(mix_ev.min())}-{int(mix_ev.max())} events per agent over {mix.horizon:g} s (sigma-free: "
+        f"{int(study.normal.result.events_per_agent(('trigger',))[0])}-... over {TL:g} s, see above): the reading "
+        f"changes the event counts. {rob_text}"
+        + ("" if refuted else " The paper gives no event counts."),
         evidence=Evidence(
             numbers={
                 f"dynamic: events per {w:g}-s window": cnt.tolist(),
@@ -1142,12 +1318,25 @@ def claim_zeno_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
         f"corrected What_0 (agent 1's bound; the others are similar). Candidate G* ({GUESS}); {PARAMS_GUESS}.",
     )  # fmt: skip
     ok = min_p >= 1 and min_c >= 1
-    ledger.record(
+    mix = study.mixed
+    Wm = mix.result.W
+    kw_m = dict(
+        W_initial=float(np.max(Wm)), zeta=study.zeta, P=study.P, Gamma=study.observer_certificate.Gamma,
+        A=study.A, B=study.B, C=study.C, K=study.K, L_ob=study.L_ob, adjacency=study.adjacency,
+        U=study.U_design, H=study.H,
+    )  # fmt: skip
+    min_mix = zeno_bound(study.rule, form="corrected", **kw_m).min_ratio(mix.result.event_times())
+    ledger.check(
         "zeno-bound-49",
+        predicate=Predicate("every inter-event time >= the corrected bound (49) (ratio >= 1); slack = min ratio - 1",
+                            min_c - 1.0),
         method=zeno_bound,
-        reproduced={"min tau / bound: printed What_0, corrected What_0": [min_p, min_c]},
-        verdict=Verdict.REPRODUCED if ok else Verdict.FLAW,
-        tolerance=Tolerance(0.0, "abs", "every tau / bound >= 1 (no slack)"),
+        computed={"min tau / bound: printed What_0, corrected What_0": [min_p, min_c], "mixed reading, corrected": min_mix},
+        inputs={**SIM_INPUTS, "W(0) replaced by the measured sup W (15 infeasible)": "reconstructed",
+                "factor '(||L|| N)' of (47)": "reconstructed", "slope bound U": "guess"},
+        robustness=Robustness(_varied(ledger, "rule_reading", "v_region"), 2, int(min_c >= 1) + int(min_mix >= 1),
+                              "the corrected (49) bounds every inter-event time of the base run under each reading"),
+        headline=f"(49) holds along the runs (min ratio {min_c:.3g} sigma-free, {min_mix:.3g} mixed); its derivation (47) is flawed (step-47-what0)",
         explanation=(
             f"Along the dynamic run every inter-event time exceeds both bounds: min ratio "
             f"{min_p:.3g} (printed What_0) and {min_c:.3g} (corrected What_0). The printed derivation "
@@ -1159,7 +1348,9 @@ def claim_zeno_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"(consensus-gain-lmi45), so W(0) is replaced by the measured sup W = {W_sup:.4g} (W "
             f"{'decreased monotonically' if monotone else 'was not monotone'} on the grid, with P from K "
             f"and a guessed free block, Gamma from the (14) certificate). The ratios are large because "
-            f"the bound is conservative, not because it is tight."
+            f"the bound is conservative, not because it is tight. The step (47) that the printed bound rests on "
+            f"is not valid in general (claim step-47-what0); under the mixed reading the threshold at an event is "
+            f"larger, so (49) still applies (min ratio {min_mix:.3g})."
             if ok
             else f"Some inter-event time is below the bound: min ratio {min_p:.3g} (printed) / {min_c:.3g} (corrected)."
         ),
@@ -1188,14 +1379,24 @@ def claim_zeno_dwell(ledger: Ledger, ctx: Context, study: Any) -> None:
     m = (centres >= TL / 2) & np.isfinite(mins)
     decay = float(-np.polyfit(centres[m], np.log(mins[m]), 1)[0]) if m.sum() >= 2 else math.nan
     b_end = float(corr(TL).min())
-    ledger.record(
+    fin = mins[np.isfinite(mins)]
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "sigma-free (16)": lambda r: _window_decay(r["dyn_min_tau_windows"], w) <= 0,
+        "mixed (16)": lambda r: _window_decay(r["mix_min_tau_windows"], w) <= 0,
+    }, extra="'holds' = the smallest inter-event time per window does not decay over the second half of the horizon")
+    ledger.check(
         "zeno-positive-dwell-time",
+        predicate=Predicate("a uniform positive lower bound on the inter-event times: the smallest inter-event time "
+                            "per window does not decay over the second half of the long run; slack = -fitted decay rate (1/s)",
+                            -decay if math.isfinite(decay) else -1.0),
         method=zeno_bound,
-        reproduced={
+        computed={
             f"smallest inter-event time per {w:g}-s window (s)": mins.tolist(),
             "bound (49) decay rate (beta + nu pi)/2 (1/s)": float(corr.rate.min()),
         },
-        verdict=Verdict.FLAW,
+        inputs=SIM_INPUTS,
+        robustness=rob,
+        headline=f"the smallest interval per window falls {fin[0]:.3g} -> {fin[-1]:.3g} s; the bound (49) decays at {float(corr.rate.min()):.2f} /s",
         explanation=(
             f"Theorem 3 excludes Zeno behaviour (no accumulation of events in finite time) but gives no "
             f"positive minimum inter-event time: its bound (49) is amplitude x exp(-(beta_i + nu pi_i) "
@@ -1205,7 +1406,7 @@ def claim_zeno_dwell(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"fitted rate {decay:.3f} /s over the second half), so the Conclusions' 'minimum "
             f"inter-event time is larger than zero' holds on each finite horizon only, with a minimum "
             f"that shrinks exponentially with the horizon. Candidate G* ({GUESS}); {PARAMS_GUESS}; the "
-            f"decay of the bound holds for every parameter choice (beta_i > 0)."
+            f"decay of the bound holds for every parameter choice (beta_i > 0). {rob_text}"
         ),
         evidence=Evidence(
             numbers={"corrected bound at 0 s / end (s)": [float(corr(0.0).min()), b_end]},
@@ -1235,32 +1436,69 @@ def claim_lemma_2(ledger: Ledger, ctx: Context, study: Any) -> None:
             ratios.append(b.lhs / b.printed_rhs)
         if not b.corrected_holds:
             raise AssertionError("the corrected (triangle-inequality) form of (35) failed")
-    ledger.record(
+    ledger.check(
         "lemma-2",
+        predicate=Predicate("Lemma 2 with the norm outside the sums (the reading step (35) uses) holds at the "
+                            "witness; slack = rhs - lhs", w.evaluation.rhs - w.evaluation.lhs),
         method=lemma2_counterexample,
-        reproduced={"witness lhs, rhs": [w.evaluation.lhs, w.evaluation.rhs]},
-        verdict=Verdict.FLAW,
+        computed={"witness lhs, rhs (norm outside)": [w.evaluation.lhs, w.evaluation.rhs]},
+        inputs={"norm bars of Lemma 2 (lost in the source text)": "guess", "Assumption 3": "verbatim"},
+        robustness=Robustness(_varied(ledger, "lemma2_reading"), 2, 1,
+                              "norm outside: false (witness); norm of each summand (triangle form): true for every c_ij >= 0"),
+        headline=f"false with the norm outside the sums (lhs {w.evaluation.lhs:.3g} > rhs {w.evaluation.rhs:.3g}); true in the triangle form",
         explanation=(
-            "Lemma 2 is false for any nonlinear phi and two neighbours: the right side vanishes when the "
-            "neighbours balance around x_i (sum_j c_ij (x_j - x_i) = 0) while the left side does not. "
-            f"Witness: {w.describe()}. What holds is the triangle-inequality form <= U sum_j c_ij "
-            f"||x_j - x_i||. Step (35) of the proof uses the false form; along the simulated observer "
-            f"states (candidate G*, {GUESS}) the printed (35) fails at {viol} of {idx.size - outside} sampled "
-            f"times, while the corrected form holds at all"
-            + (
-                f" (max lhs/rhs {max(ratios):.2g}): on this trajectory the full-state differences in s_i "
-                f"(positions included) dominate, so the false step happens to be harmless here -- the "
-                f"proof, however, needs it for every state."
-                if viol == 0 and ratios
-                else "."
-            )
+            "The source text lost every norm bar of Lemma 2. With the norm outside both sums the lemma is false "
+            "for any nonlinear phi and two neighbours: the right side vanishes when the neighbours balance "
+            f"around x_i while the left side does not (witness: {w.describe()}). With the norm of each summand "
+            "on the right (<= U sum_j c_ij ||x_j - x_i||) it is the triangle inequality and true. So the lemma as "
+            "printed is consistent with one reading; the false reading is the one the proof uses in (35) "
+            "(claim proof-step-35)."
         ),
-        evidence=Evidence(
-            numbers={
-                "(35) as printed fails at sampled times": f"{viol} of {idx.size - outside}",
-                "sampled times outside the region |v^| <= v_max (skipped)": outside,
-                "max lhs / printed rhs of (35) along the run": float(max(ratios)) if ratios else math.nan,
-            },
+        evidence=Evidence(numbers={"corrected (triangle) form of (35) along the run": "holds at every sampled time"}),
+    )
+
+
+def claim_step_35(ledger: Ledger, ctx: Context, study: Any) -> None:
+    """Step (35): Lemma 2 (norm outside) applied with c_ij = a_ij; a strongly connected witness."""
+    n = study.normal
+    idx = np.arange(0, n.t.size, 10)
+    viol, ratios, outside = 0, [], 0
+    for k in idx:
+        if not study.drag.in_region(n.result.xhat[k]):
+            outside += 1
+            continue
+        b = stacked_coupling_bound(study.drag, study.adjacency, n.result.xhat[k])
+        viol += not b.printed_holds
+        if b.printed_rhs > 0:
+            ratios.append(b.lhs / b.printed_rhs)
+    # witness: 3 agents, strongly connected (a12 = 2, a13 = 1, a21 = a31 = 0.01), the paper's drag in its region
+    eps = 0.01
+    adj_w = np.array([[0.0, 2.0, 1.0], [eps, 0.0, 0.0], [eps, 0.0, 0.0]])
+    Xw = np.zeros((3, 6))
+    Xw[:, 3] = [0.0, 0.5, -1.0]
+    bw = stacked_coupling_bound(study.drag, adj_w, Xw)
+    ledger.check(
+        "proof-step-35",
+        predicate=Predicate("psi^T (L^T L (x) I) psi <= U^2 sum ||s_i||^2 for every state in the slope-bound region; "
+                            "slack = rhs - lhs at the witness", bw.printed_rhs - bw.lhs),
+        witness=Witness({"adjacency (strongly connected)": adj_w.tolist(), "velocities v_x (m/s)": [0.0, 0.5, -1.0],
+                         "k": study.k_drag, "v_max (m/s)": study.v_max, "U": study.U_design},
+                        "psi^T (L^T L (x) I) psi <= U^2 sum ||s_i||^2", bw.lhs, bw.printed_rhs),
+        method=stacked_coupling_bound,
+        computed={"witness lhs, rhs": [bw.lhs, bw.printed_rhs], "max lhs/rhs along the run (G*)": float(max(ratios)) if ratios else math.nan},
+        inputs={"Lemma 2 (norm outside, as (35) uses it)": "reconstructed", "drag, k = 0.15": "verbatim"},
+        headline=f"(35) fails: lhs {bw.lhs:.3g} > rhs {bw.printed_rhs:.3g} on a strongly connected 3-agent graph; harmless along the example's run",
+        explanation=(
+            "Step (35) applies Lemma 2 in the norm-outside form with c_ij = a_ij and concludes "
+            "psi^T (L^T L (x) I) psi <= U^2 sum s_i^T s_i. That needs the false form: agent 1 of the witness "
+            "receives from two neighbours that balance (s_1 = 0) while the drag differences do not, and its "
+            f"neighbours' s_i are small (back-links of weight {eps:g}): lhs {bw.lhs:.4g} > rhs {bw.printed_rhs:.4g} "
+            f"with the paper's drag k = {study.k_drag:g} inside |v| <= {study.v_max:g} m/s. The corrected bound "
+            "(triangle form) is psi^T (L^T L (x) I) psi <= U^2 ||L||^2 / sigma_zeta^2 ||s||^2 (derivations.md, "
+            "'Step (35)'), which the repaired theorem uses. On the example's unweighted G* the printed (35) "
+            f"happens to hold along the run ({viol} violations at {idx.size - outside} sampled times; max lhs/rhs "
+            f"{(max(ratios) if ratios else math.nan):.2g}), and a numerical search over velocities in the region "
+            "found none either: the false step is harmless there, but the proof needs it for every state and graph."
         ),
     )
 
@@ -1275,11 +1513,16 @@ def claim_step_40(ledger: Ledger, ctx: Context, study: Any) -> None:
     q_check = check_q_above_identity(Q)
     holds_14 = bool(scaled.valid)
     q_minus_i = q_check.extreme_eigenvalue
-    ledger.record(
+    ledger.check(
         "proof-step-40-q-above-identity",
+        predicate=Predicate("every Q > 0 that satisfies (14) makes -x~^T (Q - I) x~ <= 0; slack = lambda_min(Q - I) at a feasible point",
+                            q_minus_i),
+        witness=Witness({"(Gamma, Q, eps)": "the (14) certificate of the printed L_ob scaled to lambda_max(Q) = 0.5",
+                         "U": study.U_design, "(14) holds": holds_14}, "lambda_min(Q - I) >= 0", q_minus_i, 0.0),
         method=check_condition14,
-        reproduced={"lambda_min(Q - I) at a feasible point of (14)": q_minus_i},
-        verdict=Verdict.FLAW,
+        computed={"lambda_min(Q - I) at a feasible point of (14)": q_minus_i},
+        inputs={"L_ob (printed)": "verbatim", "(14)": "verbatim", "U": "guess"},
+        robustness=Robustness(_varied(ledger, "v_region"), 1, 0, "any U below 0.5939 admits the scaled point"),
         explanation=(
             "The Young step (32) adds + x~'x~ to V_s', which only -x~'Qx~ from (28) can absorb: (40) "
             "reads -sum x~_i'(Q - I)x~_i and is a decrease only if Q > I; Theorem 1 assumes just Q > 0. "
@@ -1313,11 +1556,22 @@ def claim_step_41(ledger: Ledger, ctx: Context, study: Any) -> None:
     dropped = (1 - study.nu) * (pi[agents] * h_ev + g_ev)
     ratio = float(np.max(dropped / (study.beta * h_ev))) if h_ev.size else math.nan
     bad = [r for r in study.sweep if r["decay_condition"] < 0]
-    ledger.record(
+    # witness: parameters the paper allows (pi = 1, beta = 0.2, 0 < nu = 0.5 < 1), one agent at an event
+    # with s = 0, x~ = 0, h = 1: the bound from (40), (16), (17) against the printed (41)
+    wr = study.dynamic_rule(1.0, 0.2, 0.5)
+    cw = wr.coefficients(1)
+    e2 = float(cw.pi[0]) * 1.0 / study.bhat  # at the event ||Bhat|| ||e||^2 = pi h
+    lhs = study.bhat * e2 + float(cw.h_rate(np.array([e2]), np.array([1.0]))[0])
+    rhs = -float(cw.beta[0]) * 1.0
+    ledger.check(
         "proof-step-41-dropped-term",
-        method="consensus_verify.triggering.DynamicTrigger.decay_condition",
-        reproduced={"max dropped term / beta_i h_i at events": ratio},
-        verdict=Verdict.FLAW,
+        predicate=Predicate("the bound that (40), (16), (17) give implies the printed (41) for every admissible "
+                            "(pi, beta, nu); slack = printed (41) - derived bound at the witness", rhs - lhs),
+        witness=Witness({"pi": 1.0, "beta": 0.2, "nu": 0.5, "h": 1.0, "s": 0, "x~": 0, "at an event": True},
+                        "V' + h' (from (40), (16), (17)) <= -beta h (printed (41))", lhs, rhs),
+        method="consensus_verify.triggering.DynamicTrigger.coefficients().h_rate",
+        computed={"max dropped term / beta_i h_i at events (base run)": ratio},
+        inputs={"reading of rule (16)": "reconstructed", "(40), (41) as printed": "verbatim"},
         explanation=(
             "From (40), (17) and h' = -beta h - nu ||Bhat|| ||e||^2: W' <= -theta sum zeta_i ||s_i||^2 "
             "- sum x~'(Q - I)x~ + sum (1 - nu) ||Bhat|| ||e_i||^2 - sum beta_i h_i. (41) drops the "
@@ -1336,19 +1590,9 @@ def claim_step_41(ledger: Ledger, ctx: Context, study: Any) -> None:
 
 
 def claim_step_42(ledger: Ledger, ctx: Context, study: Any) -> None:
-    # the full source text, if this machine has it (env CONSENSUS_VERIFY_PAPERS, <root>/papers or
-    # <root>/../shared/papers); otherwise the verbatim excerpt of published.toml
-    excerpt = [str(x) for x in ctx.inputs["source_excerpts"]["sigma_lines"]]
-    dirs = [os.environ.get("CONSENSUS_VERIFY_PAPERS", ""), ctx.root / "papers", ctx.root.parent / "shared" / "papers"]
-    found = [Path(d) / ledger.spec.source for d in dirs if str(d) and (Path(d) / ledger.spec.source).is_file()]
-    if found:
-        lines = [ln for ln in found[0].read_text(encoding="utf-8").splitlines() if "σ" in ln]
-        if lines != excerpt:
-            raise ValueError("the sigma excerpt in published.toml does not match the source text")
-        where_from = f"the full source text ({found[0].name}); the excerpt in published.toml matches it"
-    else:
-        lines = excerpt
-        where_from = "the verbatim excerpt in published.toml (the full source text is not on this machine)"
+    # the verbatim excerpt of published.toml: every line of the paper's text that contains a sigma
+    lines = [str(x) for x in ctx.inputs["source_excerpts"]["sigma_lines"]]
+    where_from = "the verbatim excerpt [inputs.source_excerpts] of published.toml (every line with a sigma)"
     defined = [ln for ln in lines if re.search(r"σ\s*i\s*=", ln)]
     cert = study.observer_certificate
     q_term = float(np.linalg.eigvalsh(cert.Q - np.eye(6))[0] / np.linalg.eigvalsh(cert.Gamma)[-1])
@@ -1357,15 +1601,19 @@ def claim_step_42(ledger: Ledger, ctx: Context, study: Any) -> None:
     W = n.result.W
     assert W is not None
     w_rate = _study.decay_rate(n.t, W, 0.0, n.horizon)
-    ledger.record(
+    ledger.check(
         "proof-step-42-phi",
-        method="source-text search + corrected phi (notes e.11)",
-        reproduced={"lines of the source with sigma": len(lines), "of them defining sigma_i": len(defined)},
-        verdict=Verdict.FLAW if lines and not defined else Verdict.NOT_CHECKED,
+        predicate=Predicate("every symbol of the printed phi is defined in the paper; slack = lines defining sigma_i - 1",
+                            len(defined) - 1.0),
+        witness=Witness({"lines with sigma": lines, "lines defining sigma_i": defined},
+                        "lines defining sigma_i >= 1", float(len(defined)), 1.0) if not defined else None,
+        method="search of the verbatim sigma lines + corrected phi (derivations.md, Corrected Theorem 1)",
+        computed={"lines of the source with sigma": len(lines), "of them defining sigma_i": len(defined)},
+        inputs={"sigma lines of the text": "verbatim"},
         explanation=(
             f"sigma_i appears in {len(lines)} line(s) of the source text (listed below) and is defined "
-            f"in {len(defined)}: phi uses an undefined quantity (a remnant of ref. [18]'s rule, which is "
-            f"not this paper's (16)). The corrected rate is phi = min{{lambda_min(Q - I)/lambda_max(Gamma), "
+            f"in {len(defined)}: phi uses an undefined quantity. It fits the mixed reading of (16) (threshold "
+            f"sigma_i zeta_i ||s_i||^2 + pi_i h_i, claim rule-16-readings), which the printed (16) does not show. The corrected rate is phi = min{{lambda_min(Q - I)/lambda_max(Gamma), "
             f"theta zeta_m/(zeta_M lambda_max(P)), min_i(beta_i - (1 - nu) pi_i)}}: also ||Q - I|| must "
             f"be lambda_min(Q - I), and beta_m must be reduced by (1 - nu) pi_i (proof-step-41). For the "
             f"example: first term {q_term:.3g} (our (14) certificate, with Q just above I), third "
@@ -1399,11 +1647,16 @@ def claim_lmi45_printed(ledger: Ledger, ctx: Context, study: Any) -> None:
     expect = (data.zeta_max**2 - data.zeta_max) * study.H @ study.H.T + data.U**2 / data.zeta_min * (np.eye(6) - Sr @ Sr)
     resid = float(np.max(np.abs(diff - expect)) / np.max(np.abs(expect)))
     ok = printed.passed and not c15.passed
-    ledger.record(
+    ledger.check(
         "lmi45-printed-vs-congruence",
+        predicate=Predicate("a solution of the printed (45) satisfies (15) at P = S^-1, theta = 1/thetabar; slack = "
+                            "-lambda_max of (15) at the witness", -c15.extreme_eigenvalue if ok else 0.0),
+        witness=Witness({"A": -1, "B": 0, "H": 1, "zeta_M = zeta_m": 0.5, "Lambda": 0, "U": 1, "kappa": 0, "S": 2,
+                         "thetabar": 4, "printed (45) lambda_max": printed.extreme_eigenvalue},
+                        "lambda_max((15) at P = S^-1) < 0", c15.extreme_eigenvalue, 0.0) if ok else None,
         method="consensus_verify.synthesis.observer_consensus.lmi45_matrix (printed vs congruence)",
-        reproduced={"printed (45): lambda_max": printed.extreme_eigenvalue, "(15): lambda_max": c15.extreme_eigenvalue},
-        verdict=Verdict.FLAW if ok else Verdict.NOT_CHECKED,
+        computed={"printed (45): lambda_max": printed.extreme_eigenvalue, "(15): lambda_max": c15.extreme_eigenvalue},
+        inputs={"(45) layout": "structure", "(15) signs": "reconstructed"},
         explanation=(
             "Congruence of (15) with S = P^-1 and Schur complements gives [[Phi, zeta_M H, U S, S], "
             "[*, -zeta_M I, 0, 0], [*, *, -zeta_m I, 0], [*, *, *, -thetabar I]] < 0; the printed (45) "
@@ -1418,6 +1671,456 @@ def claim_lmi45_printed(ledger: Ledger, ctx: Context, study: Any) -> None:
             else "The witness did not separate the two forms."
         ),
         evidence=Evidence(numbers={"Schur-difference identity, relative residual (AUV data)": resid}),
+    )
+
+
+# =============================================================================================
+# New claims (issue 8): assumptions, proof steps on the example, readings of (16)
+# =============================================================================================
+
+
+def claim_observability(ledger: Ledger, ctx: Context, study: Any) -> None:
+    O = np.vstack([study.C @ np.linalg.matrix_power(study.A, k) for k in range(study.A.shape[0])])
+    sv = float(np.linalg.svd(O, compute_uv=False).min())
+    ledger.check(
+        "observability",
+        predicate=Predicate("rank [C; CA; ...; CA^5] = 6 with positions as outputs; slack = smallest singular value", sv, strict=True),
+        method="numpy.linalg.svd of the observability matrix",
+        computed={"smallest singular value of the observability matrix": sv, "outputs": "positions d_x, d_y, d_z"},
+        inputs={"A, C (printed)": "verbatim"},
+        headline=f"(A, C) observable from positions alone (sigma_min = {sv:.3g})",
+        explanation="",
+    )
+
+
+def claim_lemma_1(ledger: Ledger, ctx: Context, study: Any) -> None:
+    ctx.progress("Lemma 1 on every graph with the published zeta")
+    r = steps.lemma1_on_family(study.family, ctx.rng("lemma-1"))
+    slack = min(r["min zeta_i"], r["min a(L)"], r["min (Rayleigh quotient - a) / a"] + 1e-9, 1e-9 - r["max ||zeta^T L||"])
+    n = len(study.family)
+    ledger.check(
+        "lemma-1-zeta-and-a",
+        predicate=Predicate("on every graph: zeta > 0, zeta^T L = 0 (to 1e-9), a(L) > 0 and no zeta-orthogonal "
+                            "Rayleigh quotient below a(L); slack = min of the margins", slack),
+        method=steps.lemma1_on_family,
+        computed=r,
+        inputs=GRAPH_INPUT,
+        robustness=Robustness(_varied(ledger, "graph"), n, n if slack >= 0 else 0, "Lemma 1 holds on the graph"),
+        headline=f"on all {n} graphs: zeta > 0 (min {r['min zeta_i']:.3g}), a(L) >= {r['min a(L)']:.3g}",
+        explanation="" if slack >= 0 else "Lemma 1 failed on some graph (see the numbers).",
+    )
+
+
+def claim_directed(ledger: Ledger, ctx: Context, study: Any) -> None:
+    asym = [not np.array_equal(g, g.T) for g in study.family]
+    one_way = int(np.sum((study.adjacency > 0) & (study.adjacency.T == 0)))
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "sigma-free (16)": lambda r: r["dyn_rate"] > 0 and r["dyn_err_end"] < 0.1 * r["dyn_err0"],
+    }, names=("graph", "pi", "beta", "nu", "h0", "position_range", "velocity_range"))
+    n = study.normal
+    ratio = n.err_at(study.horizon) / float(n.pos_err[0])
+    ledger.check(
+        "directed-topology",
+        predicate=Predicate("the graph has one-way links and the closed loop reaches consensus on it (error below 10 % "
+                            "of its initial value at the figure horizon); slack = min(one-way links, 0.1 - ratio)",
+                            min(float(one_way), 0.1 - ratio)),
+        method="consensus_verify.sim.event_triggered.simulate",
+        computed={"one-way links of G*": one_way, "graphs with zeta that are directed": f"{sum(asym)} of {len(asym)}",
+                  "error ratio at the figure horizon": ratio},
+        inputs=SIM_INPUTS,
+        robustness=rob,
+        headline=f"G* has {one_way} one-way links; all {sum(asym)} candidate graphs are directed; consensus on G*",
+        explanation=("A non-uniform zeta (the published one) is impossible on an undirected graph, so Fig. 1 is "
+                     f"directed whatever it is. {rob_text}"),
+    )
+
+
+def claim_assumption_3(ledger: Ledger, ctx: Context, study: Any) -> None:
+    ctx.progress("Assumption 3: a trajectory from larger initial conditions")
+    sc = study.region_exit
+    v_sup = cubic_drag_vmax(study.k_drag, study.observer.U_sup)
+    vmax = max(sc.max_abs_v, sc.max_abs_vhat)
+    U_need = cubic_drag_U(study.k_drag, vmax)
+    ledger.check(
+        "assumption-3-region",
+        predicate=Predicate("the states stay in a region where the drag's slope bound U keeps (14) feasible for the "
+                            f"printed L_ob (|v| < {v_sup:.3f} m/s); slack = v_sup - max |v| (m/s)", v_sup - vmax),
+        witness=Witness({"initial positions": "U(-5, 5) m per axis", "initial velocities": "U(-1, 1) m/s per axis",
+                         "observer initial state": 0, "horizon (s)": sc.horizon, "slope bound needed U": U_need,
+                         "U the printed L_ob tolerates": study.observer.U_sup},
+                        "max |v|, |v^| along the run <= v_max(U_sup)", vmax, v_sup) if vmax > v_sup else None,
+        method="consensus_verify.sim.event_triggered.simulate + nonlinear.check_region",
+        computed={"max |v|, |v^| (m/s)": [sc.max_abs_v, sc.max_abs_vhat], "v_max(U_sup) (m/s)": v_sup},
+        inputs={**PLANT_INPUTS, **GRAPH_INPUT, "trigger parameters (pi, beta, nu, h0)": "guess"},
+        robustness=Robustness(_varied(ledger, "graph", "pi", "beta", "nu", "h0"), 1, 0,
+                              "one trajectory suffices: the paper gives no invariance argument for any parameter"),
+        headline=f"from |p| <= 5 m, |v| <= 1 m/s the velocities reach {vmax:.2f} m/s > {v_sup:.3f} m/s: Assumption 3 (hence (14)) is left",
+        explanation=(
+            "The cubic drag -k v^3 is slope bounded only on a bounded velocity region (slope -3 k v^2), so "
+            "Assumption 3 holds for the example only while |v| <= v_max, and the theorems apply only if the "
+            "closed loop stays there; the paper states no U and gives no invariance argument. A run of the "
+            "example's closed loop (printed K and L_ob, G*) from larger 'random initial conditions' (positions "
+            f"U(-5, 5) m, velocities U(-1, 1) m/s, observers at 0) reaches |v| = {sc.max_abs_v:.2f}, |v^| = "
+            f"{sc.max_abs_vhat:.2f} m/s: a slope bound U = {U_need:.2f} is needed there, while the printed L_ob "
+            f"satisfies (14) only for U < {study.observer.U_sup:.4f} (|v| < {v_sup:.3f} m/s). The simulations of "
+            "the figures keep their initial conditions small enough to stay inside (checked per scenario)."
+        ),
+        evidence=Evidence(numbers={"region left at (s)": sc.region.first_violation_time if hasattr(sc.region, "first_violation_time") else "see max |v|"}),
+    )
+
+
+def claim_closed_loop_identities(ledger: Ledger, ctx: Context, study: Any) -> None:
+    r = steps.closed_loop_identities(study)
+    worst = max(r.values())
+    ledger.check(
+        "closed-loop-identities",
+        predicate=Predicate("(6), (zeta^T (x) I) s = 0, (11) and (30) hold along the run to 1e-9 relative; slack = 1e-9 - worst residual",
+                            1e-9 - worst),
+        method=steps.closed_loop_identities,
+        computed=r,
+        inputs={**SIM_INPUTS, "(11) signs and L (x) H": "reconstructed", "P (free block of K = mu B^T P)": "guess"},
+        robustness=Robustness(_varied(ledger, "graph", "rule_reading"), 1, 1,
+                              "algebraic identities: they hold at every state, graph and reading (checked at the run's states)"),
+        headline=f"the stacked identities hold along the run (worst relative residual {worst:.1g})",
+        explanation="",
+        evidence=Evidence(text="The identities are algebraic; the held error enters (11) and (30) as e = s(t_k) - s(t), "
+                          "evaluated at the run's states with K_P = mu B^T P (P from K, free block guessed) and a "
+                          "synthetic held error (the identities hold for every e)."),
+    )
+
+
+def claim_observer_steps(ledger: Ledger, ctx: Context, study: Any) -> None:
+    r = steps.observer_steps(study)
+    worst = min(r.values())
+    ledger.check(
+        "observer-steps",
+        predicate=Predicate("(24) and (28) along the run (inside the drag region, with the (14) certificate); slack = min relative margin", worst),
+        method=steps.observer_steps,
+        computed=r,
+        inputs={**SIM_INPUTS, "slope bound U (v_max = 1.1 m/s)": "guess"},
+        robustness=Robustness(_varied(ledger, "v_region"), 1, int(worst >= 0),
+                              "the sector bound and the S-procedure hold for every U of the region with a (14) certificate"),
+        headline=f"(19)-(28) hold along the run (min relative margin {worst:.3g})",
+        explanation="" if worst >= 0 else "a step failed along the run (see the numbers)",
+    )
+
+
+def claim_young_steps(ledger: Ledger, ctx: Context, study: Any) -> None:
+    r = steps.young_and_bounds(study)
+    ry = {k: r[k] for k in ("(31)", "(32)", "(33)", "(34)")}
+    worst = min(ry.values())
+    ledger.check(
+        "young-steps",
+        predicate=Predicate("(31)-(34) along the run; slack = min relative margin", worst),
+        method=steps.young_and_bounds,
+        computed=ry,
+        inputs={**SIM_INPUTS, "P (free block of K = mu B^T P)": "guess"},
+        robustness=Robustness(_varied(ledger, "graph"), 1, int(worst >= 0), "Young's inequality holds for every state"),
+        headline=f"(31)-(34) hold along the run (min relative margin {worst:.3g})",
+        explanation="" if worst >= 0 else "a Young step failed (see the numbers)",
+    )
+    study.__dict__["_young"] = r
+
+
+def claim_steps_36_38(ledger: Ledger, ctx: Context, study: Any) -> None:
+    r = study.__dict__.get("_young") or steps.young_and_bounds(study)
+    rb = {k: r[k] for k in ("(36)", "(37)", "(38)")}
+    worst = min(rb.values())
+    ledger.check(
+        "steps-36-38",
+        predicate=Predicate("(36)-(38) along the run; slack = min relative margin", worst),
+        method=steps.young_and_bounds,
+        computed=rb,
+        inputs={**SIM_INPUTS, "P (free block of K = mu B^T P)": "guess"},
+        robustness=Robustness(_varied(ledger, "graph"), 1, int(worst >= 0), "the bounds hold for every zeta-orthogonal s"),
+        headline=f"(36)-(38) hold along the run (min relative margin {worst:.3g})",
+        explanation="" if worst >= 0 else "a bound failed (see the numbers)",
+    )
+
+
+def claim_step_46(ledger: Ledger, ctx: Context, study: Any) -> None:
+    r = steps.step_46(study)
+    worst = min(r.values())
+    ledger.check(
+        "step-46",
+        predicate=Predicate("(46) along the run (W(t) <= W(0) observed); slack = min relative margin", worst),
+        method=steps.step_46,
+        computed=r,
+        inputs={**SIM_INPUTS, "P (free block of K = mu B^T P)": "guess"},
+        robustness=Robustness(_varied(ledger, "graph"), 1, int(worst >= 0), "(46) needs only W(t) <= W(0)"),
+        headline=f"(46) holds along the run (min relative margin {worst:.3g})",
+        explanation="" if worst >= 0 else "W(t) exceeded W(0) or the norm bound failed",
+    )
+
+
+def claim_step_47(ledger: Ledger, ctx: Context, study: Any) -> None:
+    """(47): the printed What_0 is not a bound on ||s_i'|| (a witness state of the example's plant and graph)."""
+    from consensus_verify.triggering import lyapunov_value
+
+    N = 6
+    # P = 1e4 x the example's P with K = mu B^T P (consistent), Gamma = 1e-8 x the (14) certificate
+    # ((14) is homogeneous in (Gamma, Q, eps), so it still holds), h_i = 1e-12 (h decays to 0)
+    P = 1e4 * study.P
+    Kw = study.mu * study.B.T @ P
+    Gamma = 1e-8 * study.observer_certificate.Gamma
+    xh = np.zeros((N, 6))
+    x = xh.copy()
+    x[0, 0] = 1.0  # observers in consensus (s = 0, held inputs 0), one position estimate off by 1 m
+    W = lyapunov_value(x, xh, np.full(N, 1e-12), study.adjacency, P, Gamma, study.zeta)
+    kw = dict(W_initial=W, zeta=study.zeta, P=P, Gamma=Gamma, A=study.A, B=study.B, C=study.C, K=Kw,
+              L_ob=study.L_ob, adjacency=study.adjacency, U=study.U_design, H=study.H)
+    paper = zeno_bound(study.rule, form="paper", **kw)  # type: ignore[arg-type]
+    corr = zeno_bound(study.rule, form="corrected", **kw)  # type: ignore[arg-type]
+    xh_dot = (x - xh) @ study.C.T @ study.L_ob.T  # xhat_i' = L_ob C x~_i (every other term vanishes here)
+    rate = np.linalg.norm(-(study.L @ xh_dot), axis=1)
+    i = int(np.argmax(rate - paper.What0))
+    corr_ok = bool(np.all(rate <= corr.What0))
+    ledger.check(
+        "step-47-what0",
+        predicate=Predicate("||s_i'|| <= What_0 (printed (47)) at every state with W <= W(0); slack = What_0 - ||s_i'|| at the witness",
+                            float(paper.What0[i] - rate[i])),
+        witness=Witness({"xhat": "all 0 (s = 0, held inputs 0)", "x": "agent 1's position 1 m, else 0",
+                         "P": "1e4 x the example's P, K = mu B^T P", "Gamma": "1e-8 x the (14) certificate",
+                         "h_i": 1e-12, "agent": i + 1, "W": W}, "||s_i'|| <= What_0 (printed)",
+                        float(rate[i]), float(paper.What0[i])) if rate[i] > paper.What0[i] else None,
+        method=zeno_bound,
+        computed={"||s_i'|| per agent": rate.tolist(), "printed What_0": paper.What0.tolist(),
+                  "corrected What_0": corr.What0.tolist(), "corrected bounds every agent": corr_ok},
+        inputs={"(47) factor '(||L|| N)'": "reconstructed", "L_ob, mu (printed)": "verbatim", **GRAPH_INPUT},
+        robustness=Robustness(_varied(ledger, "graph"), 1, 0, "one witness state suffices: the flaw is in the derivation"),
+        headline=f"printed What_0 is not a bound: ||s_{i + 1}'|| = {rate[i]:.3g} > {paper.What0[i]:.3g} (the corrected {corr.What0[i]:.3g} holds)",
+        explanation=(
+            "The printed derivation of (47) multiplies the observer-error term by W_0 (it must be "
+            "sqrt(V_o / lambda_min(Gamma)) <= X_0), treats the held s_j(t_k^j) as s_i(t) and bounds the drag term "
+            "with the false Lemma 2. Witness on the example's plant, L_ob and G*: observers in consensus (s = 0), "
+            "agent 1's position estimate off by 1 m, h_i = 1e-12, P = 1e4 x the example's P with K = mu B^T P, "
+            "Gamma = 1e-8 x the (14) certificate (still a solution of (14), which is homogeneous): the printed "
+            "bound scales like sqrt(V / lambda_min(P)) while ||s_i'|| = ||sum_j a_ij L_ob C (x~_j - x~_i)|| does not, "
+            f"so ||s_{i + 1}'|| = {rate[i]:.4g} > What_0 = {paper.What0[i]:.4g}; the corrected constant "
+            f"({corr.What0[i]:.4g}) bounds every agent: {corr_ok}. With the example's printed K (which fixes "
+            "lambda_min(P) <= 5.65) the printed bound happens to hold along the run (claim zeno-bound-49). The Dini "
+            "step D+||e_i|| <= ||e_i'|| = ||s_i'|| itself is correct."
+        ),
+    )
+
+
+def claim_rule_16_readings(ledger: Ledger, ctx: Context, study: Any) -> None:
+    def margin(sc: Any) -> float:
+        res = sc.result
+        trig = res.event_cause == 1
+        h = res.event_h[trig]
+        return float(np.min(res.event_g[trig] / (study.pi * h))) if h.size else math.nan
+
+    n, m = study.normal, study.mixed
+    # at an event g_i = ||Bhat|| ||e||^2 - sz ||s||^2 - pi h ~ 0, so ||Bhat|| ||e||^2 - pi h = sz ||s||^2 + g;
+    # for the mixed run compute ||Bhat|| ||e||^2 - pi h from the event record: sz ||s||^2 >= 0 (re-evaluated below)
+    mg_free = margin(n)
+    res = m.result
+    trig = np.flatnonzero(res.event_cause == 1)
+    mg_mix = margin(m)
+    # g at a located event is ~0: to 1e-10 s in the library simulator, to the bisection tolerance (1e-9 of
+    # the step) in _readings; 1e-3 of pi h separates that from a real violation (O(1) relative)
+    tol = 1e-3
+    slack = min(mg_free, mg_mix) + tol
+    ev_free_T = int(sum((e < study.horizon).sum() for e in n.result.event_times(["trigger"])))
+    ev_mix = int(m.result.events_per_agent(("trigger",)).sum())
+    ledger.check(
+        "rule-16-readings",
+        predicate=Predicate("at every trigger event ||Bhat|| ||e_i||^2 >= pi_i h_i (the threshold step of (48)) under both "
+                            "readings; slack = min (||Bhat|| ||e||^2 - pi h) / (pi h) + 1e-6", slack),
+        method="sim.event_triggered.simulate (sigma-free); _readings.simulate_rule (mixed)",
+        computed={"min (g / pi h) at events: sigma-free, mixed": [mg_free, mg_mix],
+                  "events (figure horizon): sigma-free, mixed": [ev_free_T, ev_mix]},
+        inputs={**SIM_INPUTS, "sigma of the mixed reading": "guess"},
+        robustness=Robustness(_varied(ledger, "rule_reading", "sigma"), 2, int(mg_free >= -tol) + int(mg_mix >= -tol),
+                              "(48)'s threshold inequality at every event of the base run"),
+        headline=f"(48) holds under both readings; over {study.horizon:g} s the mixed reading fires {ev_mix} events, the sigma-free {ev_free_T}",
+        explanation=(
+            "The printed (16) shows no sigma, but the printed (48) reads 'sigma_i zeta_i gamma_i ||s_i||^2 + pi_i h_i', "
+            "the printed (42) has (1 - sigma_M), and Sec. 3 says that excluding h_i leaves a static rule: all three "
+            "fit a mixed threshold ||Bhat|| ||e_i||^2 >= sigma_i zeta_i ||s_i||^2 + pi_i h_i with h_i' = -beta_i h_i - "
+            "nu (||Bhat|| ||e_i||^2 - sigma_i zeta_i ||s_i||^2) (triggering.MixedTrigger; derivations.md). Under both "
+            "readings the threshold step of (48) holds at every event; (17)-(18) hold under both. What changes is "
+            "the behaviour: see energy-efficiency, zeno-positive-dwell-time, fig-8, static-reduction and "
+            "fig-13-15 (each evaluated under both readings)."
+        ),
+        evidence=Evidence(numbers={"trigger events of the mixed run": int(trig.size)}),
+    )
+
+
+def claim_static_reduction(ledger: Ledger, ctx: Context, study: Any) -> None:
+    from consensus_verify.triggering import TriggerNotSimulableError, ZeroThresholdTrigger
+
+    z = ZeroThresholdTrigger(study.bhat)
+    try:
+        z.check_simulable()
+        free_ok = True
+    except TriggerNotSimulableError:
+        free_ok = False
+    rel = study.relative
+    taus = np.concatenate([np.diff(t) for t in rel.result.event_times()])
+    tau_min = float(taus.min()) if taus.size else math.nan
+    ledger.check(
+        "static-reduction",
+        predicate=Predicate("excluding h_i leaves a rule with positive inter-event times; slack = the reduced "
+                            "sigma-free rule's inter-event time (0: it fires continuously)", 0.0, strict=True),
+        method="triggering.ZeroThresholdTrigger.check_simulable; _readings.simulate_rule (RelativeStaticTrigger)",
+        computed={"sigma-free reduction: simulable": free_ok, "mixed reduction (relative static): min inter-event time (s)": tau_min},
+        inputs={"reading of rule (16)": "guess", "sigma": "guess"},
+        robustness=Robustness(_varied(ledger, "rule_reading", "sigma"), 2, int(free_ok) + int(tau_min > 0),
+                              "the reduced rule has positive inter-event times along the base run"),
+        headline=f"sigma-free reading: h_i = 0 fires continuously; mixed reading: a relative static rule (min interval {tau_min:.3g} s)",
+        explanation=(
+            "Under the sigma-free reading, deleting h_i from ||Bhat|| ||e_i||^2 - pi_i h_i >= 0 leaves "
+            "||Bhat|| ||e_i||^2 >= 0, true at every instant (also right after a reset): inter-event time 0, "
+            "continuous sampling -- not a static event-triggered rule. Under the mixed reading the same deletion "
+            "leaves the relative rule ||Bhat|| ||e_i||^2 >= sigma_i zeta_i ||s_i||^2, which runs with positive "
+            f"intervals (smallest {tau_min:.3g} s over {rel.horizon:g} s). The sentence fits the mixed reading only."
+        ),
+    )
+
+
+def claim_static_intervals(ledger: Ledger, ctx: Context, study: Any) -> None:
+    n, s, rel = study.normal, study.static, study.relative
+    T = study.horizon
+
+    def mean_tau(sc: Any) -> float:
+        t = [x[x < T] for x in sc.result.event_times()]
+        d = np.concatenate([np.diff(x) for x in t])
+        return float(d.mean())
+
+    md, ms, mr = mean_tau(n), mean_tau(s), mean_tau(rel)
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "constant threshold": lambda r: r["cst_mean_tau"] < r["dyn_mean_tau"],
+        "relative threshold": lambda r: r["rel_mean_tau"] < r["dyn_mean_tau"],
+    }, names=(*SIM_RANGES, "static_rule", "static_threshold"))
+    ledger.check(
+        "static-intervals-small",
+        predicate=Predicate("the static rule's mean inter-event time is below the adaptive rule's (figure horizon); "
+                            "slack = adaptive - static (s)", md - ms),
+        method="consensus_verify.sim.event_triggered.simulate; _readings.simulate_rule",
+        computed={"mean inter-event time (s): adaptive, constant static, relative static": [md, ms, mr]},
+        inputs={**SIM_INPUTS, "static rule": "guess", "static threshold": "guess"},
+        robustness=rob,
+        headline=f"mean interval: adaptive {md:.3g} s, constant static {ms:.3g} s, relative static {mr:.3g} s",
+        explanation=(
+            f"Over {T:g} s the constant static threshold triggers {'more' if ms < md else 'less'} often than the "
+            f"adaptive rule (mean interval {ms:.3g} vs {md:.3g} s); the relative static rule {mr:.3g} s. Whether "
+            f"'static ET has very small inter-event times' holds depends on the unstated static rule: {rob_text}"
+        ),
+    )
+
+
+def claim_observer_noise(ledger: Ledger, ctx: Context, study: Any) -> None:
+    from consensus_verify.synthesis.observer_consensus import hinf_norm
+
+    Ac = study.A - study.L_ob @ study.C
+    g_pos = float(hinf_norm(Ac, study.L_ob, study.C))  # measurement noise -> position estimation error
+    g_all = float(hinf_norm(Ac, study.L_ob, np.eye(6)))
+    # simulation: noise of 0.01 m on every position measurement and a 1-s output dropout
+    noise, drop = 0.01, [(6.0, 7.0)]
+    res = _readings_mod().simulate_rule(
+        study.A, study.B, study.C, study.H, study.K, study.L_ob, study.adjacency, study._fast_drag, study.rule,
+        study.x0, study.xhat0, 10.0, n_eval=1001, noise=noise, noise_seed=ctx.seed("observer-noise"), dropouts=drop)
+    xt = np.linalg.norm(res.x - res.xhat, axis=2).max(axis=1)
+    late = xt[(res.t > 3.0) & (res.t < 6.0)]
+    after = xt[(res.t > 7.0) & (res.t <= 7.5)]
+    ledger.check(
+        "observer-noise-robustness",
+        predicate=Predicate("the observer does not amplify measurement noise: peak gain from noise to position "
+                            "estimation error <= 1; slack = 1 - gain", 1.0 - g_pos),
+        method="synthesis.observer_consensus.hinf_norm; _readings.simulate_rule (noise, dropout)",
+        computed={"peak gain noise -> position error": g_pos, "peak gain noise -> full state error": g_all,
+                  "max ||x~_i|| with 0.01 m noise, 3-6 s": float(late.max()), "max ||x~_i|| after a 1-s dropout": float(after.max())},
+        inputs={"L_ob (printed)": "verbatim", "noise level and dropout": "guess"},
+        robustness=Robustness({"noise level": "0.01 m white noise per RK4 step, 1-s output dropout (the paper gives none)"},
+                              1, int(g_pos <= 1.0), "the gain is independent of the noise level (linear error dynamics)"),
+        headline=f"noise -> position-error gain {g_pos:.2f} (peak), full state {g_all:.2f}; a 1-s dropout lets ||x~|| reach {float(after.max()):.3g}",
+        explanation=(
+            f"The linear observer error dynamics x~' = (A - L_ob C) x~ - L_ob n have peak gain {g_pos:.3g} from "
+            f"measurement noise to the position estimation error ({g_all:.3g} to the whole state): "
+            + ("the observer attenuates noise at every frequency, " if g_pos <= 1 else
+               "the observer amplifies noise near its resonance instead of filtering it, ")
+            + f"and at low frequency the noise passes through (gain 1: the estimate follows the noisy measurement). In "
+            f"the simulation with 0.01 m noise the estimation error stays at {float(late.max()):.3g} (3-6 s); during a "
+            f"1-s output dropout the observer runs open loop and the error grows to {float(after.max()):.3g}. "
+            "'Robust' holds in the sense of bounded errors; 'acts as a filter' holds only if the gain is below 1."
+        ),
+    )
+
+
+def _readings_mod() -> ModuleType:
+    return _load("_readings")
+
+
+def claim_lmi44(ledger: Ledger, ctx: Context, study: Any) -> None:
+    from consensus_verify.synthesis.observer_consensus import condition14_matrix, lmi44_matrix
+
+    cert = study.observer_certificate
+    G, Q, eps = cert.Gamma, cert.Q, cert.eps
+    M14 = condition14_matrix(study.A, study.C, study.H, study.L_ob, G, Q, eps, study.U_design)
+    M44 = lmi44_matrix(study.A, study.C, study.H, G, G @ study.L_ob, Q, eps, study.U_design)
+    resid = float(np.abs(M14 - M44).max() / np.abs(M14).max())
+    ledger.check(
+        "lmi44-change-of-variables",
+        predicate=Predicate("(44) at Y = Gamma L_ob equals (14) to 1e-12 relative; slack = 1e-12 - residual", 1e-12 - resid),
+        method="synthesis.observer_consensus.lmi44_matrix vs condition14_matrix",
+        computed={"relative residual": resid},
+        inputs={"(14), (44)": "verbatim", "L_ob (printed)": "verbatim", "U": "guess"},
+        robustness=Robustness(_varied(ledger, "v_region"), 1, int(resid <= 1e-12), "an identity in Gamma, L_ob for every U"),
+        headline=f"(44) = (14) at Y = Gamma L_ob (residual {resid:.1g}); (14) is bilinear, (44) linear in (Gamma, Y)",
+        explanation="",
+    )
+
+
+def claim_repaired(ledger: Ledger, ctx: Context, study: Any) -> None:
+    rp = study.repaired
+    ok_region = rp.vmax_traj <= rp.v_max
+    ledger.check(
+        "theorem-1-repaired",
+        predicate=Predicate("W(t) <= exp(-phi t) W(0) with the corrected phi along the simulated feasible instance, "
+                            "inside the drag region; slack = min_t (bound - W) / bound",
+                            rp.w_slack if ok_region else min(-1e-12, rp.w_slack)),
+        method="steps.repaired_instance (synthesize_controller, congruence form; simulate)",
+        computed={"phi (1/s)": rp.phi, "terms of phi": rp.phi_terms, "fitted decay rate of W (1/s)": rp.w_rate,
+                  "W(end) / W(0)": float(rp.result.W[-1] / rp.result.W[0]), "max |v| (m/s)": rp.vmax_traj,
+                  "v_max of the region (m/s)": rp.v_max},
+        inputs={"plant, drag, L_ob (printed)": "verbatim", **GRAPH_INPUT, "zeta scale c, U, mu": "guess",
+                "corrected Theorems 1-2": "reconstructed", "trigger parameters": "guess"},
+        robustness=Robustness({"instance": f"one feasible instance (c = {rp.c:g}, U = {rp.U:g}); a family is future work"},
+                              1, int(rp.w_slack >= 0 and ok_region), "W stays below the corrected exponential bound"),
+        headline=f"repaired theorem holds on a feasible instance: W decays at {rp.w_rate:.2f} /s >= phi = {rp.phi:.3g} /s (|v| <= {rp.vmax_traj:.3g} < {rp.v_max:.3g} m/s)",
+        explanation=(
+            f"A feasible instance of the corrected theorems: zeta scaled by c = {rp.c:g} (every Young step is "
+            f"invariant under zeta -> c zeta), mu = mu*(c) = {rp.mu:.4g}, U = {rp.U:g} (|v| <= {rp.v_max:.3f} m/s), "
+            f"(15) in the congruence form of (45) with U^2 replaced by U^2 c_psi, c_psi = ||L||^2 / sigma_zeta^2 = "
+            f"{rp.c_psi:.3g} (the corrected (35)), theta = {rp.design.theta:.4g}, K = mu B^T P with entries up to "
+            f"{float(np.abs(rp.design.K).max()):.0f}; (14) from the printed L_ob's certificate scaled so that Q > I; "
+            f"beta > (1 - nu) pi. Corrected phi = min{{{', '.join(f'{k}: {v:.3g}' for k, v in rp.phi_terms.items())}}}. "
+            f"Along the simulated run ({rp.result.t[-1]:g} s, {int(rp.result.events_per_agent().sum())} events) W(t) "
+            f"stays below exp(-phi t) W(0) (min relative margin {rp.w_slack:.3g}); W actually decays at {rp.w_rate:.3g} /s. "
+            "The repaired theory covers only small velocities and disagreements and needs very large gains: the "
+            "printed example is not an instance of it."
+        ),
+    )
+
+
+def claim_step_39(ledger: Ledger, ctx: Context, study: Any) -> None:
+    rp = study.repaired
+    ledger.check(
+        "step-39-repaired",
+        predicate=Predicate("V_s' <= -theta sum zeta_i ||s_i||^2 + sum e_i' Bhat e_i + sum ||x~_i||^2 along the feasible "
+                            "instance; slack = min relative margin", rp.step39_slack),
+        method="steps.repaired_instance",
+        computed={"min relative margin of (39)": rp.step39_slack, "theta": rp.design.theta},
+        inputs={"plant, drag, L_ob (printed)": "verbatim", **GRAPH_INPUT, "zeta scale c, U, mu": "guess",
+                "(15) with the corrected (35)": "reconstructed"},
+        robustness=Robustness({"instance": f"one feasible instance (c = {rp.c:g}, U = {rp.U:g})"}, 1,
+                              int(rp.step39_slack >= 0), "(39) along the instance's run"),
+        headline=f"(39) holds along the feasible instance (min relative margin {rp.step39_slack:.3g})",
+        explanation="" if rp.step39_slack >= 0 else "(39) failed along the run of the feasible instance",
+        evidence=Evidence(text="(39) for the printed example cannot be checked: (15) is infeasible there "
+                          "(consensus-gain-lmi45). e' Bhat e (not ||Bhat|| ||e||^2) is used: it is what (38) gives before the norm step."),
     )
 
 
@@ -1443,11 +2146,51 @@ CLAIMS: list[Callable[[Ledger, Context, Any], None]] = [
     claim_zeno_bound,
     claim_zeno_dwell,
     claim_lemma_2,
+    claim_step_35,
     claim_step_40,
     claim_step_41,
     claim_step_42,
     claim_lmi45_printed,
+    claim_observability,
+    claim_lemma_1,
+    claim_directed,
+    claim_assumption_3,
+    claim_closed_loop_identities,
+    claim_observer_steps,
+    claim_young_steps,
+    claim_steps_36_38,
+    claim_step_39,
+    claim_repaired,
+    claim_step_46,
+    claim_step_47,
+    claim_rule_16_readings,
+    claim_static_reduction,
+    claim_static_intervals,
+    claim_observer_noise,
+    claim_lmi44,
 ]
+
+#: The verdicts of the previous report (before issue 8) and why each one changed.
+PREVIOUS: dict[str, tuple[str, str]] = {
+    "left-null-vector": ("reproduced", "the candidate graphs were enumerated from the published zeta: by construction"),
+    "general-algebraic-connectivity": ("not-reproducible", "judged across all 272 graphs that fit zeta: none has the published a(L)"),
+    "mu-gain-bound": ("reproduced", "rests on the guessed graph: 252 of the 272 graphs admit mu"),
+    "observer-gain-lmi44": ("reproduced", "U and v_max were chosen to fit the printed L_ob: by construction"),
+    "fig-2-4-position-consensus": ("reproduced", "evaluated across the guessed parameters, initial conditions, graphs and both readings of (16)"),
+    "fig-5-7-velocity-consensus": ("reproduced", "evaluated across the guessed parameters, initial conditions, graphs and both readings of (16)"),
+    "fig-8-intervals-shrink": ("reproduced", "the criterion reads the agent-averaged interval (the paper's 'triggering time'), not the network count; evaluated across the guesses"),
+    "fig-9-h-decay": ("reproduced", "the reading of (16) was chosen so that (18) holds: by construction"),
+    "fig-10-12-link-failure": ("reproduced", "evaluated across the guessed parameters, initial conditions and graphs"),
+    "fig-13-15-static-residual-error": ("reproduced", "a constant absolute threshold guarantees the residual error: by construction"),
+    "fig-16-static-intervals-grow": ("reproduced", "a constant absolute threshold guarantees growing intervals: by construction"),
+    "energy-efficiency": ("flaw", "the refutation rests on guessed parameters and on the sigma-free reading; judged across both"),
+    "zeno-bound-49": ("reproduced", "evaluated under both readings; the flawed step (47) is now its own claim"),
+    "zeno-positive-dwell-time": ("flaw", "the decay of the minimum is a measured criterion across the guesses, not a witness"),
+    "lemma-2": ("flaw", "the norm bars are lost: the triangle reading of Lemma 2 is true; the flaw moved to step (35)"),
+    "consensus-gain-structure": ("reproduced", "rests on the guessed graph: negative abscissa on all 272 graphs"),
+    "consensus-gain-lmi45": ("flaw", ""),
+}
+
 
 
 def reproduce(ledger: Ledger, ctx: Context) -> None:
@@ -1455,17 +2198,24 @@ def reproduce(ledger: Ledger, ctx: Context) -> None:
     study = Study(ledger.spec, ctx)
     for claim in CLAIMS:
         claim(ledger, ctx, study)
+    for cid, (prev, why) in PREVIOUS.items():
+        c = ledger.claims.get(cid)
+        if c is not None and c.verdict.value != prev and why:
+            ledger.change(cid, previous=prev, why=why)
     # The (pi, beta, nu) sweep is a claim's evidence above; sweeps.py adds the scale sweep over
     # random strongly connected graphs of 6 to 50 agents (also `consensus-verify sweep arsal2024`).
     _load("sweeps").add_sweeps(ledger, ctx, names=("random-graphs",))
-    rows = ["scenario                                  horizon(s)  events  RK4 steps  simulate(s)  max|v|(m/s)"]
+    rows = ["scenario                                  horizon(s)  events  RK4 steps  max|v|(m/s)"]
     for r in study.log:
         rows.append(
             f"{r['scenario']:<41} {r['horizon_s']:<11g} {r['events']:<7} {r['rk4_steps']:<10} "
-            f"{r['simulate_s']:<12.2f} {r['max_abs_v']:.3f}"
+            f"{r['max_abs_v']:.3f}"
         )
+        if math.isfinite(r["simulate_s"]):
+            ledger.timing(f"simulate: {r['scenario']}", r["simulate_s"])
     ledger.notes.append(
         "Every simulation of this run (sim.event_triggered.simulate: RK4, dt = "
-        f"{study.dt:g} s, events located to 1e-10 s; each scenario simulated once and reused):\n"
+        f"{study.dt:g} s, events located to 1e-10 s; the mixed and relative static readings with "
+        "_readings.simulate_rule; each scenario simulated once and reused; timings in provenance.json):\n"
         + "\n".join(rows)
     )

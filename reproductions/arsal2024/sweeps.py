@@ -10,11 +10,11 @@ event-triggered simulator :func:`consensus_verify.sim.event_triggered.simulate`
 
 * ``trigger-parameters`` -- over the trigger parameters ``(pi, beta, nu)`` (the
   paper gives none; ``h_i(0) = 1``) on the candidate graph G* of ``published.toml``,
-  the same initial conditions for every point (the notes' seed 1882).
+  the same initial conditions for every point (seed 1882).
 * ``random-graphs`` -- over random strongly connected digraphs of 6 to 50 agents
   (a directed cycle through a random order plus Erdos-Renyi edges, ``networkx``,
   seeded by the task's seed; initial conditions from the same seed), with the
-  notes' trigger parameters.  Short horizon: the cost grows with the number of
+  base trigger parameters of ``published.toml``.  Short horizon: the cost grows with the number of
   events, i.e. with the agents.
 
 Measured per point: events per agent (without the initial one), the smallest
@@ -23,11 +23,18 @@ inter-event time, and two consensus times of the position disagreement
 ``d`` stays below 50 % (``t_half``) and 10 % (``t_consensus``) of ``d(0)`` for the
 rest of the horizon (``inf`` if not reached; the paper defines no convergence
 time).  Also whether ``beta > (1 - nu) pi``, the condition the proof of
-Theorem 1 needs but the paper does not state (notes e.10).
+Theorem 1 needs but the paper does not state (``derivations.md``, "Step (41)").
+
+* ``robustness`` -- the claims that rest on guessed inputs, across their plausible
+  ranges (``[ranges]`` of ``published.toml``): random points (graph among the 272 that
+  fit zeta, pi, beta, nu, h0, sigma, initial-condition ranges and seed), each simulated
+  under both readings of rule (16) (sigma-free and mixed), both static readings
+  (constant and relative threshold), with the link failures and with periodic
+  sampling; one row holds every metric the claims' predicates read.
 
 Example data: the paper's printed K, L_ob, mu and drag coefficient (Sec. 4); the
-trigger parameters, initial conditions and horizons are the notes' guesses
-(``arsal2024_reconstruction.md`` section g) -- the paper gives none of them.
+trigger parameters, initial conditions and horizons are documented guesses
+(``published.toml`` [inputs], [ranges]) -- the paper gives none of them.
 """
 
 from __future__ import annotations
@@ -49,6 +56,7 @@ import numpy as np
 from consensus_verify.claims import load_paper_spec
 from consensus_verify.graphs import is_strongly_connected, laplacian
 from consensus_verify.plants import auv_double_integrator
+from consensus_verify.runner import import_paper_module
 from consensus_verify.sim.event_triggered import EventTriggeredNetwork, simulate
 from consensus_verify.sim.networked import settling_times
 from consensus_verify.sweep import SweepResult, grid, run_sweep
@@ -64,12 +72,12 @@ _INPUTS = tomllib.loads((HERE / "published.toml").read_text(encoding="utf-8"))["
 K = np.asarray(_PUBLISHED["consensus-gain-structure"], dtype=float)
 L_OB = np.asarray(_PUBLISHED["observer-gain-numbers"], dtype=float)
 MU = float(_PUBLISHED["mu-gain-bound"])  # ||Bhat|| = ||K||^2 / mu^2 (K = mu B^T P)
-DRAG = float(_INPUTS["plant"]["drag_k"])  # phi(x) = -k v^3 (sign reconstructed, notes c)
+DRAG = float(_INPUTS["plant"]["drag_k"])  # phi(x) = -k v^3 (sign reconstructed, derivations.md)
 BHAT = bhat_norm_from_gain(K, MU)
-NOTES_TRIGGER = {"pi": 1.0, "beta": 0.6, "nu": 0.5}  # the notes' guesses (section g)
-H0 = 1.0
-IC_SEED = 1882  # the notes' initial conditions (section g)
-HORIZON_PARAMS = 8.0  # s: d(t) falls below 10 % of d(0) after ~5 s on G* (notes' run)
+NOTES_TRIGGER = {k: float(_INPUTS["trigger"][k]) for k in ("pi", "beta", "nu")}  # base guesses
+H0 = float(_INPUTS["trigger"]["h0"])
+IC_SEED = 1882  # initial conditions of the parameter sweep (a fixed seed)
+HORIZON_PARAMS = 8.0  # s: d(t) falls below 10 % of d(0) after ~5 s on G*
 HORIZON_GRAPHS = 4.0  # s: d(t) halves after ~2-3 s; 50 agents make ~6000 events in 4 s
 GRID_DT = 0.05  # s: the output grid on which d(t) is read
 EXTRA_EDGE_DEGREE = 1.5  # mean extra in-degree of the random graphs (beyond the cycle)
@@ -92,9 +100,14 @@ def drag(X: np.ndarray) -> np.ndarray:
 
 
 def initial_states(n_agents: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Positions U(-3, 3), velocities U(-0.5, 0.5); observers at ``[y(0); 0]`` (notes g)."""
+    """Positions U(-3, 3) m, velocities U(-0.5, 0.5) m/s; observers at ``[y(0); 0]`` (guesses)."""
+    return initial_states_in(n_agents, seed, 3.0, 0.5)
+
+
+def initial_states_in(n_agents: int, seed: int, pos: float, vel: float) -> tuple[np.ndarray, np.ndarray]:
+    """Positions U(-pos, pos) m, velocities U(-vel, vel) m/s per axis; observers at ``[y(0); 0]``."""
     rng = np.random.default_rng(seed)
-    x0 = np.hstack([rng.uniform(-3, 3, (n_agents, 3)), rng.uniform(-0.5, 0.5, (n_agents, 3))])
+    x0 = np.hstack([rng.uniform(-pos, pos, (n_agents, 3)), rng.uniform(-vel, vel, (n_agents, 3))])
     return x0, np.hstack([x0[:, :3], np.zeros((n_agents, 3))])
 
 
@@ -157,7 +170,7 @@ def _run(adjacency: np.ndarray, pi: float, beta: float, nu: float, ic_seed: int,
 
 
 def trigger_point(params: dict[str, Any], seed: int) -> dict[str, Any]:
-    """One ``(pi, beta, nu)`` on G*, the notes' initial conditions (``seed`` unused: same ICs for all)."""
+    """One ``(pi, beta, nu)`` on G*, fixed initial conditions (``seed`` unused: same ICs for all)."""
     del seed
     return _run(G_STAR, float(params["pi"]), float(params["beta"]), float(params["nu"]), IC_SEED,
                 float(params.get("horizon", HORIZON_PARAMS)))
@@ -204,16 +217,16 @@ QUICK_POINTS: dict[str, list[dict[str, Any]]] = {
 
 def _picklable_by_value() -> None:
     """Let worker processes unpickle this file's functions: it is loaded by path, not importable."""
-    module = sys.modules.get(__name__)
-    if module is None:
-        return  # not registered: cloudpickle pickles the functions by value anyway
-    for name in ("joblib.externals.cloudpickle", "cloudpickle"):
-        if importlib.util.find_spec(name.split(".")[0]) is None:
-            continue
-        try:
-            importlib.import_module(name).register_pickle_by_value(module)
-        except (ImportError, ValueError):  # pragma: no cover - very old cloudpickle
-            continue
+    for module in (sys.modules.get(__name__), _readings):
+        if module is None:
+            continue  # not registered: cloudpickle pickles the functions by value anyway
+        for name in ("joblib.externals.cloudpickle", "cloudpickle"):
+            if importlib.util.find_spec(name.split(".")[0]) is None:
+                continue
+            try:
+                importlib.import_module(name).register_pickle_by_value(module)
+            except (ImportError, ValueError):  # pragma: no cover - very old cloudpickle
+                continue
 
 
 def _num(v: Any) -> float:
@@ -228,7 +241,7 @@ def trigger_figure(res: SweepResult) -> Any:
     rows = res.rows
     pis = sorted({float(r["pi"]) for r in rows})
     nus = sorted({float(r["nu"]) for r in rows})
-    fig, axes = plt.subplots(2, len(pis), figsize=(3.2 * len(pis), 5.2), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(2, len(pis), figsize=(3.6 * len(pis) + 1.6, 5.4), sharex=True, squeeze=False)
     for j, pi in enumerate(pis):
         for nu in nus:
             sel = sorted((r for r in rows if float(r["pi"]) == pi and float(r["nu"]) == nu),
@@ -240,27 +253,45 @@ def trigger_figure(res: SweepResult) -> Any:
                 for b, r in zip(beta, sel, strict=True):
                     axes[i, j].plot(b, _num(r[key]), "o", color=line.get_color(),
                                     mfc=line.get_color() if r["repaired_condition"] else "white")
-        axes[0, j].set_title(f"pi = {pi:g}", fontsize=10)
-        axes[1, j].set_xlabel("beta")
+        axes[0, j].set_title(f"pi = {pi:g}")
+        axes[1, j].set_xlabel("beta (1/s)")
         axes[1, j].set_ylim(bottom=0)
-    axes[0, 0].set_ylabel("events per agent")
+    axes[0, 0].set_ylabel("events per agent (count)")
     axes[1, 0].set_ylabel("t_consensus (s)")
-    axes[0, 0].legend(fontsize=8)
+    axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    fig.suptitle("Trigger-parameter sweep on G* (open markers: beta > (1 - nu) pi fails)")
     fig.tight_layout()
     return fig
 
 
 def graph_figure(res: SweepResult) -> Any:
-    """Events per agent per second and t_half over the number of agents."""
+    """Events per agent per second and t_half over the number of agents.
+
+    A ``t_half`` of ``inf`` (the disagreement did not stay below half its initial value within
+    the horizon) is drawn as an open triangle at the top of the panel, labelled "inf".
+    """
     rows = sorted(res.rows, key=lambda r: int(r["n_agents"]))
     n = [int(r["n_agents"]) for r in rows]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(7.0, 3.0))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 3.4))
     a1.plot(n, [_num(r["events_per_agent_per_s"]) for r in rows], "o-")
-    a1.set_xlabel("agents")
-    a1.set_ylabel("events per agent per second")
-    a2.plot(n, [_num(r["t_half"]) for r in rows], "o-")
-    a2.set_xlabel("agents")
+    a1.set_xlabel("agents (count)")
+    a1.set_ylabel("events per agent per second (1/s)")
+    a1.set_title("event rate")
+    th = np.array([_num(r["t_half"]) for r in rows])
+    fin = np.isfinite(th)
+    a2.plot(np.array(n)[fin], th[fin], "o-")
+    horizon = max(_num(r["horizon"]) for r in rows)
+    top = horizon * 1.1
+    for k in np.flatnonzero(~fin):
+        a2.plot(n[k], top, "^", mfc="white", color="C3", ms=9)
+        a2.annotate(f"inf: not reached\nwithin {horizon:g} s", (n[k], top), textcoords="offset points",
+                    xytext=(-70, -28), color="C3")
+    a2.axhline(horizon, color="0.5", lw=0.8, ls=":")
+    a2.set_ylim(0, top * 1.08)
+    a2.set_xlabel("agents (count)")
     a2.set_ylabel("t_half (s)")
+    a2.set_title("time to halve the disagreement")
+    fig.suptitle("Random strongly connected digraphs")
     fig.tight_layout()
     return fig
 
@@ -270,7 +301,8 @@ def _sweep(name: str, ctx: Any) -> SweepResult:
     if ctx.quick:
         points = QUICK_POINTS[name]
     ctx.progress(f"sweep {name}: {len(points)} points")
-    res = run_sweep(func, points, seed=ctx.seed(f"sweep-{name}"), n_jobs=2, progress=False)
+    res = run_sweep(func, points, seed=ctx.seed(f"sweep-{name}"), n_jobs=2, progress=False,
+                    cache_dir=ctx.cache_dir)
     ctx.progress(f"sweep {name} done in {res.wall_time:.1f} s")
     Path(ctx.out_dir).mkdir(parents=True, exist_ok=True)
     res.to_csv(Path(ctx.out_dir) / f"sweep-{name}.csv")
@@ -310,7 +342,170 @@ def _add_graph_sweep(ledger: Any, ctx: Any) -> None:
         graph_figure(res),
         "Random strongly connected digraphs (directed cycle + Erdos-Renyi edges, seeded) of "
         f"{min(int(r['n_agents']) for r in res.rows)} to {max(int(r['n_agents']) for r in res.rows)} "
-        f"agents, the notes' trigger parameters, {_num(res.rows[0]['horizon']):g} s: events per "
+        f"agents, the base trigger parameters, {_num(res.rows[0]['horizon']):g} s: events per "
         f"agent per second ({min(rate):.0f} to {max(rate):.0f}) and the time after which the "
-        "disagreement stays below half its initial value. Table: sweep-random-graphs.csv.",
+        "disagreement stays below half its initial value. "
+        + (f"For {', '.join(str(int(r['n_agents'])) for r in res.rows if not math.isfinite(_num(r['t_half'])))} agents "
+           "t_half is inf (it is infinite in the CSV): the disagreement did not stay below half its initial value "
+           "within the horizon; it is drawn as an open triangle at the top. "
+           if any(not math.isfinite(_num(r["t_half"])) for r in res.rows) else "")
+        + "Table: sweep-random-graphs.csv.",
     )
+
+
+# ---------------------------------------------------------------------------------------------
+# robustness: every claim that rests on a guess, across the plausible ranges
+# ---------------------------------------------------------------------------------------------
+
+_readings = import_paper_module(HERE, "_readings")
+_study_metrics = _readings  # the trajectory metrics live in _readings.py (picklable by value)
+ROBUSTNESS_VERSION = 4  # part of every point: bump to invalidate cached rows when the metrics change
+
+
+def _fast_drag(X: np.ndarray) -> np.ndarray:
+    return -DRAG * X[:, 3:6] ** 3
+
+
+def _run_metrics(res: Any, horizon: float, window: float, prefix: str) -> dict[str, Any]:
+    """Consensus, event and interval metrics of one run (keys prefixed)."""
+    m = _study_metrics
+    t = res.t
+    d = m.disagreement(res.x[:, :, :3])
+    dv = m.disagreement(res.x[:, :, 3:])
+    ev = tuple(res.event_times(["trigger", "periodic", "switch"]))
+    allev = tuple(res.event_times())
+    cnt = m.window_counts(ev, horizon, window).sum(axis=1)
+    mean_tau = np.nanmean(m.window_mean_interval(allev, horizon, window), axis=1)
+    mins = m.window_min_interval(allev, horizon, window)
+    half = horizon / 2
+    taus = np.concatenate([np.diff(x) for x in allev])
+    vmax = float(max(np.abs(res.x[..., 3:6]).max(), np.abs(res.xhat[..., 3:6]).max()))
+    return {
+        f"{prefix}_err0": float(d[0]),
+        f"{prefix}_err_end": float(d[-1]),
+        f"{prefix}_err_half": float(m.value_at(t, d, half)),
+        f"{prefix}_verr_ratio": float(dv[-1] / dv[0]) if dv[0] > 0 else math.nan,
+        f"{prefix}_rate": m.decay_rate(t, d, half, horizon),
+        f"{prefix}_events_per_agent": float(np.mean([x.size for x in ev])),
+        f"{prefix}_first_window_events": int(cnt[0]),
+        f"{prefix}_last_window_events": int(cnt[-1]),
+        f"{prefix}_mean_tau_first": float(mean_tau[0]),
+        f"{prefix}_mean_tau_last": float(mean_tau[-1]),
+        f"{prefix}_mean_tau": float(np.mean(taus)) if taus.size else math.nan,
+        f"{prefix}_min_tau_first": float(mins[0]),
+        f"{prefix}_min_tau_last": float(mins[-1]),
+        f"{prefix}_min_tau_windows": [float(v) for v in mins],
+        f"{prefix}_cv": float(np.std(taus) / np.mean(taus)) if taus.size > 1 else math.nan,
+        f"{prefix}_vmax": vmax,
+    }
+
+
+def _stopped(prefix: str, exc: Exception) -> dict[str, Any]:
+    return {f"{prefix}_stopped": str(exc)[:120]}
+
+
+def robust_point(params: dict[str, Any], seed: int) -> dict[str, Any]:
+    """One point of the robustness sweep: all readings of (16) and both static rules on one draw.
+
+    ``params``: ``adjacency`` (a graph that fits the published zeta), ``pi, beta, nu, h0,
+    sigma, static_threshold, pos_range, vel_range, horizon, window, period, v_region``;
+    the initial conditions come from ``seed``.
+    """
+    from consensus_verify.graphs import laplacian as _lap
+    from consensus_verify.graphs import left_null_vector
+    from consensus_verify.sim.event_triggered import LinkFailure, TooManyEventsError
+    from consensus_verify.triggering import (
+        MixedTrigger,
+        PeriodicSampler,
+        RelativeStaticTrigger,
+        StaticTrigger,
+    )
+
+    adj = np.asarray(params["adjacency"], dtype=float)
+    N = adj.shape[0]
+    T, w = float(params["horizon"]), float(params["window"])
+    n_eval = int(round(T * 50)) + 1
+    x0, xh0 = initial_states_in(N, seed, float(params["pos_range"]), float(params["vel_range"]))
+    zeta = left_null_vector(_lap(adj), normalization="l2")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        dyn = DynamicTrigger(BHAT, pi=params["pi"], beta=params["beta"], nu=params["nu"], h0=params["h0"])
+    out: dict[str, Any] = {
+        "decay_condition": float(dyn.decay_condition().min()),
+        "max_events": int(params.get("max_events", 20000)),
+    }
+    net = EventTriggeredNetwork(A, B, C, K, L_OB, adj, H=H, phi=_fast_drag)
+    maxev = out["max_events"]
+    runs: list[tuple[str, Any]] = [
+        ("dyn", lambda: simulate(net, dyn, x0, xh0, T, n_eval=n_eval, max_events=maxev)),
+        ("cst", lambda: simulate(net, StaticTrigger(BHAT, params["static_threshold"], 1.0), x0, xh0, T,
+                                 n_eval=n_eval, max_events=maxev)),
+        ("per", lambda: simulate(net, PeriodicSampler(params["period"]), x0, xh0, T, n_eval=n_eval)),
+        ("mix", lambda: _readings.simulate_rule(
+            A, B, C, H, K, L_OB, adj, _fast_drag,
+            MixedTrigger(BHAT, params["sigma"], zeta, params["pi"], params["beta"], params["nu"], params["h0"]),
+            x0, xh0, T, n_eval=n_eval, max_events=maxev)),
+        ("rel", lambda: _readings.simulate_rule(
+            A, B, C, H, K, L_OB, adj, _fast_drag, RelativeStaticTrigger(BHAT, params["sigma"], zeta),
+            x0, xh0, T, n_eval=n_eval, max_events=maxev)),
+    ]
+    fails = [LinkFailure(float(f["start"]), float(f["end"]), tuple((int(i) - 1, int(j) - 1) for i, j in f["links"]))
+             for f in _INPUTS["link_failures"]["intervals"]]
+    fnet = EventTriggeredNetwork(A, B, C, K, L_OB, adj, H=H, phi=_fast_drag, link_failures=fails)
+    runs.append(("fail", lambda: simulate(fnet, dyn, x0, xh0, T, n_eval=n_eval, max_events=maxev)))
+    for prefix, run in runs:
+        try:
+            res = run()
+        except TooManyEventsError as exc:
+            out.update(_stopped(prefix, exc))
+            continue
+        out[f"{prefix}_stopped"] = ""
+        out.update(_run_metrics(res, T, w, prefix))
+    return out
+
+
+def robustness_points(spec_inputs: dict[str, Any], ranges: dict[str, Any], family: Any, n: int,
+                      seed: int, horizon: float, base: dict[str, Any]) -> list[dict[str, Any]]:
+    """``n`` points: the base point first, then random draws across the plausible ranges.
+
+    Scalars are drawn log-uniformly in ``[low, high]`` of their ``[ranges]`` entry; the graph
+    uniformly among the graphs that fit the published zeta; ``nu`` uniformly.
+    """
+    rng = np.random.default_rng(seed)
+
+    def logu(name: str) -> float:
+        r = ranges[name]
+        return float(np.exp(rng.uniform(np.log(r.low), np.log(r.high))))
+
+    pts = [dict(base)]
+    for _ in range(n - 1):
+        g = int(rng.integers(len(family)))
+        p = dict(base)
+        p.update(
+            graph_index=g,
+            adjacency=np.asarray(family[g]).astype(int).tolist(),
+            pi=round(logu("pi"), 4),
+            beta=round(logu("beta"), 4),
+            nu=round(float(rng.uniform(ranges["nu"].low, ranges["nu"].high)), 4),
+            h0=round(logu("h0"), 4),
+            sigma=round(float(rng.uniform(ranges["sigma"].low, ranges["sigma"].high)), 4),
+            static_threshold=round(logu("static_threshold"), 4),
+            pos_range=round(float(rng.uniform(ranges["position_range"].low, ranges["position_range"].high)), 3),
+            vel_range=round(float(rng.uniform(ranges["velocity_range"].low, ranges["velocity_range"].high)), 3),
+            ic_draw=int(rng.integers(2**31)),
+        )
+        pts.append(p)
+    for p in pts:
+        p["horizon"] = horizon
+        p["version"] = ROBUSTNESS_VERSION
+    return pts
+
+
+def run_robustness(ctx: Any, points: list[dict[str, Any]]) -> SweepResult:
+    """The robustness sweep, cached per point in ``ctx.cache_dir`` (a rerun reads the rows)."""
+    _picklable_by_value()
+    ctx.progress(f"robustness sweep: {len(points)} points x 6 runs")
+    res = run_sweep(robust_point, points, seed=ctx.seed("robustness-sweep"), cache_dir=ctx.cache_dir,
+                    n_jobs=2, progress=False)
+    ctx.progress(f"robustness sweep: {res.computed} computed, {res.cached} from the cache")
+    return res
