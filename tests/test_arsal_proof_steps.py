@@ -392,3 +392,39 @@ def test_step10_decay_condition_boundary() -> None:
         below = DynamicTrigger(2.0, 1.0, 0.5 - 1e-9, 0.5, 1.0)
     above = DynamicTrigger(2.0, 1.0, 0.5 + 1e-9, 0.5, 1.0)
     assert not below.satisfies_decay_condition and above.satisfies_decay_condition
+
+
+# ------------------------------------------------------------------ step 5, corrected constant
+
+
+@given(adj=sc_graphs, seed=seeds)
+def test_step5_corrected_35_with_c_psi(adj: np.ndarray, seed: int) -> None:
+    """Corrected (35): psi^T (L^T L (x) I) psi <= (||L|| / sigma_zeta)^2 U^2 ||s||^2 in the slope-bound region."""
+    from scipy.linalg import null_space
+
+    rng = _rng(seed)
+    L, zeta, _, _, _ = _graph_data(adj)
+    sig = float(np.linalg.svd(L @ null_space(zeta[None, :]), compute_uv=False).min())
+    c_psi = np.linalg.norm(L, 2) ** 2 / sig**2
+    drag = CubicDrag(0.15, 1.1, state_dim=6, indices=(3, 4, 5))
+    xh = rng.uniform(-1.1, 1.1, (adj.shape[0], 6))
+    b = stacked_coupling_bound(drag, adj, xh)
+    s = -(L @ xh)
+    assert _le(b.lhs, c_psi * drag.U**2 * float((s * s).sum()))
+
+
+def test_step5_c_psi_is_needed() -> None:
+    """The printed constant 1 in place of c_psi fails on a strongly connected 3-agent graph (the claim's witness)."""
+    drag = CubicDrag(0.15, 1.1, state_dim=6, indices=(3, 4, 5))
+    adj = np.array([[0.0, 2.0, 1.0], [0.01, 0.0, 0.0], [0.01, 0.0, 0.0]])
+    xh = np.zeros((3, 6))
+    xh[:, 3] = [0.0, 0.5, -1.0]
+    b = stacked_coupling_bound(drag, adj, xh)
+    assert not b.printed_holds and b.lhs > 100 * b.printed_rhs
+    L = graphs.laplacian(adj)
+    z = graphs.left_null_vector(L, normalization="l2")
+    from scipy.linalg import null_space
+
+    sig = float(np.linalg.svd(L @ null_space(z[None, :]), compute_uv=False).min())
+    s = -(L @ xh)
+    assert b.lhs <= (np.linalg.norm(L, 2) / sig) ** 2 * drag.U**2 * float((s * s).sum())
