@@ -39,6 +39,8 @@ def certified() -> object:
     return synthesize(_problem(), alphas=(1.01, math.exp(-6 * T)), n_grid=11)
 
 
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., eqs. (19)-(20)", claims=["hinf-unweighted-bound"])
 def test_burst_energy_is_the_direct_pulse_response() -> None:
     """Fan et al., eq. (19): the energy ratio equals the pulse response of the event maps iterated directly."""
     prob = _problem()
@@ -62,6 +64,9 @@ def test_burst_energy_refuses_a_sequence_that_does_not_fit() -> None:
     analysis.burst_energy(_problem(), K0, channel=0, pre=5, losses=10, total=15, tau_frac=0.0, alphas=(1.0, 1.0))
 
 
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., eqs. (19)-(20)", claims=["hinf-unweighted-bound"])
+@pytest.mark.exhibits_flaw("hinf-unweighted-bound")
 def test_weighted_bound_holds_and_unweighted_fails_past_a_burst(certified: object) -> None:
     """The per-event inequalities imply the weighted bound; the unweighted one fails once the burst is long."""
     res = certified
@@ -79,6 +84,8 @@ def test_weighted_bound_holds_and_unweighted_fails_past_a_burst(certified: objec
     assert ratios[0] < ratios[1] < ratios[2]
 
 
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., eq. (6)", claims=["directed-graphs"])
 def test_complex_subsystem_reduces_to_the_real_one() -> None:
     """Fan et al., eq. (6) with a real lambda: the real form of the complex subsystem has the same MS radius."""
     prob = _problem()
@@ -94,6 +101,8 @@ def test_complex_subsystem_reduces_to_the_real_one() -> None:
     assert np.allclose(psi1[:5, 5:], 0.0)
 
 
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., eqs. (4)-(7)", claims=["reduction-steps"])
 def test_reduction_errors_are_round_off_and_detect_a_wrong_laplacian() -> None:
     """Fan et al., eqs. (4)-(7): full network = reduced = decoupled = Psi_s; a wrong Lbar entry is caught."""
     adj = np.asarray(INPUTS["graph"]["adjacency"], dtype=float)
@@ -109,6 +118,8 @@ def test_reduction_errors_are_round_off_and_detect_a_wrong_laplacian() -> None:
         analysis.reduction_errors(ROBOT.A, ROBOT.B, K0, ring, x0, T=T, tau_range=(0.0, T), eta=0.8, steps=10, seed=3)
 
 
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., eqs. (8), (9), (12), (13)", claims=["discretisation-steps"])
 def test_discretisation_errors_small_and_a_shifted_delay_is_caught() -> None:
     """Fan et al., eqs. (8), (9), (12), (13) match solve_ivp; a 10 % wrong delay in the model would not."""
     e = analysis.discretisation_errors(ROBOT.A, -5.0 * ROBOT.B, T, seed=4)
@@ -121,6 +132,8 @@ def test_discretisation_errors_small_and_a_shifted_delay_is_caught() -> None:
     assert float(np.abs(d_true.B0 - d_off.B0).max()) > 1e-3  # far above the tolerance 1e-8
 
 
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., Sec. 3 after eq. (7)", claims=["uncertainty-bound"])
 def test_uncertainty_bound_holds_at_the_admissible_a_i() -> None:
     """Sec. 3 after (7): ||F(tau)|| <= 1 and the decomposition reproduces B0(tau) on the robot."""
     prob = _problem()
@@ -129,6 +142,8 @@ def test_uncertainty_bound_holds_at_the_admissible_a_i() -> None:
     assert e["reconstruction_error"] <= 1e-12
 
 
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., Lemmas 1-4", claims=["augmented-loop-steps"])
 def test_lemma_checks_hold_on_a_certified_loop_and_fail_past_the_rate(certified: object) -> None:
     """Lemmas 1-4 on a certified loop; claiming a larger alpha_1 than certified breaks Lemma 2's sequence bound."""
     res = certified

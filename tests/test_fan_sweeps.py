@@ -42,6 +42,8 @@ def _point(q: float) -> dict:
     return sweeps.noise_point({"q": q, "disturbance": "acceleration", "K": K0, "horizon": 300.0}, 0)
 
 
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., Sec. 5 (convergence region)", claims=["noise-convergence-region", "region-attribution"])
 def test_noise_point_is_the_fixed_point_of_the_second_moment_recursion() -> None:
     """The stationary disagreement solves S = eta E[Psi_1 S Psi_1'] + (1-eta) Psi_2 S Psi_2' + Q (iterated directly)."""
     from consensus_verify.sim.networked import discrete_noise_covariance
@@ -66,6 +68,8 @@ def test_noise_point_is_the_fixed_point_of_the_second_moment_recursion() -> None
     assert np.allclose(out["disagreement_rms"], rms, rtol=1e-8)
 
 
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., Sec. 5 (convergence region)", claims=["region-attribution"])
 def test_noise_region_scales_with_the_square_root_of_q() -> None:
     """The region is set by the noise intensity: rms disagreement and azimuth walk scale with sqrt(q)."""
     a, b = _point(1e-6), _point(4e-6)

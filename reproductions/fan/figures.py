@@ -9,7 +9,6 @@ that cannot be drawn (inf) are marked and named in the caption.
 
 from __future__ import annotations
 
-import io
 from collections.abc import Sequence
 from typing import Any
 
@@ -18,23 +17,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.axes_grid1.inset_locator import inset_axes, mark_inset
-
-
-def svg(fig: Any) -> str:
-    """The figure as an SVG string (closed afterwards), drawn once.
-
-    ``ledger.add_figure`` also accepts a Figure, but renders it with
-    ``bbox_inches="tight"``, which draws every figure twice; the layouts here are
-    fixed (``subplots_adjust``/``tight_layout``), so one draw suffices (about 3x
-    faster on the state figures).
-    """
-    buf = io.StringIO()
-    fig.savefig(buf, format="svg")
-    plt.close(fig)
-    text = buf.getvalue()
-    start = text.find("<svg")
-    return text[start:] if start >= 0 else text
-
 
 #: Base font sizes of every figure of this module (points).
 FONT = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fontsize": 10,

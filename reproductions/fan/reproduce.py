@@ -595,6 +595,7 @@ def _states_figures(ledger: Ledger, sh: Shared) -> None:
             f"initial states of the paper, gain of claim theorem-{'1' if case == 'A' else '2'}-corrected. "
             f"Insets: t in [{zoom[0]:g}, {zoom[1]:g}] s, the noise-limited convergence region "
             f"(half-widths {', '.join(f'{h:.2g}' for h in half)} for v, theta, omega).",
+            tight=False,  # fixed layout (subplots_adjust): one draw less
         )
 
 
