@@ -132,9 +132,13 @@ def test_mixed_events_satisfy_the_threshold_and_fire_less() -> None:
     assert np.all(res.g <= 1e-6 * np.abs(res.g).max())  # never above the threshold on the grid
     trig = res.event_cause == 1
     assert np.all(res.event_g[trig] >= -1e-3 * res.event_h[trig])  # located at g ~ 0
+    # the threshold step of (48): ||Bhat|| ||e||^2 >= pi h at every event (sigma zeta ||s||^2 above it)
+    assert res.stats["min_threshold_margin"] > 0
     dyn = READINGS.simulate_rule(A, B, C, H, K, LOB, ADJ, _fast_drag, DynamicTrigger(BHAT, 1.0, 0.6, 0.5, 1.0),
                                  x0, xh0, 3.0, n_eval=301)
     assert res.events_per_agent().sum() < dyn.events_per_agent().sum()
+    # sigma-free: the margin is ~0 (events exactly at ||Bhat|| ||e||^2 = pi h), i.e. at its boundary
+    assert abs(dyn.stats["min_threshold_margin"]) < 1e-3
 
 
 def test_relative_static_rule_is_simulable_and_zero_threshold_is_not() -> None:

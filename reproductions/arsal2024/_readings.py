@@ -114,6 +114,8 @@ def simulate_rule(
 
     ``lyapunov = (P, Gamma, zeta)`` records ``W = x~'(I (x) Gamma) x~ + s'(Ups (x) P) s + sum h``.
     Raises :class:`TooManyEventsError` beyond ``max_events`` (dense, near-Zeno triggering).
+    ``stats["min_threshold_margin"]`` is the smallest ``(||Bhat|| ||e_i||^2 - pi_i h_i) / (pi_i h_i)``
+    over the trigger events (the threshold step of (48); ``inf`` for a rule without ``h``).
     """
     A, B, C, H, K, L_ob = (np.asarray(M, dtype=float) for M in (A, B, C, H, K, L_ob))
     adj = np.asarray(adjacency, dtype=float)
@@ -193,6 +195,7 @@ def simulate_rule(
     n_events = 0
     n_cur = np.zeros((N, C.shape[0]))
     k_next: Any = None
+    min_margin = math.inf
     while k_out < n_eval:
         t_next = float(t_grid[k_out])
         hs = min(dt, t_next - t)
@@ -241,7 +244,11 @@ def simulate_rule(
         fire = np.flatnonzero(g >= -1e-6 * scale)
         if fire.size == 0:
             fire = np.array([int(np.argmax(g))])
+        E_ev = S_held - S
+        marg = r.w * (E_ev * E_ev).sum(1) - r.pi * h  # ||Bhat|| ||e_i||^2 - pi_i h_i at the event, (48)
         for i in fire:
+            if r.pi[i] * h[i] > 0:
+                min_margin = min(min_margin, float(marg[i] / (r.pi[i] * h[i])))
             ev_t.append(t)
             ev_a.append(int(i))
             ev_c.append(_TRIG)
@@ -274,7 +281,8 @@ def simulate_rule(
         n_agents=N,
         method="reproductions/arsal2024/_readings.simulate_rule (RK4, bisection on the Hermite interpolant)",
         xtol=1e-9 * dt,
-        stats={"n_steps": float(n_steps), "n_events": float(n_events), "dt": dt, "wall_time": math.nan},
+        stats={"n_steps": float(n_steps), "n_events": float(n_events), "dt": dt, "wall_time": math.nan,
+               "min_threshold_margin": min_margin},
     )
 
 

@@ -1912,12 +1912,12 @@ def claim_rule_16_readings(ledger: Ledger, ctx: Context, study: Any) -> None:
         return float(np.min(res.event_g[trig] / (study.pi * h))) if h.size else math.nan
 
     n, m = study.normal, study.mixed
-    # at an event g_i = ||Bhat|| ||e||^2 - sz ||s||^2 - pi h ~ 0, so ||Bhat|| ||e||^2 - pi h = sz ||s||^2 + g;
-    # for the mixed run compute ||Bhat|| ||e||^2 - pi h from the event record: sz ||s||^2 >= 0 (re-evaluated below)
+    # sigma-free: at an event g_i = ||Bhat|| ||e||^2 - pi h ~ 0 (event_g); mixed: the simulator records
+    # (||Bhat|| ||e||^2 - pi h) / (pi h) at every event (= sigma zeta ||s||^2 / (pi h) + g / (pi h) >= 0)
     mg_free = margin(n)
     res = m.result
     trig = np.flatnonzero(res.event_cause == 1)
-    mg_mix = margin(m)
+    mg_mix = float(m.result.stats["min_threshold_margin"])  # (||Bhat|| ||e||^2 - pi h) / (pi h) at events
     # g at a located event is ~0: to 1e-10 s in the library simulator, to the bisection tolerance (1e-9 of
     # the step) in _readings; 1e-3 of pi h separates that from a real violation (O(1) relative)
     tol = 1e-3
@@ -1929,7 +1929,7 @@ def claim_rule_16_readings(ledger: Ledger, ctx: Context, study: Any) -> None:
         predicate=Predicate("at every trigger event ||Bhat|| ||e_i||^2 >= pi_i h_i (the threshold step of (48)) under both "
                             "readings; slack = min (||Bhat|| ||e||^2 - pi h) / (pi h) + 1e-6", slack),
         method="sim.event_triggered.simulate (sigma-free); _readings.simulate_rule (mixed)",
-        computed={"min (g / pi h) at events: sigma-free, mixed": [mg_free, mg_mix],
+        computed={"min (||Bhat|| ||e||^2 - pi h) / (pi h) at events: sigma-free, mixed": [mg_free, mg_mix],
                   "events (figure horizon): sigma-free, mixed": [ev_free_T, ev_mix]},
         inputs={**SIM_INPUTS, "sigma of the mixed reading": "guess"},
         robustness=Robustness(_varied(ledger, "rule_reading", "sigma"), 2, int(mg_free >= -tol) + int(mg_mix >= -tol),
