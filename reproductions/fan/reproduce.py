@@ -487,7 +487,7 @@ class Shared:
             cert = certify(self.problem("A"), sol.K, sol.P, b.gamma, b.alpha_1, a2,
                            n_grid=41 if self.quick else int(self.inp["synthesis"]["n_grid"]))
             out.update(case_a_margin=cert.min_margin, case_a_valid=cert.valid, case_a_gamma_min=sol.gamma_min,
-                       certificate=cert)
+                       certificate=cert, case_a_K=sol.K)
         except SynthesisError as exc:
             out.update(case_a_margin=float("-inf"), case_a_valid=False, error=str(exc))
         self._timed("synthesis A: case B's triple", t0)
@@ -812,6 +812,11 @@ def claim_longer_delay_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     rows["case-A gain under case-A delays: MS radius"] = _r(ms_spectral_radius(famA, psi2A, sh.eta), 6)
     gA, gB = np.linalg.norm(sh.gain("A"), 2), np.linalg.norm(sh.gain("B"), 2)
     rows["||K_A||, ||K_B||"] = _r([gA, gB], 4)
+    KA_common = sh.same_triple.get("case_a_K")
+    if KA_common is not None:  # the paper's design rule: one (gamma, alpha_1, alpha_2) for both cases
+        rows["one triple for both cases (case B's): case-A gain's expected-trajectory times [s]"] = _r(
+            sh.mean_times("A", sh.eta, K=KA_common), 4)
+        rows["one triple for both cases: case-B gain's expected-trajectory times [s]"] = _r(sh.mean_times("B", sh.eta), 4)
     same_ok = bool(np.all(same_b > same_a))
     rows["paper: Fig. 8 / Fig. 6 times"] = _r(np.asarray(sh._published_time("fig8")) / np.asarray(sh._published_time("fig6")), 4)
     slack = min(gaps)
@@ -1182,8 +1187,9 @@ def claim_theorem_1_corrected(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "Theorem 1) give a gain that is re-checked without the solver at every delay of a fine grid and, via "
             "Petersen, for all delays. The rate depends on the chosen alpha_2 (region figure: Remark 4), and "
             "0 < alpha_2 < alpha_1 indeed. Its numbers cannot be compared with the paper's (unreadable K, "
-            "alpha_1, alpha_2, alpha, gamma); only the existence claim is. The gamma of the per-event "
-            "inequalities is not an l2 gain (claim hinf-unweighted-bound)."
+            "alpha_1, alpha_2, alpha, gamma); only the existence claim is, and on the guessed robot: it shows "
+            "that a corrected theorem is feasible for the example, not that the paper's Theorem 1 holds. The "
+            "gamma of the per-event inequalities is not an l2 gain (claim hinf-unweighted-bound)."
         ),
         evidence=Evidence(numbers=nums, figures=["alpha-region", "fig6-states"]),
         certificate=_cert(res.certificate),
