@@ -1587,6 +1587,18 @@ def _delay_loss_figure(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     ledger.claims["corollary-admissible-loss"].evidence.figures.append("sweep-delay-loss")
 
 
+def _robot_range_figure(ledger: Ledger, ctx: Context, sh: Shared) -> None:
+    """The robot-range sweep: which claim holds where, the burst ratio per robot; CSV; cited by the claims."""
+    res = sh.robot_sweep
+    Path(ctx.out_dir).mkdir(parents=True, exist_ok=True)
+    res.to_csv(Path(ctx.out_dir) / "sweep-robot-range.csv")
+    ledger.add_figure("sweep-robot-range", sweeps_mod.robot_range_figure(res), sweeps_mod.robot_range_caption(res))
+    for claim in ledger.claims.values():
+        rob = claim.robustness
+        if rob is not None and "M" in rob.varied and not rob.varied["M"].startswith("fixed"):
+            claim.evidence.figures.append("sweep-robot-range")
+
+
 def reproduce(ledger: Ledger, ctx: Context) -> None:
     """Record every claim of ``published.toml`` (the runner then calls ``ledger.finalize()``)."""
     t_start = time.perf_counter()
@@ -1601,6 +1613,7 @@ def reproduce(ledger: Ledger, ctx: Context) -> None:
     t0 = time.perf_counter()
     _states_figures(ledger, sh)
     _delay_loss_figure(ledger, ctx, sh)
+    _robot_range_figure(ledger, ctx, sh)
     ledger.timing("figures of Figs. 6-9 and the delay-loss sweep", time.perf_counter() - t0)
     for bg in (sh.robot_sweep_bg, sh.delay_loss_bg):
         if bg is not None:

@@ -595,3 +595,68 @@ def add_sweeps(ledger: Any, ctx: Any) -> None:
     Path(ctx.out_dir).mkdir(parents=True, exist_ok=True)
     res.to_csv(Path(ctx.out_dir) / "sweep-delay-loss.csv")
     ledger.add_figure("sweep-delay-loss", delay_loss_figure(res), delay_loss_caption(res))
+
+
+#: The boolean columns of the robot-range sweep shown in its figure, with the claim each backs.
+ROBOT_COLUMNS = {
+    "a_certified": "theorem-1-corrected",
+    "b_certified": "theorem-2-corrected",
+    "same_triple": "case-b-same-rates",
+    "ms_certified": "hinf-mean-square",
+    "burst_violates": "hinf-unweighted-bound (flaw shown)",
+    "corollary_fails": "corollary-admissible-loss (flaw shown)",
+    "longer_delay_slower": "longer-delay-slower",
+    "more_loss_slower": "more-loss-slower",
+    "directed_ms_stable": "directed-graphs (gain MS-stable)",
+    "assumptions_hold": "robot-assumptions",
+    "steps_reduction": "reduction-steps",
+    "steps_discretisation": "discretisation-steps",
+    "steps_uncertainty": "uncertainty-bound",
+    "steps_lemmas": "augmented-loop-steps",
+}
+
+
+def robot_range_figure(res: SweepResult) -> Any:
+    """Which claim holds at which robot of the plausible range (left), and the burst ratio against gamma^2 (right)."""
+    rows = res.rows
+    cols = list(ROBOT_COLUMNS)
+    grid_ = np.array([[1.0 if bool(r.get(c, False)) else 0.0 for r in rows] for c in cols])
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13.0, 5.6), gridspec_kw={"width_ratios": [1.6, 1.0]})
+    ax.imshow(grid_, cmap=plt.matplotlib.colors.ListedColormap(["#f4b6b6", "#b6e3b6"]), aspect="auto", vmin=0, vmax=1)
+    ax.set_yticks(range(len(cols)), [ROBOT_COLUMNS[c] for c in cols], fontsize=10)
+    ax.set_xticks(range(len(rows)), [f"{i + 1}" for i in range(len(rows))], fontsize=10)
+    for i in range(len(cols)):
+        for j in range(len(rows)):
+            ax.text(j, i, "yes" if grid_[i, j] else "no", ha="center", va="center", fontsize=9)
+    ax.set_xlabel("robot of the plausible range (1 = [inputs.robot]) (-)", fontsize=11)
+    ax.set_ylabel("claim (-)", fontsize=11)
+    ax.set_title("holds at the point (green) or not (red)", fontsize=12)
+    ratio = np.array([float(r.get("burst_ratio", np.nan)) for r in rows])
+    g2 = np.array([float(r.get("gamma_A", np.nan)) ** 2 for r in rows])
+    gms2 = np.array([float(r.get("gamma_ms", np.nan)) ** 2 for r in rows])
+    x = np.arange(1, len(rows) + 1)
+    ax2.semilogy(x, ratio, "o", color="#d62728", ms=8, label="burst ratio sum|y|^2/sum|w|^2")
+    ax2.semilogy(x, g2, "s", color="#1f77b4", ms=7, label="gamma^2 (per-event level)")
+    ax2.semilogy(x, gms2, "^", color="#2ca02c", ms=7, label="gamma_ms^2 (mean-square level)")
+    ax2.set_xticks(x, [str(i) for i in x], fontsize=10)
+    ax2.tick_params(labelsize=10)
+    ax2.set_xlabel("robot of the plausible range (-)", fontsize=11)
+    ax2.set_ylabel("energy ratio (-)", fontsize=11)
+    ax2.set_title("the loss-burst counterexample at every robot", fontsize=12)
+    ax2.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=10, frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def robot_range_caption(res: SweepResult) -> str:
+    """Caption of :func:`robot_range_figure`, naming the points and any value not plotted."""
+    parts = []
+    for i, r in enumerate(res.rows, start=1):
+        parts.append(f"{i}: M = {r['M']:g} kg, I_v = {r['I_v']:g} kg m^2, I_w = {r['I_w']:g} kg m^2, "
+                     f"r = {r['r']:g} m, l = {r['l']:g} m, G {r['disturbance']}, h0 {r.get('h0', 'zero')}, "
+                     f"delays {r.get('delays', 'uniform')}")
+    missing = [i for i, r in enumerate(res.rows, start=1) if "burst_ratio" not in r]
+    note = (f" Points {missing} have no certified case-A gain: their ratios are not plotted (NaN)." if missing else "")
+    return ("Robustness of the parameter-dependent claims over the plausible robots (sweep robot-range of "
+            "reproductions/fan/sweeps.py, ranges of published.toml [ranges]). Points: " + "; ".join(parts) + "."
+            + note)
