@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from consensus_verify import delay, graphs
 from consensus_verify.testing.balanced import balanced_digraphs
-from consensus_verify.testing.strategies import digraphs
+from consensus_verify.testing.strategies import digraphs, plants
 
 # Relative agreement of two exact computations of the same margin: both end in a Newton
 # refinement to ~1e-15; 1e-9 leaves room for the conditioning of the crossing.
@@ -85,7 +85,9 @@ def test_margin_separates_stable_from_unstable_roots(adjacency, k1, k2):
     K = np.array([[k1, k2]])
     lams = graphs.laplacian_eigenvalues(adjacency)
     tau_star = delay.delay_margin(DOUBLE_A, DOUBLE_B, K, lams)
-    assert 0 < tau_star < math.inf  # a double integrator always loses stability at some delay
+    # a digraph's complex eigenvalues can make a weak gain unstable (or critically stable) at tau = 0
+    assume(tau_star > 0)
+    assert tau_star < math.inf  # a double integrator always loses stability at some delay
     worst_below = max(_roots_cross(DOUBLE_A, DOUBLE_B, K, lam, tau_star)[0] for lam in lams)
     worst_above = max(_roots_cross(DOUBLE_A, DOUBLE_B, K, lam, tau_star)[1] for lam in lams)
     assert worst_below < 0 < worst_above
@@ -170,3 +172,54 @@ def test_negative_delay_and_graph_without_spanning_tree_are_rejected():
     two_roots = np.array([[0, 0, 0], [1, 0, 0], [0, 0, 0.0]])  # agents 1 and 3 hear nobody
     with pytest.raises(ValueError, match="spanning tree"):
         delay.network_delay_margin([[0.0]], [[1.0]], [[1.0]], two_roots)
+
+
+@pytest.mark.properties
+@settings(max_examples=max(10, settings().max_examples // 2))
+@given(
+    plants(min_states=1, max_states=3, max_inputs=2, max_outputs=1, stability="stable"),
+    st.data(),
+    st.sampled_from([1.0, 2.5, complex(1.0, 1.0)]),
+)
+def test_margin_agrees_with_roots_on_random_plants(plant, data, lam):
+    """Random stable agents and gains (rank-deficient B K included): stable roots just below tau*, unstable just above unless the first crossing is a tangential touch (or stable for every delay when tau* = inf)."""
+    A, B, _ = plant
+    n, p = A.shape[0], B.shape[1]
+    K = np.array(data.draw(st.lists(st.sampled_from([0.0, 0.5, 1.0, 2.0, -0.5, 3.0]), min_size=n * p, max_size=n * p))).reshape(p, n)
+    M = lam * (B @ K)
+    assume(np.max(np.linalg.eigvals(A - M).real) < -1e-3)  # delay-free mode stable, with room
+    tau_star = delay.mode_delay_margin(A, B, K, lam)
+    if math.isinf(tau_star):
+        for tau in (0.5, 5.0):
+            assert delay.characteristic_roots(A, B, K, lam, tau, n_roots=2)[0].real < 0
+        return
+    below, above = _roots_cross(A, B, K, lam, tau_star)
+    assert below < 0
+    first = delay.mode_crossings(A, B, K, lam)[0]
+    if first.tangential:  # a double root touches the axis and returns: stable again just past it
+        assert above < 1e-6
+    else:
+        assert above > 0
+
+
+def test_critically_stable_delay_free_mode_has_margin_zero():
+    """Directed 4-ring (weights 1/4), K = [0.5, 1]: a root sits on the imaginary axis at tau = 0, so tau* = 0 for both orientations."""
+    K = np.array([[0.5, 1.0]])
+    ring_a = np.array([[0, 0, 0, 0.25], [0, 0, 0.25, 0], [0.25, 0, 0, 0], [0, 0.25, 0, 0]])
+    ring_b = np.array([[0, 0, 0, 0.25], [0.25, 0, 0, 0], [0, 0.25, 0, 0], [0, 0, 0.25, 0]])
+    for ring in (ring_a, ring_b):
+        assert delay.network_delay_margin(DOUBLE_A, DOUBLE_B, K, ring) == 0.0
+    # a slightly stronger damping gain makes it exponentially stable: a positive margin
+    assert delay.network_delay_margin(DOUBLE_A, DOUBLE_B, np.array([[0.5, 1.01]]), ring_a) > 0
+
+
+def test_tangential_touch_ends_the_stability_interval():
+    """(s + 1/2)^2 + 1 = e^{-s tau}: a double root touches the axis at tau* and returns; tau* is still the margin."""
+    A = np.array([[-0.5, 1.0], [-1.0, -0.5]])
+    B = np.array([[1.0], [0.0]])
+    K = np.array([[0.0, 1.0]])
+    tau_star = delay.mode_delay_margin(A, B, K, 1.0)
+    c = delay.mode_crossings(A, B, K, 1.0)[0]
+    assert c.tangential and tau_star == c.tau0
+    roots = delay.characteristic_roots(A, B, K, 1.0, tau_star, n_roots=2)
+    assert abs(roots[0].real) < 1e-9  # on the axis at tau*

@@ -66,6 +66,24 @@ CIRCLE_TOL = 1e-5
 #: quadratically to ~ 1e-15; 1e-9 leaves room for ill-conditioned (near-double) roots).
 RESIDUAL_TOL = 1e-9
 
+#: The delay-free mode counts as exponentially stable only if its spectral abscissa is below
+#: ``-STABILITY_RTOL * scale``: eigenvalues are computed with an absolute error ~ eps * scale, so
+#: a root on the imaginary axis (critical stability, e.g. a directed ring with a marginal gain)
+#: shows up with |Re| ~ 1e-16 scale of either sign; 1e-10 puts every such root on the unstable
+#: side with a wide margin and no exponentially stable mode of the test plants near it.
+STABILITY_RTOL = 1e-10
+
+#: Crossings with ``|omega| < OMEGA_RTOL * scale`` are not crossings of the delay-dependent kind:
+#: they are the limit ``tau -> inf`` of roots that approach ``s = 0`` when ``A + M`` is singular
+#: (``e^{-j omega tau} -> -1``), found at delays ~ 1 / (OMEGA_RTOL * scale) or beyond. Such
+#: delays are not resolved (documented in :func:`mode_crossings`).
+OMEGA_RTOL = 1e-7
+
+#: A crossing with ``|Re ds/dtau| <= DIRECTION_RTOL * scale^2`` is reported as tangential by
+#: :meth:`Crossing.tangential` (``ds/dtau`` has units 1/time^2): a touch by a double root computes
+#: to ~ sqrt(eps) * scale^2 ~ 1e-8 scale^2 of either sign; 1e-6 leaves room above that.
+DIRECTION_RTOL = 1e-6
+
 
 @dataclass(frozen=True)
 class Crossing:
@@ -74,7 +92,8 @@ class Crossing:
 
     ``direction`` is ``Re ds/dtau`` at the crossing (> 0: the root moves into the right
     half-plane as ``tau`` grows; the sign is the same for every ``k``, Cooke & van den
-    Driessche 1986); ``residual`` the backward error of the refined crossing.
+    Driessche 1986; ``~0``: a tangential touch, :attr:`tangential`); ``residual`` the backward
+    error of the refined crossing; ``scale = 1 + ||A|| + ||lam B K||``.
     """
 
     lam: complex
@@ -83,6 +102,12 @@ class Crossing:
     period: float
     direction: float
     residual: float
+    scale: float = 1.0
+
+    @property
+    def tangential(self) -> bool:
+        """``|Re ds/dtau| <= DIRECTION_RTOL * scale^2``: a touch of the axis, not a crossing."""
+        return abs(self.direction) <= DIRECTION_RTOL * self.scale**2
 
 
 def mode_matrices(A: ArrayLike, B: ArrayLike, K: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -253,6 +278,9 @@ def mode_crossings(A: ArrayLike, B: ArrayLike, K: ArrayLike, lam: complex | floa
     crossing of a delay-dependent kind: ``s = 0`` is a root for one delay iff for all (then
     ``A - M`` is singular and the delay-free mode is already not Hurwitz).
 
+    Not resolved: crossings at ``|omega| < OMEGA_RTOL * scale`` (roots creeping to ``s = 0`` as
+    ``tau -> inf``; they would need delays beyond ~ ``1e7 / scale``).
+
     Returns one :class:`Crossing` per frequency (both signs for a complex ``lam``; for a real
     ``lam`` the ``omega < 0`` twins are dropped), sorted by ``tau0``.
     """
@@ -267,14 +295,14 @@ def mode_crossings(A: ArrayLike, B: ArrayLike, K: ArrayLike, lam: complex | floa
     found: list[Crossing] = []
     for omega, phi in cands:
         om, ph, res = _refine_crossing(Am, M, omega, phi)
-        if res > RESIDUAL_TOL or abs(om) < 1e-12:
+        if res > RESIDUAL_TOL or abs(om) < OMEGA_RTOL * _scale(Am, M):
             continue
         if z.imag == 0 and om < 0:
             continue  # the conjugate of a crossing at +|omega|, same delays
         tau0, period = _tau_family(om, ph)
         if any(abs(c.omega - om) <= 1e-9 * (1 + abs(om)) and abs(c.tau0 - tau0) <= 1e-9 * (1 + tau0) for c in found):
             continue
-        found.append(Crossing(z, om, tau0, period, _direction(Am, M, om, tau0), res))
+        found.append(Crossing(z, om, tau0, period, _direction(Am, M, om, tau0), res, _scale(Am, M)))
     return sorted(found, key=lambda c: c.tau0)
 
 
@@ -283,20 +311,24 @@ def _delay_free_abscissa(A: FloatArray, M: ComplexArray) -> float:
 
 
 def mode_delay_margin(A: ArrayLike, B: ArrayLike, K: ArrayLike, lam: complex | float) -> float:
-    """The smallest ``tau >= 0`` at which the mode (D.1) is not exponentially stable.
+    """The delay margin of the mode (D.1): the largest ``tau*`` with exponential stability on ``[0, tau*)``.
 
-    ``0.0`` if the delay-free mode ``A - lam B K`` is not Hurwitz; otherwise the smallest
-    ``tau0`` of a crossing of :func:`mode_crossings` that moves a root into the right
-    half-plane (``direction > 0``; the first crossing of a stable mode cannot move a root
-    back, so this is where stability is lost); ``inf`` if there is none (the mode is stable
-    for every delay, e.g. ``|lam B K| < |A|`` for a scalar mode with ``A < 0``).
+    ``0.0`` if the delay-free mode ``A - lam B K`` is not Hurwitz (a root within
+    :data:`STABILITY_RTOL` of the imaginary axis counts as not Hurwitz: critical stability is
+    not exponential stability, and rounding cannot decide it). Otherwise the smallest ``tau0``
+    of the crossings of :func:`mode_crossings` -- the first delay at which a root reaches the
+    imaginary axis; ``inf`` if no root ever does (stable for every delay, e.g.
+    ``|lam B K| < |A|`` for a scalar mode with ``A < 0``). The first crossing of a stable mode
+    moves a root into the right half-plane (``direction > 0``, generically) or touches the axis
+    tangentially (``direction ~ 0``, a double root; the mode is then stable again just past
+    ``tau*`` but not at it): either way ``tau*`` ends the interval of exponential stability.
     """
     Am, BK = mode_matrices(A, B, K)
     z = _check_lambda(lam)
     M = np.asarray(z * BK, dtype=np.complex128)
-    if _delay_free_abscissa(Am, M) >= 0:
+    if _delay_free_abscissa(Am, M) >= -STABILITY_RTOL * _scale(Am, M):
         return 0.0
-    taus = [c.tau0 for c in mode_crossings(Am, np.eye(Am.shape[0]), BK, z) if c.direction > 0]
+    taus = [c.tau0 for c in mode_crossings(Am, np.eye(Am.shape[0]), BK, z)]
     return min(taus) if taus else math.inf
 
 
@@ -371,6 +403,8 @@ def _newton_root(A: FloatArray, M: ComplexArray, tau: float, s: complex) -> tupl
             break
         step = 1.0 / tr
         s = s - step
+        if not np.isfinite(s):
+            return complex(s), math.inf
         if abs(step) <= 1e-15 * (1 + abs(s)):
             break
     T = s * eye - A + np.exp(-s * tau) * M
@@ -391,7 +425,8 @@ def characteristic_roots(
 
     Sorted by decreasing real part (a conjugate pair, for real data, as two entries).
 
-    * ``tau = 0``: the eigenvalues of ``A - lam B K`` (exact up to LAPACK rounding).
+    * ``tau = 0``: the eigenvalues of ``A - lam B K`` (exact up to LAPACK rounding); ``B K = 0``:
+      those of ``A`` (no delayed term).
     * Scalar mode (``n = 1``): ``s_k = a + W_k(-m tau e^{-a tau}) / tau`` with ``m = lam b k``,
       ``W_k`` the branches of the Lambert W function (Asl & Ulsoy 2003): every root is one
       branch; branches ``-n_roots..n_roots`` are evaluated, polished by Newton's method and
@@ -416,8 +451,8 @@ def characteristic_roots(
         raise ValueError(f"n_roots must be a positive integer, got {n_roots!r}")
     M = np.asarray(z * BK, dtype=np.complex128)
     n = Am.shape[0]
-    if t == 0.0:
-        ev0 = np.asarray(np.linalg.eigvals(Am - M), dtype=np.complex128)
+    if t == 0.0 or not np.any(M):  # no delayed term: the roots are eigenvalues
+        ev0 = np.asarray(np.linalg.eigvals(Am - M if t == 0.0 else Am), dtype=np.complex128)
         return ev0[np.argsort(-ev0.real, kind="stable")][:n_roots]
     cands: list[complex] = []
     if n == 1:
@@ -442,6 +477,8 @@ def characteristic_roots(
         cands = [complex(x) for x in ev]
     roots: list[complex] = []
     for c in cands:
+        if not np.isfinite(c):
+            continue
         s, res = _newton_root(Am, M, t, c)
         if res > RESIDUAL_TOL or not np.isfinite(s):
             continue
