@@ -184,11 +184,13 @@ def simulate(
     E, C = _chain_coefficients(F, G, h, J)
     X = np.empty((S + 1, N * n))
     X[0] = X0
+    E_all = np.hstack(E)  # [E_0, E_1, ..., E_J]: one product per step
+    NN = N * n
     for i in range(S):
         k = i // M + 1  # chain elements j = 0..k-1 lie at t - j tau >= 0
-        acc = E[0] @ X[i]
-        for j in range(1, min(k - 1, J) + 1):
-            acc = acc + E[j] @ X[i - j * M]
+        jm = min(k - 1, J)
+        past = X[i - M * np.arange(jm + 1)].reshape(-1)  # X(t), X(t - tau), ..., X(t - jm tau)
+        acc = E_all[:, : (jm + 1) * NN] @ past
         if history == "constant" and k <= J + 1:
             acc = acc + C[k - 1] @ X0
         X[i + 1] = acc
