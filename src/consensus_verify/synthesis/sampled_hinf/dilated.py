@@ -331,7 +331,8 @@ class SampledHinfSynthesis:
         t_free = self.margin_at(alpha_1, alpha_2)
         if t_free <= self.mu:
             raise InfeasibleError(
-                "sampled H-infinity LMIs", reason=f"no margin at these rates (t* = {t_free:.3e})"
+                "the dilated sufficient LMIs (slack G12 = 0)",
+                reason=f"no margin at these rates (t* = {t_free:.3e}); this does not show that no gain exists",
             )
         g_hi = math.sqrt(max(float(self._v_free.g2.value), 1e-12)) * 1.01
         while self.margin_at(alpha_1, alpha_2, g_hi) <= self.mu:
@@ -361,7 +362,8 @@ class SampledHinfSynthesis:
 
         Returns the solution in the original coordinates (``K = L G11^{-1}`` mapped
         back through the input scaling).  Raises :class:`InfeasibleError` (with a
-        reason) if the LMIs are infeasible and :class:`SynthesisError` if the solver
+        reason) if these sufficient LMIs are infeasible (not a proof that no gain exists)
+        and :class:`SynthesisError` if the solver
         cannot solve them accurately.  The solution is *not* yet certified: see
         :func:`certify` / :meth:`certify`.
         """
@@ -376,8 +378,9 @@ class SampledHinfSynthesis:
         t = float(v.t.value)
         if t <= self.mu:
             raise InfeasibleError(
-                "sampled H-infinity LMIs",
-                reason=f"margin {t:.3e} <= {self.mu:.1e} at gamma = {gamma:.6g} (backoff {self.gamma_backoff})",
+                "the dilated sufficient LMIs (slack G12 = 0)",
+                reason=f"margin {t:.3e} <= {self.mu:.1e} at gamma = {gamma:.6g} (backoff {self.gamma_backoff}); "
+                "this does not show that no gain exists",
             )
         return self._extract(v, gamma, g_min, t, a1, a2, reports, how)
 
