@@ -29,7 +29,7 @@ nox.options.default_venv_backend = "uv|virtualenv"
 nox.options.sessions = ["lint", "typecheck", "tests", "reproduce"]
 nox.options.reuse_existing_virtualenvs = True
 
-LINT_PATHS = ["src", "tests", "reproductions", "noxfile.py", "benchmarks", "dev.py", ".ci"]
+LINT_PATHS = ["src", "tests", "reproductions", "examples", "noxfile.py", "benchmarks", "dev.py", ".ci"]
 LOCK = "requirements.lock"
 #: The extras the lock covers (`nox -s lock` resolves pyproject.toml with all of them).
 LOCK_EXTRAS = ("test", "dev", "dask")
