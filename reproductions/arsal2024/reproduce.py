@@ -1799,7 +1799,7 @@ def claim_observer_steps(ledger: Ledger, ctx: Context, study: Any) -> None:
         computed=r,
         inputs={**SIM_INPUTS, "slope bound U (v_max = 1.1 m/s)": "guess"},
         robustness=Robustness(_varied(ledger, "v_region"), 1, int(worst >= 0),
-                              "the sector bound and the S-procedure hold for every U of the region with a (14) certificate"),
+                              "1 point, the base run: the step is an inequality at every state in the region, the guesses only choose the sampled states"),
         headline=f"(19)-(28) hold along the run (min relative margin {worst:.3g})",
         explanation="" if worst >= 0 else "a step failed along the run (see the numbers)",
     )
@@ -1815,7 +1815,7 @@ def claim_young_steps(ledger: Ledger, ctx: Context, study: Any) -> None:
         method=steps.young_and_bounds,
         computed=ry,
         inputs={**SIM_INPUTS, "P (free block of K = mu B^T P)": "guess"},
-        robustness=Robustness(_varied(ledger, "graph"), 1, int(worst >= 0), "Young's inequality holds for every state"),
+        robustness=Robustness(_varied(ledger, "graph"), 1, int(worst >= 0), "1 point, the base run: Young's inequality holds at every state; the guesses only choose the sampled states"),
         headline=f"(31)-(34) hold along the run (min relative margin {worst:.3g})",
         explanation="" if worst >= 0 else "a Young step failed (see the numbers)",
     )
@@ -1832,7 +1832,7 @@ def claim_steps_36_38(ledger: Ledger, ctx: Context, study: Any) -> None:
         method=steps.young_and_bounds,
         computed=rb,
         inputs={**SIM_INPUTS, "P (free block of K = mu B^T P)": "guess"},
-        robustness=Robustness(_varied(ledger, "graph"), 1, int(worst >= 0), "the bounds hold for every zeta-orthogonal s"),
+        robustness=Robustness(_varied(ledger, "graph"), 1, int(worst >= 0), "1 point, the base run: the bounds hold for every zeta-orthogonal s; the guesses only choose the sampled states"),
         headline=f"(36)-(38) hold along the run (min relative margin {worst:.3g})",
         explanation="" if worst >= 0 else "a bound failed (see the numbers)",
     )
@@ -1847,7 +1847,7 @@ def claim_step_46(ledger: Ledger, ctx: Context, study: Any) -> None:
         method=steps.step_46,
         computed=r,
         inputs={**SIM_INPUTS, "P (free block of K = mu B^T P)": "guess"},
-        robustness=Robustness(_varied(ledger, "graph"), 1, int(worst >= 0), "(46) needs only W(t) <= W(0)"),
+        robustness=Robustness(_varied(ledger, "graph"), 1, int(worst >= 0), "1 point, the base run: (46) needs only W(t) <= W(0), observed on it"),
         headline=f"(46) holds along the run (min relative margin {worst:.3g})",
         explanation="" if worst >= 0 else "W(t) exceeded W(0) or the norm bound failed",
     )
