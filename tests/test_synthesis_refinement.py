@@ -106,3 +106,12 @@ def test_case_b_twin_runs_and_keeps_the_protocol_gain_structure():
         assert np.allclose(res.Kbar[:, 1:], 0.0)
     with pytest.raises(ValueError, match="case B"):
         paper_theorem2_lmi(_problem(), 0.99, 0.99, structured=True)
+
+
+def test_mean_square_refinement_certifies_a_faster_rate(problem):
+    """MS mode on the reproducer: the fixed-gain refinement certifies a larger alpha_ms than the dilated LMI alone."""
+    dilated = synthesize(problem, mode="MS", n_grid=41, gain_refinement=-1)
+    refined = synthesize(problem, mode="MS", n_grid=41)
+    assert dilated.method == "dilated" and refined.method == "fixed-gain"
+    assert refined.certificate.valid and refined.alpha > dilated.alpha > 1
+    assert certify(problem, refined.K, refined.P, refined.gamma, refined.alpha_1, None, mode="MS", n_grid=41).valid
