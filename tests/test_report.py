@@ -656,6 +656,20 @@ def test_shared_axes_without_tick_labels_need_no_label() -> None:
     plt.close(fig)
 
 
+def test_an_inset_shares_the_parent_units_and_title() -> None:
+    fig, ax = _fig()
+    ax.plot([0, 1], [0, 1])
+    from mpl_toolkits.axes_grid1.inset_locator import inset_axes
+
+    inset = inset_axes(ax, width="30%", height="30%", loc="lower right")  # a figure axes
+    inset.plot([0, 1], [0, 1])
+    assert inset in fig.axes and figure_problems(fig) == []
+    side = fig.add_axes((0.92, 0.1, 0.05, 0.3))  # beside, not inside: a panel of its own
+    side.plot([0, 1], [0, 1])
+    assert any("axes 3" in p for p in figure_problems(fig))
+    plt.close(fig)
+
+
 def test_titles_small_text_and_unplotted_values() -> None:
     fig, ax = plt.subplots()
     ax.plot([0, 1, 2], [0, math.inf, 1], label="with inf")

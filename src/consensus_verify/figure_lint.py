@@ -7,7 +7,8 @@
   lie inside the axes' view;
 * an **axis without units**: a visible axis (one with tick labels) whose label is empty
   or carries no unit in parentheses or brackets ("time t (s)", "x [m]", "(-)");
-* **no title**: neither a figure title (``suptitle``) nor a title on every axes;
+  insets (axes drawn inside another axes) are exempt, they share the parent's units;
+* **no title**: neither a figure title (``suptitle``) nor a title on every axes (but insets);
 * **small text**: a visible text (ticks, labels, legend, titles) under
   :data:`MIN_FONT_PT` points, i.e. under 10 px at the figure's natural size;
 * **unplotted values**: data with inf or NaN (matplotlib silently leaves them out)
@@ -85,9 +86,23 @@ def _data_points(ax: Any) -> Iterable[tuple[str, np.ndarray]]:
             yield "bar", np.array([(x, y) for x in xs for y in ys])
 
 
-def legend_overlaps(fig: Any) -> list[str]:
+def _is_inset(ax: Any, fig: Any) -> bool:
+    """True for an axes drawn inside another axes (a zoomed inset: it shares the parent's units)."""
+    box = ax.get_window_extent()
+    for other in fig.axes:
+        if other is ax or not other.get_visible():
+            continue
+        o = other.get_window_extent()
+        if o.x0 <= box.x0 and box.x1 <= o.x1 and o.y0 <= box.y0 and box.y1 <= o.y1:
+            if o.width * o.height > box.width * box.height:
+                return True
+    return False
+
+
+def legend_overlaps(fig: Any, *, drawn: bool = False) -> list[str]:
     """One sentence per legend whose box contains plotted data inside an axes' view."""
-    _draw(fig)
+    if not drawn:
+        _draw(fig)
     problems = []
     legends = [(ax, ax.get_legend()) for ax in fig.axes if ax.get_legend() is not None]
     legends += [(None, leg) for leg in fig.legends]
@@ -117,12 +132,16 @@ def _has_tick_labels(axis: Any) -> bool:
     return any(t.get_visible() and t.get_text().strip() for t in axis.get_ticklabels())
 
 
-def axis_label_problems(fig: Any) -> list[str]:
-    """One sentence per visible axis whose label is missing or carries no units."""
-    _draw(fig)
+def axis_label_problems(fig: Any, *, drawn: bool = False) -> list[str]:
+    """One sentence per visible axis whose label is missing or carries no units.
+
+    Insets (axes inside another axes) are exempt: they zoom into the parent's units.
+    """
+    if not drawn:
+        _draw(fig)
     problems = []
     for i, ax in enumerate(fig.axes, start=1):
-        if not (ax.get_visible() and ax.axison):
+        if not (ax.get_visible() and ax.axison) or _is_inset(ax, fig):
             continue
         title = ax.get_title() or f"axes {i}"
         for name, axis in (("x", ax.xaxis), ("y", ax.yaxis)):
@@ -146,7 +165,7 @@ def _title_problems(fig: Any) -> list[str]:
     untitled = [
         i for i, ax in enumerate(fig.axes, start=1)
         if ax.get_visible() and ax.axison and not ax.get_title().strip()
-        and not hasattr(ax, "_colorbar")
+        and not hasattr(ax, "_colorbar") and not _is_inset(ax, fig)
     ]
     if untitled:
         return [f"no title: give fig.suptitle(...) or a title to axes {untitled}"]
@@ -187,9 +206,10 @@ def _unplotted(fig: Any, caption: str) -> list[str]:
 
 def figure_problems(fig: Any, caption: str = "") -> list[str]:
     """Every problem of a matplotlib Figure, in words (empty: the figure is fine)."""
+    _draw(fig)
     return (
-        legend_overlaps(fig)
-        + axis_label_problems(fig)
+        legend_overlaps(fig, drawn=True)
+        + axis_label_problems(fig, drawn=True)
         + _title_problems(fig)
         + _small_text(fig)
         + _unplotted(fig, caption)
