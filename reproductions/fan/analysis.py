@@ -507,7 +507,7 @@ def lemma_checks(problem: SampledConsensusProblem, K: np.ndarray, P: np.ndarray,
       Lyapunov function obeys ``ln V(k) - ln V(0) <= ln prod alpha_s^-2``: the smallest slack;
     * ``lemma2_rate``: the rate of the best ``alpha_s`` for this ``P`` minus the certified one
       (the certified rate is at most the best one: Lemma 2's 'largest alpha');
-    * ``schur``: the quadratic form (E.1) and the Schur form (E.2) have the same sign on the grid;
+    * ``schur``: 1 if the quadratic form (E.1) and the Schur form (E.2) have the same sign on the grid, else -1;
     * ``lemma3_w0``: the ``w = 0`` part (stability inequality, a principal submatrix) is negative;
     * ``lemma4``: ``1/alpha_s - rho(Psi_s)`` (smallest over the events and delays).
     """
@@ -549,5 +549,5 @@ def lemma_checks(problem: SampledConsensusProblem, K: np.ndarray, P: np.ndarray,
     rho1 = max(float(np.max(np.abs(np.linalg.eigvals(p1)))) for p1 in fam)
     rho2 = float(np.max(np.abs(np.linalg.eigvals(mds[0].psi2))))
     return {"lemma1_petersen": -worst_e1, "lemma2_sequence": lemma2,
-            "lemma2_rate": rate_best - (a1**eta * a2 ** (1 - eta)), "schur": 0.0 if schur_ok else -1.0,
+            "lemma2_rate": rate_best - (a1**eta * a2 ** (1 - eta)), "schur": 1.0 if schur_ok else -1.0,
             "lemma3_w0": -w0, "lemma4": min(1 / a1 - rho1, 1 / a2 - rho2)}

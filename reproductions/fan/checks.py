@@ -632,6 +632,10 @@ def claim_augmented_loop_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
     prob = sh.problem("A")
     lem = analysis.lemma_checks(prob, res.K, res.P, (res.alpha_1, float(res.alpha_2)), res.gamma,
                                 seed=ctx.seed("lemma-checks"), steps=500 if sh.quick else 2000)
+    rb = sh.synth_b  # Theorem 2's proof: the same lemmas on the case-B loop (w = 0 step: F4.18)
+    lem_b = analysis.lemma_checks(sh.problem("B"), rb.K, rb.P, (rb.alpha_1, float(rb.alpha_2)), rb.gamma,
+                                  seed=ctx.seed("lemma-checks-B"), steps=500 if sh.quick else 2000)
+    lem = {**{f"case A: {k}": v for k, v in lem.items()}, **{f"case B: {k}": v for k, v in lem_b.items()}}
     from consensus_verify.closed_loop import case_a_coordinate_map
 
     K = res.K
@@ -648,13 +652,13 @@ def claim_augmented_loop_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
         "augmented-loop-steps",
         predicate=Predicate("Lemma 1 (Petersen), Lemma 2 (sequence bound, largest rate), Schur signs, Lemma 3 "
                             "(w = 0), Lemma 4 (alpha_s < 1/rho_s) and the coordinate map of (10) hold on the "
-                            "certified case-A loop: the smallest margin", slack),
+                            "certified case-A and case-B loops: the smallest margin", slack),
         method="reproductions/fan/analysis.lemma_checks + closed_loop.case_a_coordinate_map",
         inputs=sh.robot_inputs(**{"gain K, P (corrected Theorem 1)": "reconstructed",
                                   "Lemmas 1-4 (standard forms)": "structure"}),
-        robustness=_step_robustness(sh, "steps_lemmas", "the lemma checks hold on that robot's certified loop"),
+        robustness=_step_robustness(sh, "steps_lemmas", "the lemma checks hold on that robot's certified loops"),
         computed=_r({**lem, "coordinate map gap": coord_gap}, 4),
-        headline=f"Lemmas 1-4 and the proof steps hold on the certified loop (smallest margin {slack:.2g})",
+        headline=f"Lemmas 1-4 and the proof steps hold on the certified loops of both cases (smallest margin {slack:.2g})",
         explanation="",
         evidence=Evidence(numbers=_r({**lem, "coordinate map gap": coord_gap}, 4), text=(
             "Property tests: tests/test_synthesis_sampled_hinf.py (Petersen form, Schur signs), tests/test_ads.py "

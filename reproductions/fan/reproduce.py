@@ -468,7 +468,7 @@ class Shared:
         pts = grid(q=qs, disturbance=list(self.ctx_spec.ranges["disturbance"].values))
         for p in pts:
             p.update(K=self.gain("A").round(12).tolist(), horizon=float(self.inp["noise"]["paper_horizon"]),
-                     published=float(pub[1]))
+                     published=float(pub[1]), version=sweeps_mod.POINT_VERSION)
         t0 = time.perf_counter()
         res = run_sweep(sweeps_mod.noise_point, pts, seed=self.ctx.seed("sweep-noise"), backend="serial",
                         progress=False, cache_dir=self.ctx.cache_dir / "noise")

@@ -218,6 +218,10 @@ def _burst_ratio(prob: SampledConsensusProblem, K: np.ndarray, alphas: tuple[flo
     return worst, weighted
 
 
+#: Version of the point functions' results; part of every robot-range/noise point, so that the sweep
+#: cache (keyed by function name, parameters and seed) is not reused after the computation changed.
+POINT_VERSION = 3
+
 #: Relative tolerance of the exact identities (round-off of a few hundred steps of 5x5 products).
 STEP_RTOL = 1e-9
 #: Tolerance of the sampled model against solve_ivp (its rtol 1e-11 over one period).
@@ -241,13 +245,17 @@ def robot_steps(plant: Any, pa: SampledConsensusProblem, ra: Any, rb: Any, quick
     unc = an.uncertainty_errors(pa.A, pa.B_lambda, T, pa.frac_range)
     lem = an.lemma_checks(pa, ra.K, ra.P, (ra.alpha_1, float(ra.alpha_2)), ra.gamma, seed=9,
                           steps=500 if quick else 2000)
+    if rb is not None:
+        lem_b = an.lemma_checks(rb.problem, rb.K, rb.P, (rb.alpha_1, float(rb.alpha_2)), rb.gamma, seed=10,
+                                steps=500 if quick else 2000)
+        lem = {**lem, **{f"B {k}": v for k, v in lem_b.items()}}
     return {
         "steps_reduction": bool(len(red) == 2 and all(r[k] <= STEP_RTOL for r in red for k in keys)),
         "steps_discretisation": bool(disc["sampled_vs_ode"] <= ODE_RTOL and disc["B0_plus_B1_minus_BT"] <= STEP_RTOL
                                      and disc["case_b_periods_without_exactly_one_arrival"] == 0
                                      and disc["case_b_vs_case_a_matrices"] <= STEP_RTOL),
         "steps_uncertainty": bool(unc["max_F_norm"] <= 1 + 1e-12 and unc["reconstruction_error"] <= STEP_RTOL),
-        "steps_lemmas": bool(min(lem.values()) >= 0),
+        "steps_lemmas": bool(rb is not None and min(lem.values()) >= 0),
     }
 
 
@@ -463,7 +471,7 @@ def robot_points(n: int, seed: int, quick: bool = False) -> list[dict[str, Any]]
     dels = list(ranges.get("delay_distribution", {}).get("values", ["uniform"]))
     rng = np.random.default_rng(seed)
     pts = [{**{k: float(rb[k]) for k in names}, "disturbance": str(rb["disturbance"]), "h0": h0s[0],
-            "delays": dels[0], "quick": quick}]
+            "delays": dels[0], "quick": quick, "version": POINT_VERSION}]
     for i in range(1, n):
         p: dict[str, Any] = {}
         for k in names:
@@ -473,6 +481,7 @@ def robot_points(n: int, seed: int, quick: bool = False) -> list[dict[str, Any]]
         p["h0"] = str(h0s[(i // 2) % len(h0s)])
         p["delays"] = str(dels[(i // 4) % len(dels)])
         p["quick"] = quick
+        p["version"] = POINT_VERSION
         pts.append(p)
     return pts
 
