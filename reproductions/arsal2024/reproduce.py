@@ -1241,6 +1241,7 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
     )
     mix = study.mixed
     mix_ev = mix.result.events_per_agent(("trigger",))
+    free_T = np.array([int((e < mix.horizon).sum()) for e in study.normal.result.event_times(["trigger"])])
     rob, rob_text = _sweep_robustness(ledger, study, {
         "sigma-free (16)": lambda r: r["dyn_events_per_agent"] < r["per_events_per_agent"] and r["dyn_err_end"] <= r["per_err_end"],
         "mixed (16)": lambda r: r["mix_events_per_agent"] < r["per_events_per_agent"] and r["mix_err_end"] <= r["per_err_end"],
@@ -1254,8 +1255,8 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
         method="consensus_verify.sim.event_triggered.simulate (dynamic, static, PeriodicSampler); consensus_verify.sweep.run_sweep",
         inputs=SIM_INPUTS,
         robustness=rob,
-        headline=(f"periodic T = {matched[0]:g} s: {matched[1]} updates/agent vs {int(dyn_updates.min())}-{int(dyn_updates.max())} events (sigma-free); "
-                  f"mixed reading {int(mix_ev.min())}-{int(mix_ev.max())} over {mix.horizon:g} s" if matched is not None
+        headline=(f"{TL:g} s: periodic T = {matched[0]:g} s needs {matched[1]} updates/agent, the sigma-free rule {int(dyn_updates.min())}-{int(dyn_updates.max())}; "
+                  f"{mix.horizon:g} s: mixed reading {int(mix_ev.min())}-{int(mix_ev.max())} vs sigma-free {int(free_T.min())}-{int(free_T.max())}" if matched is not None
                   else "no periodic sampler matched the accuracy"),
         computed={
             "dynamic: events per agent over the long horizon": dyn_updates.tolist(),
@@ -1263,9 +1264,9 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
         },
         explanation=explanation
         + f" Under the mixed reading of (16) (sigma = {study.sigma:g}) the same initial conditions need "
-        f"{int(mix_ev.min())}-{int(mix_ev.max())} events per agent over {mix.horizon:g} s (sigma-free: "
-        f"{int(study.normal.result.events_per_agent(('trigger',))[0])}-... over {TL:g} s, see above): the reading "
-        f"changes the event counts. {rob_text}"
+        f"{int(mix_ev.min())}-{int(mix_ev.max())} events per agent over {mix.horizon:g} s (sigma-free reading: "
+        f"{int(free_T.min())}-{int(free_T.max())} over the same {mix.horizon:g} s): the reading changes the event "
+        f"counts by an order of magnitude. {rob_text}"
         + ("" if refuted else " The paper gives no event counts."),
         evidence=Evidence(
             numbers={
