@@ -15,7 +15,7 @@ queries; each is *linear* in the internal variable ``h_i`` and in
 isolation:
 
 * :class:`DynamicTrigger` -- the adaptive (dynamic) rule of Arsal et al.
-  (2024), eq. (16), as reconstructed in the project notes: agent ``i`` triggers
+  (2024), eq. (16), as reconstructed in ``reproductions/arsal2024/derivations.md``: agent ``i`` triggers
   when ``g_i = ||Bhat|| ||e_i||^2 - pi_i h_i >= 0`` with
   ``h_i' = -beta_i h_i - nu ||Bhat|| ||e_i||^2``, ``h_i(0) > 0``;
 * :class:`StaticTrigger` -- a constant threshold ``||Bhat|| ||e_i||^2 >= pi_i h_i(0)``
@@ -49,7 +49,7 @@ inter-event times.
 Examples
 --------
 >>> rule = DynamicTrigger(bhat_norm=37.79, pi=1.0, beta=0.6, nu=0.5, h0=1.0)
->>> bool(rule.satisfies_decay_condition)      # beta > (1 - nu) pi, notes e.10
+>>> bool(rule.satisfies_decay_condition)      # beta > (1 - nu) pi, needed by the corrected (41)
 True
 >>> c = rule.coefficients(3)
 >>> c.pi.shape, float(c.decay_rate[0])        # h_i >= h_i(0) exp(-(beta + nu pi) t)
@@ -193,8 +193,8 @@ class DynamicTrigger:
         \\qquad \\dot h_i = -\\beta_i h_i - \\nu ||\\hat B||\\,||e_i||^2,
 
     with ``Bhat = P B B^T P`` (so ``||Bhat|| = ||K||^2 / mu^2`` when ``K = mu B^T P``,
-    :func:`bhat_norm_from_gain`).  The signs are the project notes' reconstruction
-    (section d): it is the reading under which the paper's (17) and (18),
+    :func:`bhat_norm_from_gain`).  The signs are the reconstruction of
+    ``reproductions/arsal2024/derivations.md`` (section "The readings of rule (16)"): it is the reading under which the paper's (17) and (18),
     ``h_i(t) >= h_i(0) exp(-(beta_i + nu pi_i) t) > 0``, follow.
 
     Parameters
@@ -211,7 +211,7 @@ class DynamicTrigger:
     inconsistent per-agent lengths.
 
     The proof of Theorem 1 drops the term ``(1 - nu) ||Bhat|| ||e_i||^2 >= 0`` in
-    (41); that is legitimate only when ``beta_i > (1 - nu) pi_i`` (notes, e.10), a
+    (41); that is legitimate only when ``beta_i > (1 - nu) pi_i`` (derivations.md, "Step (41)"), a
     condition the paper does not state.  It is reported by
     :attr:`satisfies_decay_condition` / :meth:`decay_condition` and, when it
     fails, by an :class:`UnstatedConditionWarning` at construction (not an error:
@@ -244,7 +244,7 @@ class DynamicTrigger:
 
     @property
     def satisfies_decay_condition(self) -> bool:
-        """Whether ``beta_i > (1 - nu) pi_i`` for every agent (notes, Theorem 1 item 10)."""
+        """Whether ``beta_i > (1 - nu) pi_i`` for every agent (the corrected eq. (41))."""
         return bool(np.all(self.decay_condition() > 0))
 
     def coefficients(self, n_agents: int) -> TriggerCoefficients:
@@ -278,7 +278,7 @@ class StaticTrigger:
 
     This is the dynamic rule (16) with ``h_i`` frozen at ``h_i(0)`` (``beta = nu = 0``),
     the reading of the static comparison of Arsal et al. (2024), Sec. 4.3, used
-    by the project notes (section g).  The paper gives no threshold; deleting
+    by the reproduction (a guess; derivations.md, "The readings of rule (16)").  The paper gives no threshold; deleting
     ``h_i`` literally gives :class:`ZeroThresholdTrigger`, which fires continuously.
 
     Raises ``ValueError`` for non-positive ``bhat_norm``, ``pi`` or ``h0``.
@@ -614,7 +614,7 @@ def zeno_W0(W_initial: float, zeta: ArrayLike, P: ArrayLike) -> float:
 
 
 def disagreement_gain(adjacency: ArrayLike) -> float:
-    """``sigma* = min_{x perp 1, ||x|| = 1} ||L x||`` (the corrected Theorem 3, notes e.7).
+    """``sigma* = min_{x perp 1, ||x|| = 1} ||L x||`` (the corrected Theorem 3, derivations.md).
 
     For any stacked ``xhat`` and ``s = -(L (x) I) xhat``,
     ``||xhat_j - xhat_i|| <= 2 ||s|| / sigma*``.  It is positive iff the graph has
@@ -729,17 +729,17 @@ def zeno_bound(
     faster than ``D^+ ||e_i|| <= ||s_i'|| <= What_{0,i}`` (eq. (47)); hence (49)
     ``tau >= sqrt(pi_i h_i(0) / ||Bhat||) exp(-(beta_i + nu pi_i) t_{k+1} / 2) / What_{0,i}``.
     (The scraped (49) shows only ``pi_i h_i(0)``; the ``sqrt(. / ||Bhat||)`` is the
-    notes' placement from (47)-(48).)  They differ in ``What_0``:
+    placement from (47)-(48), derivations.md.)  They differ in ``What_0``:
 
     * ``form="paper"``, the printed (47):
       ``What_{0,i} = W_0 (||A|| + ||B K|| d_i + ||L_ob C|| ||L|| sqrt(N) / sqrt(lambda_min(Gamma)) + U)``
       with ``d_i = sum_j a_ij`` and ``||BK|| = mu ||B B^T P||``.  The factor
       printed as "(L N)" is unreadable in the source; ``||L|| sqrt(N)`` is the
-      notes' reading (``||L|| N`` is larger and only shrinks the bound).  The
+      reading used here (``||L|| N`` is larger and only shrinks the bound).  The
       printed derivation multiplies the ``x~`` term by ``W_0`` (it should be
       ``sqrt(V_o / lambda_min(Gamma))``), treats the held ``s_j(t_k^j)`` as
       ``s_i(t)``, and bounds the nonlinear term by the false Lemma 2.
-    * ``form="corrected"`` (notes, Theorem 3 item 7, from
+    * ``form="corrected"`` (derivations.md, "Theorem 3", from
       ``s_i' = A s_i + H sum_j a_ij (phi(xhat_j) - phi(xhat_i)) + B K sum_j a_ij
       (s_j(t_k^j) - s_i(t_k^i)) + L_ob C sum_j a_ij (x~_j - x~_i)``):
       ``What_{0,i} = ||A|| W_0 + 2 d_i ||B K|| W_0 + 2 d_i ||L_ob C|| X_0 + 2 d_i ||H|| U W_0 / sigma*``
