@@ -226,7 +226,7 @@ def make_ledger(tmp_path: Path, *, complete: bool = True) -> Ledger:
         method="consensus_verify.nonlinear.lemma2_counterexample",
         inputs={"U": "verbatim"},
         witness=Witness({"x": [1, -1, 0]}, "lhs <= rhs", lhs=2.5, rhs=1.0),
-        explanation="False for two neighbours.",
+        explanation="False for two neighbours (derivations: Lemma 2: the counterexample).",
         evidence=Evidence(text="x = (1, -1, 0) violates the bound."),
     )
     ledger.check(
@@ -423,6 +423,7 @@ def test_changes_coverage_and_derivations(written: tuple[Path, str]) -> None:
     assert 'id="deriv-lemma-2-the-counterexample"' in deriv
     assert 'id="deriv-lemma-2-the-counterexample-2"' in deriv  # duplicate headings stay unique
     assert "<table>" in deriv and "<script>" not in deriv and "&lt;script&gt;" in deriv
+    assert '<a href="#deriv-lemma-2-the-counterexample">' in card(html, "lemma-2")
 
 
 def test_paper_page_escapes_text(written: tuple[Path, str]) -> None:

@@ -53,7 +53,7 @@ from .claims import (
     to_jsonable,
 )
 from .provenance import Provenance
-from .report_derivations import load_derivations
+from .report_derivations import Derivations, load_derivations
 from .report_performance import load_benchmarks, render_performance, write_performance
 
 __all__ = [
@@ -314,6 +314,24 @@ def _claim_rows(ledger: Ledger, figure_files: Mapping[str, str]) -> list[dict[st
     return rows
 
 
+def _link_derivations(rows: list[dict[str, Any]], derivations: Derivations | None) -> None:
+    """Give each claim the derivation sections its words name (``row["derivations"]``).
+
+    A section is linked when its heading (at least 8 characters, "Fan et al.: ..." title
+    excluded) appears in the claim's headline, explanation or evidence text.
+    """
+    headings = [] if derivations is None else [
+        (text, anchor) for level, text, anchor in derivations.headings if level >= 2 and len(text) >= 8
+    ]
+    for row in rows:
+        words = " ".join(
+            [row.get("headline", ""), row.get("explanation", ""), row["evidence"].get("text", "")]
+        ).lower()
+        row["derivations"] = [
+            {"text": text, "anchor": anchor} for text, anchor in headings if text.lower() in words
+        ]
+
+
 def _summary_view(rows: list[dict[str, Any]]) -> dict[str, Any]:
     flaws = [r for r in rows if r["verdict"] == Verdict.FLAW.value]
     numeric = [r for r in rows if r["published"] is not None and r["verdict"] != "not recorded"]
@@ -417,6 +435,8 @@ def render_paper(ledger: Ledger, provenance: Provenance, *, error: str | None = 
     spec = ledger.spec
     figure_files = {f.name: f"figures/{_slug(f.name)}.svg" for f in ledger.figures.values()}
     rows = _claim_rows(ledger, figure_files)
+    derivations = load_derivations(spec.directory)
+    _link_derivations(rows, derivations)
     recon, recon_counts = _reconstruction(spec)
     counts = ledger.verdict_counts()
     claim_ids = {c.id for c in spec.claims}
@@ -437,7 +457,7 @@ def render_paper(ledger: Ledger, provenance: Provenance, *, error: str | None = 
             coverage=_coverage_view(ledger),
             reconstruction=recon,
             reconstruction_counts=recon_counts,
-            derivations=load_derivations(spec.directory),
+            derivations=derivations,
             provenance=provenance.as_dict(),
             notes=ledger.notes,
             error=error,
