@@ -448,12 +448,12 @@ class Shared:
         ``extra`` names further guessed inputs and how the sweep treats them (e.g. an input that
         does not enter the swept quantity).
         """
-        return Robustness.from_sweep(self.robot_sweep, column, {**self.varied(*self.ROBOT_GUESSES), **extra},
-                                     reading=reading)
+        return Robustness.from_sweep(self.robot_sweep, column,
+                                     {**self.varied(*self.ROBOT_GUESSES, "k"), **extra}, reading=reading)
 
     def robot_inputs(self, **extra: str) -> dict[str, str]:
         """The inputs of a claim that rests on the example's robot (statuses of published.toml)."""
-        return {"robot parameters M, I_v, I_w, r, l (garbled)": "guess", "noise input G (unreadable)": "guess",
+        return {"robot parameters M, I_v, I_w, r, l, k (garbled)": "guess", "noise input G (unreadable)": "guess",
                 "yaw damping b (from the consensus azimuth 2.3)": "reconstructed",
                 "robot structure (32)-(33)": "reconstructed", "T, delay ranges, eta": "structure", **extra}
 
