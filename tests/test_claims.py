@@ -531,7 +531,9 @@ def test_a_guess_input_without_robustness_is_refused(ledger: Ledger) -> None:
 
 @pytest.mark.parametrize(
     ("holding", "verdict"),
-    [(8, Verdict.REPRODUCED), (5, Verdict.CONSISTENT), (0, Verdict.DEVIATES)],
+    # fraction 1, just below 1, partial, just above 0, and 0
+    [(8, Verdict.REPRODUCED), (7, Verdict.CONSISTENT), (5, Verdict.CONSISTENT),
+     (1, Verdict.CONSISTENT), (0, Verdict.DEVIATES)],
 )
 def test_robustness_fraction_decides_a_guessed_claim(
     ledger: Ledger, holding: int, verdict: Verdict
