@@ -1327,16 +1327,25 @@ def claim_zeno_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
         U=study.U_design, H=study.H,
     )  # fmt: skip
     min_mix = zeno_bound(study.rule, form="corrected", **kw_m).min_ratio(mix.result.event_times())
+    # the tightest valid slope bound: U = 3 k max(|v|, |v^|)^2 along each run (a smaller U gives a larger bound)
+    kw_n = dict(kw_m, W_initial=W_sup)
+    U_n = cubic_drag_U(study.k_drag, max(n.max_abs_v, n.max_abs_vhat))
+    U_m = cubic_drag_U(study.k_drag, max(mix.max_abs_v, mix.max_abs_vhat))
+    tight_n = zeno_bound(study.rule, form="corrected", **dict(kw_n, U=U_n)).min_ratio(times)
+    tight_m = zeno_bound(study.rule, form="corrected", **dict(kw_m, U=U_m)).min_ratio(mix.result.event_times())
+    ratios4 = [min_c, min_mix, tight_n, tight_m]
     ledger.check(
         "zeno-bound-49",
         predicate=Predicate("every inter-event time >= the corrected bound (49) (ratio >= 1); slack = min ratio - 1",
                             min_c - 1.0),
         method=zeno_bound,
-        computed={"min tau / bound: printed What_0, corrected What_0": [min_p, min_c], "mixed reading, corrected": min_mix},
+        computed={"min tau / bound: printed What_0, corrected What_0": [min_p, min_c], "mixed reading, corrected": min_mix,
+                  "corrected with the tightest valid U (sigma-free, mixed)": [tight_n, tight_m]},
         inputs={**SIM_INPUTS, "W(0) replaced by the measured sup W (15 infeasible)": "reconstructed",
                 "factor '(||L|| N)' of (47)": "reconstructed", "slope bound U": "guess"},
-        robustness=Robustness(_varied(ledger, "rule_reading", "v_region"), 2, int(min_c >= 1) + int(min_mix >= 1),
-                              "the corrected (49) bounds every inter-event time of the base run under each reading"),
+        robustness=Robustness(_varied(ledger, "rule_reading", "v_region"), 4, sum(int(r >= 1) for r in ratios4),
+                              "the corrected (49) bounds every inter-event time of the base run, under each reading, "
+                              "with U of the region |v| <= 1.1 m/s and with the tightest U the run needs"),
         headline=f"(49) holds along the runs (min ratio {min_c:.3g} sigma-free, {min_mix:.3g} mixed); its derivation (47) is flawed (step-47-what0)",
         explanation=(
             f"Along the dynamic run every inter-event time exceeds both bounds: min ratio "
