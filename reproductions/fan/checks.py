@@ -479,7 +479,7 @@ def claim_case_b_stated_state(ledger: Ledger, ctx: Context, sh: Any) -> None:
             "u(k-2)] (row 1: round-off). After a loss the actuator keeps the input it holds, which is then no "
             "longer u(k-2): the paper's state and its (15) (of which only the first row is readable) cannot "
             "describe repeated losses. The reconstructed Psi_2 of the register model does (claim "
-            "reduction-steps, with losses; derivations.md, Case B)."
+            "reduction-steps, with losses; derivations.md, Case B: the register model)."
         ),
         evidence=Evidence(numbers=rows, text=(
             "Property test: tests/test_closed_loop.py::test_case_b_paper_coordinates_agree_exactly_without_loss.")),
@@ -529,7 +529,7 @@ def claim_robot_assumptions(ledger: Ledger, ctx: Context, sh: Any) -> None:
             "The robot's A = diag(-a, [[0, 1], [0, -b]]) has distinct eigenvalues -a, 0, -b (a, b > 0), so it is "
             "diagonalisable; B acts on v and omega, (A, B) is stabilisable (the uncontrollable direction would "
             "have to be theta without omega, which B reaches through omega), C = I. Note the eigenvalue 0: the "
-            "paper's 'without loss of generality nonzero' fails (claim paper-F-form)."
+            "paper's 'without loss of generality nonzero' fails (claim paper-F-form; derivations.md, The example's robot)."
         ),
         evidence=Evidence(numbers={"a, b, beta_v, beta_omega": _r([co.a, co.b, co.beta_v, co.beta_omega], 6),
                                    "assumptions across the plausible robots": [bool(r["assumptions_hold"]) for r in rb.rows]},
@@ -574,7 +574,9 @@ def claim_reduction_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
         robustness=_step_robustness(sh, "steps_reduction", "the same errors are within tolerance for that robot (own gains)"),
         computed={"largest relative error": worst},
         headline=f"the reduction (4)-(7) and the asynchronous form hold on the example to {worst:.1g} (with losses, both cases)",
-        explanation="",
+        explanation=("M L = Lbar M, the entries l_ij - l_1j, the decoupling with lambda = 5 and the event maps of "
+                     "the lost-event map and of Case B: the register model reproduce the full network step by step "
+                     "(derivations.md, The reduction)."),
         evidence=Evidence(numbers={f"case {c}": _r(v, 3) for c, v in errs.items()}, text=(
             "Property tests that generalise these steps: tests/test_graphs.py::test_reduction_identity, "
             "tests/test_sim_networked.py::test_reduced_model_reproduces_the_full_network, "
@@ -597,7 +599,7 @@ def claim_discretisation_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
         robustness=_step_robustness(sh, "steps_discretisation", "the same checks pass for that robot"),
         computed=_r(e, 3),
         headline=f"the sampled models (8), (9), (12), (13) are exact (vs solve_ivp: {e['sampled_vs_ode']:.1g} relative)",
-        explanation="",
+        explanation="Exact zero-order-hold models with the delay inside the period (derivations.md, Sampled models).",
         evidence=Evidence(numbers=_r(e, 3), text=(
             "Property tests: tests/test_sampled.py (discretisation vs solve_ivp, B0 + B1 = B_T), "
             "tests/test_closed_loop.py::test_case_b_register_model_is_the_sampled_loop.")),
@@ -619,7 +621,8 @@ def claim_uncertainty_bound(ledger: Ledger, ctx: Context, sh: Any) -> None:
         headline=f"with admissible a_i, ||F(tau)|| <= {e['max_F_norm']:.6g} and the decomposition is exact ({e['reconstruction_error']:.1g})",
         explanation=(
             "Holds on the nonzero eigenvalues of the robot's A with the paper's a_i rule; at the zero eigenvalue "
-            "the printed form is undefined and its affine limit is used (claim paper-F-form)."),
+            "the printed form is undefined and its affine limit is used (claim paper-F-form; derivations.md, The "
+            "delay decomposition)."),
         evidence=Evidence(numbers=_r(e, 4), text=(
             "Property tests: tests/test_uncertainty.py::test_paper_form_reconstructs_and_bounds_F, "
             "::test_paper_form_unstable_or_refuses_zero.")),
@@ -659,7 +662,7 @@ def claim_augmented_loop_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
         robustness=_step_robustness(sh, "steps_lemmas", "the lemma checks hold on that robot's certified loops"),
         computed=_r({**lem, "coordinate map gap": coord_gap}, 4),
         headline=f"Lemmas 1-4 and the proof steps hold on the certified loops of both cases (smallest margin {slack:.2g})",
-        explanation="",
+        explanation="The standard lemmas as the proofs use them, on the example's own loops (derivations.md, Lemmas 1-4).",
         evidence=Evidence(numbers=_r({**lem, "coordinate map gap": coord_gap}, 4), text=(
             "Property tests: tests/test_synthesis_sampled_hinf.py (Petersen form, Schur signs), tests/test_ads.py "
             "(Lemma 2 bound, best alphas), tests/test_closed_loop.py::test_paper_and_minimal_coordinates_agree_via_map.")),
@@ -718,7 +721,8 @@ def claim_case_b_delay_wording(ledger: Ledger, ctx: Context, sh: Any) -> None:
                         relation="lower end of the case-B delays < T", lhs=lo, rhs=sh.T),
         computed={"T": sh.T, "tau range B": [lo, hi]},
         headline="a slip: Fig. 9's text calls the long delay (0.01 s < tau < 0.02 s > T) 'short'",
-        explanation="A wording slip without consequence: the case-B delay exceeds one sampling period (case B, m = 2).",
+        explanation=("A wording slip without consequence: the case-B delay exceeds one sampling period (case B, m = 2; "
+                     "derivations.md, Sampled models)."),
         evidence=Evidence(numbers={"T": sh.T, "case B": [lo, hi]}),
     )
 

@@ -559,6 +559,7 @@ def claim_reduced_laplacian_eigenvalues(ledger: Ledger, ctx: Context, sh: Shared
         # ~ n * eps * ||Lbar|| ~ 1e-14); 1e-12 leaves room for that and nothing else.
         tolerance=Tolerance(1e-12, "abs", "integer matrix; floating-point round-off only"),
         inputs={"adjacency of the complete graph (Sec. 5, Fig. 4 text)": "verbatim"},
+        explanation="For the complete digraph L = N I - 11' and Lbar = N I exactly (derivations.md, The reduction).",
         evidence=Evidence(
             numbers={
                 "max_abs_imag_part": float(np.max(np.abs(eig_bar.imag))),
@@ -691,7 +692,8 @@ def claim_consensus_values(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "complete graph is balanced (1'L = 0), so sum_i u_i = 0 whenever all agents share one "
             "sample/delay/loss event, the mean follows the open loop, and w = (0, 1, 1/b) is a left null "
             "vector of A. What breaks it: per-agent (independent) delays and losses -- what the paper's "
-            "per-node TrueTime simulation does -- and noise (a random walk of the invariant); numbers below."
+            "per-node TrueTime simulation does -- and noise (a random walk of the invariant); numbers below "
+            "(derivations.md, Why the consensus azimuth is 2.3)."
         ),
         evidence=Evidence(numbers=numbers, figures=["consensus-azimuth", "fig6-states", "fig8-states"]),
     )
@@ -752,7 +754,8 @@ def claim_convergence_times(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             f"speed; the published azimuth time corresponds to a decay of ln(50)/{pub[1]:g} s = "
             f"{math.log(1 / sf) / pub[1]:.3f} 1/s). At s K the v time is {at_s[0]:.1f} s (published {pub[0]:g} s): "
             f"v decays at least at the open-loop rate a = {a:.2f} 1/s of the guessed robot, which depends only on "
-            "the guessed mass, wheel inertia and radius -- so these numbers say nothing about the paper's robot."
+            "the guessed mass, wheel inertia and radius -- so these numbers say nothing about the paper's robot "
+            "(derivations.md, What cannot be reproduced)."
         )
         ledger.compare(
             f"convergence-times-{fig}",
@@ -848,7 +851,7 @@ def claim_longer_delay_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             + ("With one and the same gain the longer delay alone hardly matters -- it even converges slightly "
                "faster here (same-gain rows) -- so the slowdown comes from the design, not from the delay: the "
                "paper's causal reading ('the time delay is longer, so the convergence time is longer') is not "
-               "supported, only the figure-to-figure observation."
+               "supported, only the figure-to-figure observation (derivations.md, What cannot be reproduced)."
                if not same_ok else
                "With one and the same gain the longer delay also slows the loop (same-gain rows).")
         ),
@@ -912,7 +915,7 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "expected-trajectory model gives ratios near 1, far below the published +5-13 %. Per-node "
             "(independent) delays and losses, as in the paper's TrueTime network, do not produce the slowdown "
             "either (rows 'per-node events'; claim common-events). Across the plausible robots the "
-            "expected-trajectory times show no slowdown (robustness)."
+            "expected-trajectory times show no slowdown (robustness; derivations.md, Robustness over the guessed inputs)."
         ),
         evidence=Evidence(numbers=rows, figures=["fig6-states", "fig7-states"]),
     )
@@ -1395,7 +1398,8 @@ def claim_paper_F_form(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "eigen-channel) is valid at lambda = 0; the generic full-block form (D = delta I, F = (B0(tau) - "
             "B0(tau_c))/delta) has an envelope equal to the real variation of B0 and certifies the largest "
             f"alpha_1 here. The choice of form alone moves the certifiable log-rate by a factor {log_ratio:.1f} "
-            "(paper hybrid vs generic; on the guessed robot -- the flaw itself holds for every parameter value)."
+            "(paper hybrid vs generic; on the guessed robot -- the flaw itself holds for every parameter value; "
+            "derivations.md, The delay decomposition)."
         ),
         evidence=Evidence(numbers=rows, figures=["alpha-region"]),
     )
