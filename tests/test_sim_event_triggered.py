@@ -54,7 +54,12 @@ from consensus_verify.sim.event_triggered import (
     simulate_reference,
 )
 from consensus_verify.synthesis.observer_consensus import bounded_real_certificate
-from consensus_verify.testing.strategies import digraphs
+from consensus_verify.testing.strategies import (
+    TriggerParameters,
+    digraphs,
+    plants,
+    trigger_parameters,
+)
 from consensus_verify.triggering import (
     DynamicTrigger,
     PeriodicSampler,
@@ -85,6 +90,44 @@ def _drag(X: np.ndarray) -> np.ndarray:
 
 def _rule() -> DynamicTrigger:
     return DynamicTrigger(BHAT, pi=1.0, beta=0.6, nu=0.5, h0=1.0)  # notes' guesses
+
+
+@st.composite
+def _et_setups(draw: st.DrawFn) -> tuple[EventTriggeredNetwork, np.ndarray, np.ndarray, float]:
+    """Several plants for the simulator: the AUV example (with cubic drag) or a random stable
+    linear plant (2..4 states, 1..2 inputs and outputs) with small gains on a random digraph.
+
+    The random gains are scaled so that the loop stays stable: ``||L_ob|| <= 0.1`` (A has real
+    parts <= -0.5), ``||K|| <= 0.1 / (1 + max in-degree)``; an unstable loop makes the trigger
+    near-Zeno (the error grows ever faster), which is a property of the loop, not of the
+    simulator, and only slows the example down."""
+    adj = draw(digraphs(2, 5, "strongly_connected", weighted=True))
+    seed = draw(st.integers(0, 2**32 - 1))
+    if draw(st.booleans()):
+        x0, xh0 = _initial(adj.shape[0], seed)
+        return _network(adj), x0, xh0, BHAT
+    A, B, C = draw(plants(min_states=2, max_states=4, max_inputs=2, max_outputs=2, stability="stable"))
+    rng = np.random.default_rng(seed)
+    n, p, r = A.shape[0], B.shape[1], C.shape[0]
+    K = rng.standard_normal((p, n))
+    K *= 0.1 / (1.0 + adj.sum(axis=1).max()) / np.linalg.norm(K, 2)
+    Lob = rng.standard_normal((n, r))
+    Lob *= 0.1 / np.linalg.norm(Lob, 2)
+    net = EventTriggeredNetwork(A, B, C, K, Lob, adj)
+    x0 = rng.uniform(-1.0, 1.0, (adj.shape[0], n))
+    xh0 = x0 + 0.1 * rng.standard_normal(x0.shape)
+    return net, x0, xh0, bhat_norm_from_gain(K, 1.0)
+
+
+# pi in [0.1, 4] and h0 in [0.5, 3]: thresholds pi h0 >= 0.05 keep the event count (and the
+# reference's per-event restarts) bounded over the 1.5 s horizons
+_SIM_TRIGGERS = trigger_parameters(h0_range=(0.5, 3.0))
+
+
+def _dyn(bhat: float, tp: TriggerParameters) -> DynamicTrigger:
+    with warnings.catch_warnings():  # beta <= (1 - nu) pi is allowed here (simulation only)
+        warnings.simplefilter("ignore", UnstatedConditionWarning)
+        return DynamicTrigger(bhat, pi=tp.pi, beta=tp.beta, nu=tp.nu, h0=tp.h0)
 
 
 def _network(adj: np.ndarray, **kw: object) -> EventTriggeredNetwork:
@@ -139,18 +182,13 @@ def _threshold_at_events(res: object, rule: DynamicTrigger | StaticTrigger) -> n
 @pytest.mark.properties
 @pytest.mark.paper("arsal2024")
 @settings(max_examples=_SIM_EXAMPLES)
-@given(
-    adj=digraphs(2, 5, "strongly_connected", weighted=True),
-    seed=st.integers(0, 2**32 - 1),
-    static=st.booleans(),
-)
+@given(setup=_et_setups(), static=st.booleans(), tp=_SIM_TRIGGERS)
 def test_event_times_agree_with_solve_ivp_reference(
-    adj: np.ndarray, seed: int, static: bool
+    setup: tuple, static: bool, tp: TriggerParameters
 ) -> None:
     """Event times of the fast simulator equal solve_ivp's with terminal events (same sequence, |dt| <= 1e-8 s)."""
-    net = _network(adj)
-    x0, xh0 = _initial(adj.shape[0], seed)
-    rule = StaticTrigger(BHAT, pi=1.0, h0=0.05) if static else _rule()
+    net, x0, xh0, bhat = setup
+    rule = StaticTrigger(bhat, pi=tp.pi, h0=0.05 * tp.h0) if static else _dyn(bhat, tp)
     fast = simulate(net, rule, x0, xh0, 1.5, dt=DT)
     ref = simulate_reference(net, rule, x0, xh0, 1.5)
     _assert_same_events(fast, ref, EVENT_TOL)
@@ -189,15 +227,14 @@ def test_reference_keeps_simultaneous_dynamic_events() -> None:
 @pytest.mark.properties
 @pytest.mark.paper("arsal2024")
 @settings(max_examples=_SIM_EXAMPLES)
-@given(adj=digraphs(2, 5, "strongly_connected", weighted=True), seed=st.integers(0, 2**32 - 1))
+@given(setup=_et_setups(), tp=_SIM_TRIGGERS)
 def test_trigger_function_nonpositive_between_events_and_zero_at_events(
-    adj: np.ndarray, seed: int
+    setup: tuple, tp: TriggerParameters
 ) -> None:
     """Rule (16): g_i = ||Bhat|| ||e_i||^2 - pi_i h_i <= 0 between events and = 0 at each event (no late event)."""
-    net = _network(adj)
-    x0, xh0 = _initial(adj.shape[0], seed)
-    rule = _rule()
-    c = rule.coefficients(adj.shape[0])
+    net, x0, xh0, bhat = setup
+    rule = _dyn(bhat, tp)
+    c = rule.coefficients(x0.shape[0])
     for res in (
         simulate(net, rule, x0, xh0, 1.5, dt=DT, n_eval=1501),
         simulate_reference(net, rule, x0, xh0, 1.5, n_eval=1501),
@@ -205,7 +242,9 @@ def test_trigger_function_nonpositive_between_events_and_zero_at_events(
         # between events (grid, 1 ms apart): strictly below the threshold up to round-off
         assert np.all(res.g <= 1e-12 * c.pi * res.h), res.method
         trig = res.event_cause == CAUSES.index("trigger")
-        assert trig.any()
+        if not trig.any():  # a slowly moving example may not trigger: g < threshold throughout
+            assert res.g.max() < 0, res.method
+            continue
         rel = np.abs(res.event_g[trig]) / _threshold_at_events(res, rule)[trig]
         assert rel.max() <= G_REL_TOL, (res.method, rel.max())
 
@@ -213,18 +252,18 @@ def test_trigger_function_nonpositive_between_events_and_zero_at_events(
 @pytest.mark.properties
 @pytest.mark.paper("arsal2024")
 @settings(max_examples=_SIM_EXAMPLES)
-@given(adj=digraphs(2, 5, "strongly_connected", weighted=True), seed=st.integers(0, 2**32 - 1))
-def test_h_stays_above_eq18_lower_bound(adj: np.ndarray, seed: int) -> None:
+@given(setup=_et_setups(), tp=_SIM_TRIGGERS)
+def test_h_stays_above_eq18_lower_bound(setup: tuple, tp: TriggerParameters) -> None:
     """(18): along trajectories h_i(t) >= h_i(0) exp(-(beta_i + nu pi_i) t) > 0."""
-    net = _network(adj)
-    x0, xh0 = _initial(adj.shape[0], seed)
-    rule = _rule()
+    net, x0, xh0, bhat = setup
+    N = x0.shape[0]
+    rule = _dyn(bhat, tp)
     res = simulate(net, rule, x0, xh0, 3.0, n_eval=3001)
     # relative slack 1e-9: h is integrated with a local error ~1e-12 per step,
     # and the bound is tight only where ||Bhat|| ||e||^2 = pi h (at events)
-    lb = rule.h_lower_bound(res.t, adj.shape[0])
+    lb = rule.h_lower_bound(res.t, N)
     assert np.all(res.h >= lb * (1 - 1e-9))
-    ev_lb = rule.h_lower_bound(res.event_time, adj.shape[0])[
+    ev_lb = rule.h_lower_bound(res.event_time, N)[
         np.arange(res.event_time.size), res.event_agent
     ]
     assert np.all(res.event_h >= ev_lb * (1 - 1e-9))

@@ -25,7 +25,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from consensus_verify.sampled import discretize_delayed, zoh_integral
-from consensus_verify.testing.strategies import delay_ranges, delays, plants
+from consensus_verify.testing.strategies import delay_ranges, delays, plants, rotating_plants
 from consensus_verify.uncertainty import (
     RECONSTRUCTION_TOL,
     DelayUncertainty,
@@ -201,6 +201,41 @@ def test_generic_delta_is_a_guaranteed_bound(case) -> None:  # type: ignore[no-u
     assert delta >= grid_max
     unc = delay_uncertainty(A, B, T, rng, form="generic", n_grid=17)
     assert unc.max_F_norm(fine[::4]) <= 1.0
+
+
+@st.composite
+def _rotating_case(draw: st.DrawFn):  # type: ignore[no-untyped-def]
+    T = draw(PERIODS)
+    rng = draw(delay_ranges(0.0, T, min_width=0.5 * T))
+    plant = draw(rotating_plants(span=rng[1] - rng[0], turns=(2.0, 8.0), max_states=3))
+    return plant, T, rng
+
+
+@pytest.mark.properties
+@pytest.mark.paper("fan")
+@settings(max_examples=max(5, settings().max_examples // 4))
+@given(case=_rotating_case())
+def test_generic_delta_bound_under_fast_rotation(case) -> None:  # type: ignore[no-untyped-def]
+    """Generic form with a plant turning 2..8 rad over the delay range: delta bounds the true
+    variation on a 128-cell grid, ||F(tau)|| <= 1 between the 16 design cells, and delta exceeds
+    the grid maximum by at most the documented cell allowance (half a cell times the slope bound)."""
+    (A, B, _), T, rng = case
+    lo, hi = rng
+    n_grid = 17
+    delta, grid_max = generic_delta_bound(A, B, T, rng, n_grid=n_grid)
+    b0c = zoh_integral(A, B, T - 0.5 * (lo + hi))[1]
+    fine = np.linspace(lo, hi, 8 * 16 + 1)
+    true_max = max(float(np.linalg.norm(zoh_integral(A, B, T - t)[1] - b0c, 2)) for t in fine)
+    assert delta >= true_max >= 0.0
+    # the documented construction: per cell (L + R + Delta M_k)/2 <= max(L, R) + Delta M_k / 2,
+    # M_k = e^{||A|| Delta} ||e^{A h} B|| <= e^{||A|| Delta} max_h ||e^{A h} B||  (h in [T-hi, T-lo])
+    cell = (hi - lo) / (n_grid - 1)
+    slope = max(float(np.linalg.norm(zoh_integral(A, B, T - t)[0] @ B, 2)) for t in fine)
+    allowance = cell / 2 * np.exp(np.linalg.norm(A, 2) * cell) * slope * (1 + 1e-9) + 1e-9 * (1 + np.abs(b0c).max())
+    assert delta <= grid_max + allowance, (delta, grid_max, allowance)
+    unc = delay_uncertainty(A, B, T, rng, form="generic", n_grid=n_grid)
+    assert unc.max_F_norm(fine) <= 1.0
+    _check_reconstruction(unc, [lo, hi, 0.5 * (lo + hi), lo + 0.3 * (hi - lo)])
 
 
 # ---------------------------------------------------------------------------------------------

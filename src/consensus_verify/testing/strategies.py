@@ -51,6 +51,10 @@ __all__ = [
     "delays",
     "delay_ranges",
     "loss_rates",
+    "delay_cases",
+    "rotating_plants",
+    "TriggerParameters",
+    "trigger_parameters",
     "similarity_condition_bound",
     "STABLE_REAL_PARTS",
     "UNSTABLE_REAL_PARTS",
@@ -622,3 +626,136 @@ def loss_rates(lo: float = 0.0, hi: float = 1.0) -> SearchStrategy[float]:
         lo_f, hi_f, exclude_min=not closed_lo, exclude_max=not closed_hi, allow_nan=False
     )
     return st.one_of(st.sampled_from(simple), generic) if simple else generic
+
+
+# ----------------------------------------------------------------------------------------------
+# delay cases, fast rotation, trigger parameters
+# ----------------------------------------------------------------------------------------------
+
+
+@st.composite
+def _delay_case(draw: DrawFn, T: float, max_m: int, random_range: bool) -> tuple[int, tuple[float, float]]:
+    m = int(draw(st.integers(1, max_m)))
+    lo, hi = (m - 1) * T, m * T
+    if not random_range:
+        return m, (lo, hi)
+    a, b = draw(delay_ranges(lo, hi, min_width=0.05 * T))
+    if m > 1 and b - (m - 1) * T <= 1e-9 * T:  # keep tau_max inside case m (tau > (m-1) T)
+        b = hi
+    return m, (float(a), float(b))
+
+
+def delay_cases(
+    T: float, max_m: int = 4, random_range: bool = True
+) -> SearchStrategy[tuple[int, tuple[float, float]]]:
+    """``(m, (tau_min, tau_max))``: a delay case ``m`` in ``1..max_m`` and a delay range inside it.
+
+    Case ``m`` is ``(m-1) T < tau <= m T`` (case 1: ``0 <= tau <= T``), Fan et al.'s
+    cases A (m = 1) and B (m = 2) and the longer ones a network meets when the delay
+    exceeds several periods (the held input then comes from ``m - 1`` periods back, which
+    exercises every register of a delay line).  With ``random_range`` the range is a random
+    sub-interval of the case of width at least ``0.05 T`` (:func:`delay_ranges`), else the
+    whole case.  Shrinks to ``m = 1`` and the whole case.
+    """
+    TT = check_finite_scalar(T, "T")
+    if TT <= 0:
+        raise ValueError(f"T must be > 0, got {TT}")
+    if int(max_m) < 1:
+        raise ValueError(f"max_m must be >= 1, got {max_m}")
+    return _delay_case(TT, int(max_m), bool(random_range))
+
+
+@st.composite
+def _rotating_plant(
+    draw: DrawFn, span: float, turns: tuple[float, float], n_states: tuple[int, int], n_inputs: tuple[int, int],
+    real_part: tuple[float, float],
+) -> Plant:
+    n = int(draw(st.integers(*n_states)))
+    p = int(draw(st.integers(*n_inputs)))
+    turn = float(draw(st.one_of(st.sampled_from([turns[1], turns[0]]), st.floats(*turns))))
+    omega = turn / span
+    sigma = float(draw(st.one_of(st.sampled_from([0.0, real_part[0]]), st.floats(*real_part))))
+    J = np.zeros((n, n))
+    J[:2, :2] = [[sigma, omega], [-omega, sigma]]
+    for k in range(2, n):
+        J[k, k] = float(draw(st.sampled_from(STABLE_REAL_PARTS)))
+    seed = int(draw(st.integers(0, 2**16)))
+    rng = np.random.default_rng(seed)
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    S = Q @ np.diag(rng.uniform(1.0, 2.0, n))  # cond(S) <= 2
+    A = S @ J @ np.linalg.inv(S)
+    B = S @ np.vstack([np.eye(2, p)[:, :p] if p <= 2 else np.eye(2, p), rng.integers(-1, 2, (n - 2, p))])
+    C = np.eye(n)
+    return Plant(np.asarray(A, float), np.asarray(B, float), C)
+
+
+def rotating_plants(
+    span: float,
+    turns: tuple[float, float] = (2.0, 8.0),
+    min_states: int = 2,
+    max_states: int = 3,
+    min_inputs: int = 1,
+    max_inputs: int = 2,
+    real_part: tuple[float, float] = (-1.0, 0.5),
+) -> SearchStrategy[Plant]:
+    """Plants with a fast rotation: a pair ``sigma +- i omega`` with ``omega span`` in ``turns`` radians.
+
+    ``span`` is the length of the interval the property integrates over (a delay range, a
+    sampling period): over it the flow ``exp(A t)`` turns by several radians, the regime in
+    which bounds on ``F(tau) = int exp(A s) ds``-type terms (the generic delay-uncertainty
+    form) are hardest, and in which a bound that holds only for slow rotation fails.
+    ``A = S J S^{-1}`` with ``J = blkdiag([[sigma, omega], [-omega, sigma]], stable reals)``,
+    ``cond(S) <= 2``; ``B`` acts on the rotating pair (controllable pair), ``C = I``.
+    Tries the extreme turn values first; shrinks to ``n = 2``, the largest turn, ``sigma = 0``.
+    """
+    sp = check_finite_scalar(span, "span")
+    if sp <= 0:
+        raise ValueError(f"span must be > 0, got {sp}")
+    lo, hi = (check_finite_scalar(t, "turns") for t in turns)
+    if not 0 < lo <= hi:
+        raise ValueError(f"turns must satisfy 0 < lo <= hi, got {turns}")
+    _check_sizes(min_states, max_states, "states", 2)
+    _check_sizes(min_inputs, max_inputs, "inputs", 1)
+    return _rotating_plant(sp, (lo, hi), (int(min_states), int(max_states)),
+                           (int(min_inputs), int(max_inputs)), (float(real_part[0]), float(real_part[1])))
+
+
+class TriggerParameters(NamedTuple):
+    """Parameters of the dynamic event-triggering rule (Arsal et al. (2024), eqs. (16)-(17))."""
+
+    pi: float
+    beta: float
+    nu: float
+    h0: float
+
+
+@st.composite
+def _trigger_parameters(draw: DrawFn, stated_condition: bool, h0_range: tuple[float, float]) -> TriggerParameters:
+    pi = float(draw(st.one_of(st.sampled_from([1.0, 0.25, 3.0]), st.floats(0.1, 4.0))))
+    nu = float(draw(st.one_of(st.sampled_from([0.5, 0.1, 0.9]), st.floats(0.05, 0.95))))
+    if stated_condition:  # beta > (1 - nu) pi, by construction
+        beta = (1.0 - nu) * pi + float(draw(st.one_of(st.sampled_from([0.1, 1.0]), st.floats(0.01, 2.0))))
+    else:
+        beta = float(draw(st.one_of(st.sampled_from([0.6, 0.1, 2.0]), st.floats(0.05, 3.0))))
+    lo, hi = h0_range
+    simple = [x for x in (1.0, lo, hi) if lo <= x <= hi]
+    h0 = float(draw(st.one_of(st.sampled_from(simple), st.floats(lo, hi))))
+    return TriggerParameters(pi, beta, nu, h0)
+
+
+def trigger_parameters(
+    stated_condition: bool = False, h0_range: tuple[float, float] = (0.01, 5.0)
+) -> SearchStrategy[TriggerParameters]:
+    """``(pi, beta, nu, h0)`` for the dynamic trigger: ``pi, beta, h0 > 0``, ``0 < nu < 1``.
+
+    ``pi`` in ``[0.1, 4]``, ``nu`` in ``[0.05, 0.95]``, ``beta`` in ``[0.05, 3]``, ``h0`` in
+    ``h0_range`` (default ``[0.01, 5]``; simple values first: ``pi = 1``, ``nu = 0.5``,
+    ``beta = 0.6``, ``h0 = 1``, then the ends).  A simulation property bounds the event rate
+    through ``h0_range`` (the threshold is ``pi h``).  With ``stated_condition``
+    ``beta > (1 - nu) pi`` holds by construction (the condition the proof of Theorem 1 needs
+    in step (41)).
+    """
+    lo, hi = _bounds(h0_range[0], h0_range[1], "h0_min", "h0_max")
+    if lo <= 0:
+        raise ValueError(f"h0_range must be positive, got {h0_range}")
+    return _trigger_parameters(bool(stated_condition), (lo, hi))
