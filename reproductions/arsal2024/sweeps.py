@@ -55,6 +55,7 @@ import numpy as np
 
 from consensus_verify.claims import load_paper_spec
 from consensus_verify.graphs import is_strongly_connected, laplacian
+from consensus_verify.nonlinear import CubicDrag
 from consensus_verify.plants import auv_double_integrator
 from consensus_verify.runner import import_paper_module
 from consensus_verify.sim.event_triggered import EventTriggeredNetwork, simulate
@@ -359,11 +360,15 @@ def _add_graph_sweep(ledger: Any, ctx: Any) -> None:
 
 _readings = import_paper_module(HERE, "_readings")
 _study_metrics = _readings  # the trajectory metrics live in _readings.py (picklable by value)
-ROBUSTNESS_VERSION = 4  # part of every point: bump to invalidate cached rows when the metrics change
+ROBUSTNESS_VERSION = 5  # part of every point: bump to invalidate cached rows when the metrics change
 
 
 def _fast_drag(X: np.ndarray) -> np.ndarray:
     return -DRAG * X[:, 3:6] ** 3
+
+
+#: One drag object for every batched network (simulate_batch needs the same phi; the numba kernel a CubicDrag).
+_DRAG_OBJ = CubicDrag(DRAG, 1.1, state_dim=6, indices=(3, 4, 5))
 
 
 def _run_metrics(res: Any, horizon: float, window: float, prefix: str) -> dict[str, Any]:
@@ -404,64 +409,110 @@ def _stopped(prefix: str, exc: Exception) -> dict[str, Any]:
     return {f"{prefix}_stopped": str(exc)[:120]}
 
 
+def _point_setup(params: dict[str, Any], seed: int) -> dict[str, Any]:
+    """The data of one robustness point: graph, initial states, zeta, the sigma-free rule."""
+    from consensus_verify.graphs import laplacian as _lap
+    from consensus_verify.graphs import left_null_vector
+
+    adj = np.asarray(params["adjacency"], dtype=float)
+    x0, xh0 = initial_states_in(adj.shape[0], seed, float(params["pos_range"]), float(params["vel_range"]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        dyn = DynamicTrigger(BHAT, pi=params["pi"], beta=params["beta"], nu=params["nu"], h0=params["h0"])
+    return {"adj": adj, "x0": x0, "xh0": xh0, "zeta": left_null_vector(_lap(adj), normalization="l2"), "dyn": dyn}
+
+
+def _batched_runs(prefix: str, nets: list[Any], rules: list[Any], sets: list[dict[str, Any]], T: float,
+                  n_eval: int, maxev: int) -> list[Any]:
+    """simulate_batch over the points; a batch that stops (too many events) is rerun network by network."""
+    from consensus_verify.sim.batched import simulate_batch
+    from consensus_verify.sim.event_triggered import TooManyEventsError
+
+    X0 = np.stack([d["x0"] for d in sets])
+    Xh0 = np.stack([d["xh0"] for d in sets])
+    try:
+        return list(simulate_batch(nets, rules, X0, Xh0, T, n_eval=n_eval, max_events=maxev))
+    except TooManyEventsError:
+        out: list[Any] = []
+        for b in range(len(nets)):
+            try:
+                out.extend(simulate_batch([nets[b]], [rules[b]], X0[b], Xh0[b], T, n_eval=n_eval, max_events=maxev))
+            except TooManyEventsError as exc:
+                out.append(exc)
+        return out
+
+
+def _single_run(prefix: str, params: dict[str, Any], d: dict[str, Any], net: Any, T: float, n_eval: int,
+                maxev: int) -> Any:
+    """The runs of one point that are not batched: periodic sampling, the mixed and relative readings."""
+    from consensus_verify.triggering import MixedTrigger, PeriodicSampler, RelativeStaticTrigger
+
+    if prefix == "per":
+        return simulate(net, PeriodicSampler(params["period"]), d["x0"], d["xh0"], T, n_eval=n_eval)
+    if prefix == "mix":
+        rule: Any = MixedTrigger(BHAT, params["sigma"], d["zeta"], params["pi"], params["beta"], params["nu"],
+                                 params["h0"])
+    else:
+        rule = RelativeStaticTrigger(BHAT, params["sigma"], d["zeta"])
+    return _readings.simulate_rule(A, B, C, H, K, L_OB, d["adj"], _fast_drag, rule, d["x0"], d["xh0"], T,
+                                   n_eval=n_eval, max_events=maxev)
+
+
+def robust_batch(params_list: list[dict[str, Any]], seeds: list[int]) -> list[dict[str, Any]]:
+    """Robustness points in one batch (the ``batch=`` function of run_sweep; rows as :func:`robust_point`).
+
+    The sigma-free, constant-static and link-failure runs of all points go through
+    :func:`consensus_verify.sim.batched.simulate_batch` (a network gives the same events alone or
+    in any batch); periodic sampling (:func:`simulate`) and the mixed and relative readings
+    (``_readings.simulate_rule``) run point by point.
+    """
+    from consensus_verify.sim.event_triggered import LinkFailure, TooManyEventsError
+    from consensus_verify.triggering import StaticTrigger
+
+    if len({float(p["horizon"]) for p in params_list}) != 1 or len({float(p["window"]) for p in params_list}) != 1:
+        raise ValueError("a robustness batch needs one horizon and one window")
+    T, w = float(params_list[0]["horizon"]), float(params_list[0]["window"])
+    n_eval = int(round(T * 50)) + 1
+    sets = [_point_setup(p, s) for p, s in zip(params_list, seeds, strict=True)]
+    fails = [LinkFailure(float(f["start"]), float(f["end"]), tuple((int(i) - 1, int(j) - 1) for i, j in f["links"]))
+             for f in _INPUTS["link_failures"]["intervals"]]
+    nets = [EventTriggeredNetwork(A, B, C, K, L_OB, d["adj"], H=H, phi=_DRAG_OBJ) for d in sets]
+    fnets = [EventTriggeredNetwork(A, B, C, K, L_OB, d["adj"], H=H, phi=_DRAG_OBJ, link_failures=fails) for d in sets]
+    maxev = max(int(p.get("max_events", 20000)) for p in params_list)
+    batched = {
+        "dyn": _batched_runs("dyn", nets, [d["dyn"] for d in sets], sets, T, n_eval, maxev),
+        "cst": _batched_runs("cst", nets, [StaticTrigger(BHAT, p["static_threshold"], 1.0) for p in params_list],
+                             sets, T, n_eval, maxev),
+        "fail": _batched_runs("fail", fnets, [d["dyn"] for d in sets], sets, T, n_eval, maxev),
+    }
+    rows = []
+    for b, (params, d) in enumerate(zip(params_list, sets, strict=True)):
+        out: dict[str, Any] = {"decay_condition": float(d["dyn"].decay_condition().min()), "max_events": maxev}
+        results: dict[str, Any] = {k: v[b] for k, v in batched.items()}
+        for prefix in ("per", "mix", "rel"):
+            try:
+                results[prefix] = _single_run(prefix, params, d, nets[b], T, n_eval, maxev)
+            except TooManyEventsError as exc:
+                results[prefix] = exc
+        for prefix in ("dyn", "cst", "per", "mix", "rel", "fail"):
+            res = results[prefix]
+            if isinstance(res, Exception):
+                out.update(_stopped(prefix, res))
+                continue
+            out[f"{prefix}_stopped"] = ""
+            out.update(_run_metrics(res, T, w, prefix))
+        rows.append(out)
+    return rows
+
+
 def robust_point(params: dict[str, Any], seed: int) -> dict[str, Any]:
     """One point of the robustness sweep: all readings of (16) and both static rules on one draw.
 
     ``params``: ``adjacency`` (a graph that fits the published zeta), ``pi, beta, nu, h0,
-    sigma, static_threshold, pos_range, vel_range, horizon, window, period, v_region``;
-    the initial conditions come from ``seed``.
+    sigma, static_threshold, pos_range, vel_range, horizon, window, period``; the initial
+    conditions come from ``seed``.  The same rows as :func:`robust_batch` (a batch of one).
     """
-    from consensus_verify.graphs import laplacian as _lap
-    from consensus_verify.graphs import left_null_vector
-    from consensus_verify.sim.event_triggered import LinkFailure, TooManyEventsError
-    from consensus_verify.triggering import (
-        MixedTrigger,
-        PeriodicSampler,
-        RelativeStaticTrigger,
-        StaticTrigger,
-    )
-
-    adj = np.asarray(params["adjacency"], dtype=float)
-    N = adj.shape[0]
-    T, w = float(params["horizon"]), float(params["window"])
-    n_eval = int(round(T * 50)) + 1
-    x0, xh0 = initial_states_in(N, seed, float(params["pos_range"]), float(params["vel_range"]))
-    zeta = left_null_vector(_lap(adj), normalization="l2")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        dyn = DynamicTrigger(BHAT, pi=params["pi"], beta=params["beta"], nu=params["nu"], h0=params["h0"])
-    out: dict[str, Any] = {
-        "decay_condition": float(dyn.decay_condition().min()),
-        "max_events": int(params.get("max_events", 20000)),
-    }
-    net = EventTriggeredNetwork(A, B, C, K, L_OB, adj, H=H, phi=_fast_drag)
-    maxev = out["max_events"]
-    runs: list[tuple[str, Any]] = [
-        ("dyn", lambda: simulate(net, dyn, x0, xh0, T, n_eval=n_eval, max_events=maxev)),
-        ("cst", lambda: simulate(net, StaticTrigger(BHAT, params["static_threshold"], 1.0), x0, xh0, T,
-                                 n_eval=n_eval, max_events=maxev)),
-        ("per", lambda: simulate(net, PeriodicSampler(params["period"]), x0, xh0, T, n_eval=n_eval)),
-        ("mix", lambda: _readings.simulate_rule(
-            A, B, C, H, K, L_OB, adj, _fast_drag,
-            MixedTrigger(BHAT, params["sigma"], zeta, params["pi"], params["beta"], params["nu"], params["h0"]),
-            x0, xh0, T, n_eval=n_eval, max_events=maxev)),
-        ("rel", lambda: _readings.simulate_rule(
-            A, B, C, H, K, L_OB, adj, _fast_drag, RelativeStaticTrigger(BHAT, params["sigma"], zeta),
-            x0, xh0, T, n_eval=n_eval, max_events=maxev)),
-    ]
-    fails = [LinkFailure(float(f["start"]), float(f["end"]), tuple((int(i) - 1, int(j) - 1) for i, j in f["links"]))
-             for f in _INPUTS["link_failures"]["intervals"]]
-    fnet = EventTriggeredNetwork(A, B, C, K, L_OB, adj, H=H, phi=_fast_drag, link_failures=fails)
-    runs.append(("fail", lambda: simulate(fnet, dyn, x0, xh0, T, n_eval=n_eval, max_events=maxev)))
-    for prefix, run in runs:
-        try:
-            res = run()
-        except TooManyEventsError as exc:
-            out.update(_stopped(prefix, exc))
-            continue
-        out[f"{prefix}_stopped"] = ""
-        out.update(_run_metrics(res, T, w, prefix))
-    return out
+    return robust_batch([params], [seed])[0]
 
 
 def robustness_points(spec_inputs: dict[str, Any], ranges: dict[str, Any], family: Any, n: int,
@@ -506,6 +557,6 @@ def run_robustness(ctx: Any, points: list[dict[str, Any]]) -> SweepResult:
     _picklable_by_value()
     ctx.progress(f"robustness sweep: {len(points)} points x 6 runs")
     res = run_sweep(robust_point, points, seed=ctx.seed("robustness-sweep"), cache_dir=ctx.cache_dir,
-                    n_jobs=2, progress=False)
+                    n_jobs=2, progress=False, batch=robust_batch, batch_size=max(1, (len(points) + 1) // 2))
     ctx.progress(f"robustness sweep: {res.computed} computed, {res.cached} from the cache")
     return res
