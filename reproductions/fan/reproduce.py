@@ -494,6 +494,41 @@ class Shared:
         return out
 
     @cached_property
+    def redesigned(self) -> dict[tuple[str, float], Any]:
+        """Gains re-designed at each second loss rate (corrected theorems at that eta), with their times.
+
+        ``{(case, eta): (K, expected-trajectory times) or None}`` (``None``: no certified gain with
+        eq. (16) at that rate on the alpha_2 grid).
+        """
+        self.ctx.progress("gains re-designed at the second loss rates (both cases)")
+        t0 = time.perf_counter()
+        pl = self.robot.plant
+        out: dict[tuple[str, float], Any] = {}
+        sigmas = (6.0,) if self.quick else (3.0, 6.0, 12.0)
+        for case in ("A", "B"):
+            for e2 in self.second_etas:
+                prob = SampledConsensusProblem.create(pl.A, pl.B, pl.C, pl.G, self.lam, self.T, self.tau_range(case),
+                                                      e2, case=case)  # type: ignore[arg-type]
+                bld = SampledHinfSynthesis(prob)
+                best = None
+                for sg in sigmas:
+                    a2 = math.exp(-sg * self.T)
+                    a1 = max_certifiable_alpha1(bld, a2, rtol=self.rtol)
+                    if math.isfinite(a1) and (best is None or a1**e2 * a2 ** (1 - e2) > best[0]):
+                        best = (a1**e2 * a2 ** (1 - e2), a1, a2)
+                res = None
+                if best is not None and best[0] > 1:
+                    a1 = math.exp((0.5 * math.log(best[0]) - (1 - e2) * math.log(best[2])) / e2)
+                    try:
+                        res = synthesize(prob, alphas=(a1, best[2]), builder=bld, n_grid=21 if self.quick else 41)
+                    except SynthesisError:
+                        res = None
+                out[(case, e2)] = None if res is None else (res.K, analysis.mean_trajectory_settling(
+                    prob, res.K, e2, self.x0, self.horizon(case), float(self.sim_cfg["settle_fraction"])))
+        self._timed("synthesis: gains re-designed per loss rate", t0)
+        return out
+
+    @cached_property
     def synth_ms(self) -> SynthesisResult:
         """Mean-square mode (derivations.md, A gamma of the right kind), case A: certified gamma_ms."""
         self.ctx.progress("case A, mean-square mode: rate, gamma, certificate")
@@ -879,6 +914,21 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         for e2 in sh.second_etas:
             t2 = sh.mean_times(case, e2, scale=s)
             rows[f"case {case}, gain x{s:.3g} (paper-like speed): times at eta {e2:g} / eta {sh.eta:g}"] = _r(t2 / t9, 4)
+    # the other reading of the design rule: a gain re-designed at each loss rate (eq. (16) depends on eta)
+    red_hold = []
+    for e2 in sh.second_etas:
+        ok_e2 = True
+        for case in ("A", "B"):
+            got = sh.redesigned[(case, e2)]
+            base_t = sh.mean_times(case, sh.eta)
+            if got is None:
+                rows[f"re-designed at eta {e2:g}, case {case}"] = "no certified gain with eq. (16) at this rate"
+                ok_e2 = False
+                continue
+            rows[f"re-designed at eta {e2:g}, case {case}: expected-trajectory times vs the eta-0.9 design [s]"] = _r(
+                [list(got[1]), list(base_t)], 4)
+            ok_e2 = ok_e2 and bool(np.all(got[1] > base_t))
+        red_hold.append(ok_e2)
     pub = {f: sh._published_time(f) for f in FIGURE_CONFIG}
     rows["published: Fig. 7 / Fig. 6"] = _r(np.asarray(pub["fig7"]) / np.asarray(pub["fig6"]), 4)
     rows["published: Fig. 9 / Fig. 8"] = _r(np.asarray(pub["fig9"]) / np.asarray(pub["fig8"]), 4)
@@ -893,15 +943,16 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         inputs=sh.robot_inputs(**{"gain K (the suite's certified gains; the paper's are garbled)": "reconstructed",
                                   "second loss rate": "guess", "noise intensity q": "guess",
                                   "definition of the convergence time": "guess",
-                                  "initial held input h0": "guess", "delay distribution": "guess"}),
-        robustness=sh.robot_robustness(
+                                  "initial held input h0": "guess", "delay distribution": "guess",
+                                  "design rule for the second loss rate": "guess"}),
+        robustness=_with_redesign(sh.robot_robustness(
             "more_loss_slower", "the expected-trajectory times at both second rates exceed those at eta = 0.9 "
-            "in every coordinate, both cases (each with the gain certified for that robot)",
+            "in every coordinate, both cases (one gain for all rates, certified for that robot)",
             **{"second loss rate": sh.varied("second_eta")["second_eta"],
                "noise intensity q": "does not enter the expected trajectory (zero-mean noise)",
                "definition of the convergence time": sh.varied("settle_fraction")["settle_fraction"],
                "initial held input h0": sh.varied("h0")["h0"],
-               "delay distribution": sh.varied("delay_distribution")["delay_distribution"]}),
+               "delay distribution": sh.varied("delay_distribution")["delay_distribution"]}), sh, red_hold),
         computed={"smallest paired change minus 2 standard errors [s]": slack,
                   "the same with per-node events [s]": min(indep_slacks)},
         headline=("a higher loss rate slows every coordinate" if ok else
@@ -915,7 +966,12 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "expected-trajectory model gives ratios near 1, far below the published +5-13 %. Per-node "
             "(independent) delays and losses, as in the paper's TrueTime network, do not produce the slowdown "
             "either (rows 'per-node events'; claim common-events). Across the plausible robots the "
-            "expected-trajectory times show no slowdown (robustness; derivations.md, Robustness over the guessed inputs)."
+            "expected-trajectory times show no slowdown (robustness; derivations.md, Robustness over the guessed inputs). "
+            "The other reading of the design rule -- a gain re-designed for the higher loss rate, whose certifiable "
+            "rate is smaller -- does slow some cases (rows 're-designed'), as the longer delay does through its "
+            "smaller gain; it holds for both cases at "
+            + (", ".join(f"eta {e:g}" for e, h in zip(sh.second_etas, red_hold, strict=True) if h) or "neither second rate")
+            + "."
         ),
         evidence=Evidence(numbers=rows, figures=["fig6-states", "fig7-states"]),
     )
@@ -1137,6 +1193,15 @@ def _synthesis_numbers(res: SynthesisResult, sh: Shared, case: str) -> dict[str,
         "cross-check": "skipped (--quick)" if xc is None else f"{xc.solver}: {xc.status}, margin t = {_r(xc.value or float('nan'), 3)}",
         "mean-square radius at eta (exact test)": _r(res.ms_radius, 6),
     }
+
+
+def _with_redesign(rob: Robustness, sh: Shared, red_hold: list[bool]) -> Robustness:
+    """Add the re-designed-gain reading (the reproduction's robot, one point per second rate) to a record."""
+    return Robustness(
+        varied={**rob.varied, "design rule for the second loss rate": sh.varied("design_rule")["design_rule"]},
+        points=rob.points + len(red_hold), holding=rob.holding + sum(red_hold),
+        reading=rob.reading + "; the re-designed reading at the reproduction's robot adds one point per second rate",
+    )
 
 
 def _cert(c: Any) -> Any:
