@@ -30,7 +30,7 @@ from consensus_verify.sim.networked import (
     simulate_network,
     simulate_reduced,
 )
-from consensus_verify.testing.strategies import digraphs, plants
+from consensus_verify.testing.strategies import delay_cases, digraphs, plants
 
 T = 0.05
 STEPS = 40
@@ -43,10 +43,6 @@ RTOL = 1e-9
 
 def _gain(seed: int, p: int, n: int) -> np.ndarray:
     return 0.2 * np.random.default_rng(seed).standard_normal((p, n))
-
-
-def _range(m: int) -> tuple[float, float]:
-    return (0.0, T) if m == 1 else ((m - 1) * T, m * T)
 
 
 def _direct(
@@ -94,22 +90,27 @@ def _direct(
         digraphs(min_nodes=2, max_nodes=4, kind="rooted"),
         digraphs(min_nodes=2, max_nodes=4, kind="strongly_connected", weighted=True),
     ),
-    m=st.sampled_from([1, 2]),
+    case=delay_cases(T, max_m=4),
     kind=st.sampled_from(["common", "independent"]),
     seed=st.integers(0, 2**32 - 1),
 )
 def test_vectorised_simulator_is_the_per_agent_loop(
-    plant: tuple, adj: np.ndarray, m: int, kind: str, seed: int
+    plant: tuple, adj: np.ndarray, case: tuple, kind: str, seed: int
 ) -> None:
-    """The vectorised simulation (continuous delays) equals a per-agent loop of the delayed protocol, eq. (3)."""
+    """The vectorised simulation (continuous delays) equals a per-agent loop of the delayed protocol, eq. (3).
+
+    Delay cases m = 1..4 (tau up to 4 T: the held input comes from up to 3 periods back, every
+    register of the delay line is used) and random delay ranges inside each case."""
     A, B, _ = plant
     N, n, p = adj.shape[0], A.shape[0], B.shape[1]
+    m, rng_tau = case
     K = _gain(seed, p, n)
     x0 = np.random.default_rng(seed + 1).standard_normal((N, n))
     steps = 12
-    ev = sample_events(steps, 1, N, T, _range(m), 0.7, kind=kind, delay_levels=None, seed=seed)  # type: ignore[arg-type]
-    res = simulate_network(A, B, K, adj, x0, T=T, tau_range=_range(m), eta=0.7, steps=steps,
+    ev = sample_events(steps, 1, N, T, rng_tau, 0.7, kind=kind, delay_levels=None, seed=seed)  # type: ignore[arg-type]
+    res = simulate_network(A, B, K, adj, x0, T=T, tau_range=rng_tau, eta=0.7, steps=steps,
                            events=ev, delay_levels=None, store="all")
+    assert np.all((ev.tau >= (m - 1) * T) & (ev.tau <= m * T))  # the drawn case is what runs
     ref = _direct(A, B, K, adj, x0, ev.tau[:, 0], ev.received[:, 0], kind)
     assert res.x is not None
     assert np.abs(res.x[0] - ref).max() <= RTOL * max(1.0, float(np.abs(ref).max()))
@@ -135,10 +136,10 @@ def test_delay_table_matches_discretize_delayed() -> None:
 @given(
     plant=plants(min_states=1, max_states=3, max_inputs=2),
     adj=digraphs(min_nodes=2, max_nodes=5, kind="strongly_connected", weighted=True),
-    m=st.sampled_from([1, 2]),
+    case=delay_cases(T, max_m=4),
     seed=st.integers(0, 2**32 - 1),
 )
-def test_reduced_model_reproduces_the_full_network(plant: tuple, adj: np.ndarray, m: int, seed: int) -> None:
+def test_reduced_model_reproduces_the_full_network(plant: tuple, adj: np.ndarray, case: tuple, seed: int) -> None:
     """With common events, z = x_i - x_1 of the N-agent simulation follows the reduced model with Lbar (eq. (5))."""
     A, B, _ = plant
     N, n, p = adj.shape[0], A.shape[0], B.shape[1]
@@ -146,11 +147,11 @@ def test_reduced_model_reproduces_the_full_network(plant: tuple, adj: np.ndarray
     rng = np.random.default_rng(seed)
     x0 = rng.standard_normal((2, N, n))
     w = 1e-2 * rng.standard_normal((STEPS, 2, N, n))
-    full = simulate_network(A, B, K, adj, x0, T=T, tau_range=_range(m), eta=0.8, steps=STEPS, runs=2,
+    full = simulate_network(A, B, K, adj, x0, T=T, tau_range=case[1], eta=0.8, steps=STEPS, runs=2,
                             seed=seed, noise=w, store="all", keep_events=True, delay_levels=64)
     assert full.events is not None and full.x is not None
     Lbar = reduced_laplacian(laplacian(adj))
-    red = simulate_reduced(A, B, K, Lbar, reduce_state(x0), T=T, tau_range=_range(m), eta=0.8,
+    red = simulate_reduced(A, B, K, Lbar, reduce_state(x0), T=T, tau_range=case[1], eta=0.8,
                            events=full.events, noise=np.matmul(reduction_matrix(N), w))
     assert red.x is not None
     z_full = reduce_state(full.x)
@@ -200,16 +201,16 @@ def test_decoupled_subsystems_reproduce_the_reduced_model(plant: tuple, adj: np.
 @given(
     plant=plants(min_states=1, max_states=3, max_inputs=2),
     adj=digraphs(min_nodes=2, max_nodes=5, kind="undirected", weighted=True),
-    m=st.sampled_from([1, 2]),
+    case=delay_cases(T, max_m=4),
     seed=st.integers(0, 2**32 - 1),
 )
-def test_mean_follows_the_open_loop_on_balanced_graphs(plant: tuple, adj: np.ndarray, m: int, seed: int) -> None:
+def test_mean_follows_the_open_loop_on_balanced_graphs(plant: tuple, adj: np.ndarray, case: tuple, seed: int) -> None:
     """Balanced graph + common events: sum_i u_i = 0, so mean(x(k)) = A_d^k mean(x(0)) exactly (notes G)."""
     A, B, _ = plant
     N, n, p = adj.shape[0], A.shape[0], B.shape[1]
     K = _gain(seed, p, n)
     x0 = np.random.default_rng(seed).standard_normal((N, n))
-    res = simulate_network(A, B, K, adj, x0, T=T, tau_range=_range(m), eta=0.8, steps=STEPS, seed=seed,
+    res = simulate_network(A, B, K, adj, x0, T=T, tau_range=case[1], eta=0.8, steps=STEPS, seed=seed,
                            store="all", delay_levels=64)
     assert res.x is not None
     Ad = discretize_delayed(A, B, T, 0.0).Ad
@@ -342,7 +343,7 @@ def _sim(**over: object) -> object:
 @pytest.mark.parametrize(
     "over, match",
     [
-        (dict(eta=1.0), "eta"),
+        (dict(eta=1.5), "eta"),  # eta = 1 (loss-free) is allowed
         (dict(eta=0.0), "eta"),
         (dict(tau_range=(0.005, 0.015)), "spans two delay cases"),
         (dict(x0=np.zeros((4, 3))), "x0 must have shape"),
