@@ -693,3 +693,22 @@ def test_p_not_positive_definite_is_reported(robot_a: tuple) -> None:
         pc = next(c for c in cert.checks if c.name == "P > 0")
         assert pc.margin == pytest.approx(tol * rel, rel=1e-9)
         assert pc.passed is ok
+
+
+def test_inequalities_default_supply_scale_is_one_and_integer_input_is_converted() -> None:
+    """s defaults to 1 (an unscaled supply rate) in every form; small-integer inputs are read as
+    floats (int8 products would wrap around) -- each form equals its float64 evaluation."""
+    psi = np.array([[100, 1], [0, 90]], dtype=np.int8)
+    Gt = np.array([[1], [2]], dtype=np.int8)
+    Ct = np.array([[3, 1]], dtype=np.int8)
+    X = np.array([[100, 0], [0, 50]], dtype=np.int8)
+    f = [a.astype(float) for a in (psi, Gt, Ct, X)]
+    Gs = np.array([[90, 1], [0, 60]], dtype=np.int8)
+    a, g = 0.9, 2.0
+    assert np.array_equal(pform_inequality(*f, a, g), pform_inequality(*f, a, g, 1.0))
+    assert np.array_equal(xform_inequality(psi, Gt, Ct, X, a, g), xform_inequality(*f, a, g, 1.0))
+    assert np.array_equal(dilated_inequality(psi, Gt, Ct, X, Gs, a, g),
+                          dilated_inequality(*f, Gs.astype(float), a, g, 1.0))  # fmt: skip
+    assert np.array_equal(ms_pform_inequality(f[0], f[0].T, 0.3, f[1], f[2], f[3], a, g),
+                          ms_pform_inequality(f[0], f[0].T, 0.3, f[1], f[2], f[3], a, g, 1.0))  # fmt: skip
+    assert np.array_equal(pform_inequality(psi, Gt, Ct, X, a, g), pform_inequality(*f, a, g))
