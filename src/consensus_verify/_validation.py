@@ -81,7 +81,13 @@ def as_vector(value: ArrayLike, name: str, *, size: int | None = None) -> FloatA
 
 
 def check_finite_scalar(value: Any, name: str) -> float:
-    """Return ``value`` as a finite float, or raise ``ValueError`` naming it."""
+    """Return ``value`` as a finite float, or raise ``ValueError`` naming it.
+
+    A complex value is refused even when its imaginary part is zero: ``float()`` of a numpy
+    complex would silently drop the imaginary part (a ComplexWarning, then a wrong answer).
+    """
+    if np.iscomplexobj(value):
+        raise ValueError(f"{name} must be a real number, got the complex value {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError) as exc:

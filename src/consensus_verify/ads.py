@@ -504,7 +504,8 @@ def ms_spectral_radius(
     Exact for i.i.d. Bernoulli events (arrival probability ``eta`` in (0, 1)) and
     i.i.d. delays independent of the events, with the expectation over the given
     delay samples and ``weights``.  (Fan et al. certify stability via Lemma 2
-    instead; this is the exact test the notes use to compare, section F.)
+    instead; this exact test is what the reproduction compares it with:
+    ``reproductions/fan/derivations.md``, "The Corollary".)
 
     Examples
     --------

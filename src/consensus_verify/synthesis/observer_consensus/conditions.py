@@ -284,7 +284,8 @@ def check_condition14(
 def condition15_matrix(
     A: ArrayLike, B: ArrayLike, H: ArrayLike, P: ArrayLike, data: ControllerLMIData
 ) -> FloatArray:
-    """Left side of Arsal et al. (2024), eq. (15) (reconstructed signs, notes e):
+    """Left side of Arsal et al. (2024), eq. (15) (reconstructed signs; ``reproductions/arsal2024/derivations.md``,
+    "Corrected Theorem 1"):
 
     ``A^T P + P A - kappa P B B^T P + zeta_M Lambda P^2 + zeta_M P H H^T P + U^2 zeta_m^-1 I``,
 
@@ -347,7 +348,8 @@ def lmi45_matrix(
 ) -> FloatArray:
     """Arsal et al. (2024), eq. (45), ``Phi = S A^T + A S - kappa B B^T + zeta_M Lambda I``.
 
-    * ``form="printed"`` -- the layout parsed from the paper (notes e):
+    * ``form="printed"`` -- the layout parsed from the paper
+      (``reproductions/arsal2024/derivations.md``, "Theorem 2 and the (45) obstruction"):
       ``[[Phi, zeta_M H, U I, S], [*, -I, 0, 0], [*, *, -zeta_m I, 0], [*, *, *, -thetabar I]]``,
       Schur complement ``Phi + zeta_M^2 H H^T + U^2 zeta_m^-1 I + theta S^2``;
     * ``form="congruence"`` -- the exact congruence of (15) by ``S = P^-1``:
