@@ -14,11 +14,15 @@ from consensus_verify import graphs
 from consensus_verify.testing import strategies as cvst
 from consensus_verify.testing.strategies import (
     Plant,
+    TriggerParameters,
+    delay_cases,
     delay_ranges,
     delays,
     digraphs,
     loss_rates,
     plants,
+    rotating_plants,
+    trigger_parameters,
 )
 
 EPS = float(np.finfo(float).eps)
@@ -320,3 +324,76 @@ def test_delay_and_rate_argument_errors() -> None:
         loss_rates(0.0, 1.5)
     with pytest.raises(ValueError, match="finite"):
         loss_rates(0.0, float("nan"))
+
+
+
+# ------------------------------------------------------------------------------------------
+# delay cases, fast rotation, trigger parameters
+# ------------------------------------------------------------------------------------------
+
+
+@pytest.mark.properties
+@given(T=st.sampled_from([0.01, 0.1, 1.0]), max_m=st.integers(1, 4), data=st.data())
+def test_delay_cases_stay_inside_their_case(T: float, max_m: int, data: st.DataObject) -> None:
+    """(m, (lo, hi)): 1 <= m <= max_m, (m-1) T <= lo < hi <= m T, hi > (m-1) T, width >= 0.05 T."""
+    from consensus_verify.closed_loop import delay_case_of_range
+
+    m, (lo, hi) = data.draw(delay_cases(T, max_m=max_m))
+    assert 1 <= m <= max_m
+    assert (m - 1) * T <= lo < hi <= m * T * (1 + 1e-15)
+    assert hi - lo >= 0.05 * T * (1 - 1e-9)
+    assert delay_case_of_range((lo, hi), T)[0] == m  # the library reads the same case
+
+
+def test_delay_cases_reach_every_case_and_whole_ranges() -> None:
+    for m in range(1, 5):
+        find(delay_cases(0.1, max_m=4), lambda c, m=m: c[0] == m)  # type: ignore[misc]
+    assert find(delay_cases(0.1, max_m=4, random_range=False), lambda c: True) == (1, (0.0, 0.1))
+    with pytest.raises(ValueError, match="max_m"):
+        delay_cases(0.1, max_m=0)
+    with pytest.raises(ValueError, match="T must be > 0"):
+        delay_cases(0.0)
+
+
+@pytest.mark.properties
+@given(span=st.sampled_from([0.01, 0.1, 0.5]), data=st.data())
+def test_rotating_plants_turn_as_promised(span: float, data: st.DataObject) -> None:
+    """The fast pair sigma +- i omega has omega * span in [2, 8] rad; B reaches the pair."""
+    A, B, C = data.draw(rotating_plants(span, turns=(2.0, 8.0)))
+    ev = np.linalg.eigvals(A)
+    turn = float(np.abs(ev.imag).max()) * span
+    assert 2.0 * (1 - 1e-9) <= turn <= 8.0 * (1 + 1e-9)
+    assert C.shape == (A.shape[0], A.shape[0])
+    ctrb = np.hstack([np.linalg.matrix_power(A, k) @ B for k in range(A.shape[0])])
+    # the rotating pair is controllable: rank of the pair's part of the Krylov matrix
+    w, V = np.linalg.eig(A.T)
+    for k in np.flatnonzero(np.abs(w.imag) > 0):
+        assert np.abs(V[:, k].conj() @ ctrb).max() > 1e-9
+
+
+def test_rotating_plants_reach_both_ends_and_refuse_bad_input() -> None:
+    find(rotating_plants(0.1), lambda p: abs(np.linalg.eigvals(p.A).imag).max() * 0.1 > 7.9)
+    find(rotating_plants(0.1), lambda p: abs(np.linalg.eigvals(p.A).imag).max() * 0.1 < 2.1)
+    with pytest.raises(ValueError, match="span"):
+        rotating_plants(0.0)
+    with pytest.raises(ValueError, match="turns"):
+        rotating_plants(0.1, turns=(3.0, 2.0))
+
+
+@pytest.mark.properties
+@given(tp=trigger_parameters(), tps=trigger_parameters(stated_condition=True))
+def test_trigger_parameters_ranges(tp: TriggerParameters, tps: TriggerParameters) -> None:
+    """pi in [0.1, 4], 0 < nu < 1, beta, h0 > 0; stated_condition: beta > (1 - nu) pi."""
+    for t in (tp, tps):
+        assert 0.1 <= t.pi <= 4.0 and 0.05 <= t.nu <= 0.95 and t.beta > 0 and 0.01 <= t.h0 <= 5.0
+    assert tps.beta > (1 - tps.nu) * tps.pi
+
+
+def test_trigger_parameters_cover_pi_other_than_one() -> None:
+    """The property that a simulator honours pi needs pi != 1 (the issue's surviving pi bug)."""
+    find(trigger_parameters(), lambda t: abs(t.pi - 1.0) > 0.5)
+    find(trigger_parameters(), lambda t: t.beta <= (1 - t.nu) * t.pi)  # the unstated-condition case
+    tp = find(trigger_parameters(h0_range=(0.5, 3.0)), lambda t: True)
+    assert 0.5 <= tp.h0 <= 3.0
+    with pytest.raises(ValueError, match="h0_range"):
+        trigger_parameters(h0_range=(0.0, 1.0))

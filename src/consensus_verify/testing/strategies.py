@@ -684,7 +684,7 @@ def _rotating_plant(
     Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
     S = Q @ np.diag(rng.uniform(1.0, 2.0, n))  # cond(S) <= 2
     A = S @ J @ np.linalg.inv(S)
-    B = S @ np.vstack([np.eye(2, p)[:, :p] if p <= 2 else np.eye(2, p), rng.integers(-1, 2, (n - 2, p))])
+    B = S @ np.vstack([np.eye(2, p), rng.integers(-1, 2, (n - 2, p))])  # unit columns on the pair
     C = np.eye(n)
     return Plant(np.asarray(A, float), np.asarray(B, float), C)
 
