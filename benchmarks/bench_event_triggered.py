@@ -73,7 +73,7 @@ DEFAULT_DT = float(inspect.signature(simulate).parameters["dt"].default)
 SCALING_N = (6, 12, 25, 50, 100, 200, 500, 1000)
 SCALING_HORIZON = 5.0
 GLOBAL_SCALING_N = (6, 12, 25)  # the global engine, for comparison (it grows ~N^3.3)
-SINGLE_FOR_BATCH = 4  # networks of the batch also run one by one on the global fast path
+SINGLE_FOR_BATCH = 3  # networks of the batch also run one by one on the global fast path
 
 
 def _max_event_error(a: EventTriggeredResult, b: EventTriggeredResult) -> float:
