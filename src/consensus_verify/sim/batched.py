@@ -44,6 +44,15 @@ of the trigger function *on the interpolant* to ``xtol``; event times carry the
 (which restarts the whole network's step at every event), so the two agree to
 the integration error, not bitwise.
 
+Two implementations of the same algorithm: ``kernel="numba"``
+(:mod:`consensus_verify.sim._kernel`, plain loops, the networks one after the
+other; used by default when ``phi`` is ``None`` or a
+:class:`~consensus_verify.nonlinear.CubicDrag`) and ``kernel="numpy"`` (the
+networks in lockstep, events in rounds; any vectorised ``phi``).  Measured on the
+six-AUV example (benchmarks/bench_event_triggered.py, shared machine): the kernel
+is ~40x the numpy path and ~140x the solve_ivp reference at the same event-time
+accuracy.
+
 Not supported here (use :func:`~consensus_verify.sim.event_triggered.simulate`):
 periodic samplers, Lyapunov recording, ``event_state="restep"``.
 """
@@ -124,32 +133,7 @@ _SUB = _subdivision_matrix(_NSUB)
 _BERN_GL = _bern_basis(_GL_X)  # (8, 7): B_k^6 at the Gauss-Legendre nodes
 
 
-def _quartic_eval(
-    W0: FloatArray, F0: FloatArray, W1: FloatArray, F1: FloatArray, Fc: FloatArray,
-    ell: FloatArray, theta: FloatArray, deriv: bool = False,
-) -> FloatArray:
-    """Quartic segment (values, end derivatives and the derivative at ``c``) at ``theta``.
-
-    Rows are agents; ``ell`` the segment lengths.  With ``deriv`` the time
-    derivative (``d/dt = (1/ell) d/dtheta``).
-    """
-    L = ell[:, None]
-    data = np.stack([W0, W1, L * F0, L * F1, L * Fc], axis=1)  # (k, 5, d)
-    q = np.einsum("ij,kjd->kid", _QUARTIC_VINV, data)  # power coefficients
-    t = theta[:, None]
-    if not deriv:
-        pw = np.concatenate([np.ones_like(t), t, t * t, t**3, t**4], axis=1)
-        return np.einsum("ki,kid->kd", pw, q)
-    pw = np.concatenate([np.zeros_like(t), np.ones_like(t), 2 * t, 3 * t * t, 4 * t**3], axis=1)
-    safe = np.where(ell > 0, ell, 1.0)[:, None]
-    out = np.einsum("ki,kid->kd", pw, q) / safe
-    zero = ell <= 0
-    if np.any(zero):
-        out[zero] = F0[zero]
-    return out
-
-
-def _quartic_eval2(
+def _quartic_values(
     W0: FloatArray, F0: FloatArray, W1: FloatArray, F1: FloatArray, Fc: FloatArray,
     ell: FloatArray, theta: FloatArray,
 ) -> tuple[FloatArray, FloatArray]:
@@ -829,7 +813,7 @@ def _run(nets: list[EventTriggeredNetwork], setups: list[_Setup], dt: float, xto
             need = np.unique(np.concatenate([Fr, cols]))
             lw = seg_wl[need]
             thn = np.where(lw > 0, (t_ev_net[net_of[need]] - seg_ws[need]) / np.where(lw > 0, lw, 1.0), 0.0)
-            Wn, dWn = _quartic_eval2(W0[need], F0[need], W1[need], F1[need], Fc[need], lw, thn)
+            Wn, dWn = _quartic_values(W0[need], F0[need], W1[need], F1[need], Fc[need], lw, thn)
             buf[need, :p] = Wn[:, p:]
             # eta of the affected agents at the event, before anything changes
             eta_aff = eta_at(aff, t_aff)
