@@ -470,3 +470,50 @@ def test_lemma2_certificate_rate_boundaries(rel: float, ok: bool) -> None:
     assert [n for n, _, _, p in c1.scalars if not p] == ["alpha > 1"]
     c1b = lemma2_certificate(modes, P, [1.5, 1.5], r, alpha=1.0 + 1e-12)
     assert c1b.valid
+
+
+def test_lemma2_holds_is_strict() -> None:
+    """eq. (16) is strict: a rate of exactly 1 (or exactly alpha) does not hold; NaN alpha is named."""
+    assert lemma2_rate([1.0, 1.0], [0.5, 0.5]) == 1.0
+    assert not lemma2_holds([1.0, 1.0], [0.5, 0.5])
+    r = lemma2_rate([1.2, 1.1], [0.5, 0.5])
+    assert not lemma2_holds([1.2, 1.1], [0.5, 0.5], alpha=r)
+    assert lemma2_holds([1.2, 1.1], [0.5, 0.5], alpha=r * (1 - 1e-12))
+    with pytest.raises(ValueError, match="alpha"):
+        lemma2_holds([1.2, 1.1], [0.5, 0.5], alpha=float("nan"))
+
+
+def test_lemma2_certificate_normalised_by_the_largest_eigenvalue_3x3() -> None:
+    """With P = diag(1, 2, 4) the margin is divided by lambda_max = 4 (not by the middle or
+    smallest eigenvalue): closed form min_i P_ii (a^-2 - p_i^2) / 4 for a diagonal mode."""
+    P = np.diag([1.0, 2.0, 4.0])
+    p = np.array([0.9, 0.3, 0.2])
+    a = 1.05
+    cert = lemma2_certificate([np.diag(p)], P, [a], [1.0])
+    expected = float(np.min(np.diag(P) * (a**-2 - p**2))) / 4.0
+    assert cert.checks[0].margin == pytest.approx(expected, rel=1e-12)
+    assert cert.checks[0].margin == pytest.approx(_mode_margin(np.diag(p), P, a), rel=1e-12)
+
+
+def test_lemma2_certificate_names_members_of_a_two_member_family() -> None:
+    fam = np.array([0.5 * np.eye(2), 0.6 * np.eye(2)])
+    cert = lemma2_certificate([fam], np.eye(2), [1.5], [1.0])
+    assert [c.name for c in cert.checks] == [
+        "Psi^T P Psi - alpha^-2 P (mode 1 member 0)", "Psi^T P Psi - alpha^-2 P (mode 1 member 1)"]
+    single = lemma2_certificate([fam[:1]], np.eye(2), [1.5], [1.0])
+    assert [c.name for c in single.checks] == ["Psi^T P Psi - alpha^-2 P (mode 1)"]
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(P=np.eye(3)), "P must be"),
+        (dict(alphas=[1.5]), "one entry per mode"),
+        (dict(rates=[1.0]), "rates"),
+    ],
+)
+def test_lemma2_certificate_bad_input(kw: dict, match: str) -> None:
+    args: dict = dict(modes=[0.5 * np.eye(2), 0.5 * np.eye(2)], P=np.eye(2), alphas=[1.5, 1.5], rates=[0.5, 0.5])
+    args.update(kw)
+    with pytest.raises(ValueError, match=match):
+        lemma2_certificate(**args)

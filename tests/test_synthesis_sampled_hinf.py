@@ -712,3 +712,6 @@ def test_inequalities_default_supply_scale_is_one_and_integer_input_is_converted
     assert np.array_equal(ms_pform_inequality(f[0], f[0].T, 0.3, f[1], f[2], f[3], a, g),
                           ms_pform_inequality(f[0], f[0].T, 0.3, f[1], f[2], f[3], a, g, 1.0))  # fmt: skip
     assert np.array_equal(pform_inequality(psi, Gt, Ct, X, a, g), pform_inequality(*f, a, g))
+    Cbig = np.array([[12, 11]], dtype=np.int8)  # Ct^T Ct has 144 > 127: wraps in int8
+    assert np.array_equal(ms_pform_inequality(psi, psi.T, 0.3, Gt, Cbig, X, a, g),
+                          ms_pform_inequality(f[0], f[0].T, 0.3, f[1], Cbig.astype(float), f[3], a, g))  # fmt: skip
