@@ -170,7 +170,7 @@ def test_paper_sweep_runs_one_point(paper: str, name: str, tmp_path: Path) -> No
     assert main(["sweep", paper, name, "--root", str(REPO), "--out", str(tmp_path), "--jobs", "1",
                  "--limit", "1", "--no-cache", "-q"]) == 0
     (row,) = json.loads((tmp_path / f"{paper}-{name}.json").read_text())["rows"]
-    if paper == "fan":  # the notes' fixed gain is mean-square stable at 5 % loss, delays <= T/2
+    if paper == "fan":  # the sweep's FIXED_GAIN is mean-square stable at 5 % loss, delays <= T/2
         assert row["ms_radius_fixed_gain"] < 1 and row["p_star_fixed_gain"] > row["loss"]
         assert isinstance(row["certified"], bool)
     else:
