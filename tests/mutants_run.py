@@ -112,9 +112,9 @@ def prepare(name: str, group: dict[str, Any], tool: dict[str, Any], resume: bool
     if work.exists() and not resume:
         shutil.rmtree(work)
     work.mkdir(parents=True, exist_ok=True)
-    for sub in ("src", "tests"):
-        if not (work / sub).exists():
-            shutil.copytree(ROOT / sub, work / sub, ignore=_IGNORE)
+    if not (work / "src").exists():  # on --resume the mutated sources (and mutant names) stay
+        shutil.copytree(ROOT / "src", work / "src", ignore=_IGNORE)
+    shutil.copytree(ROOT / "tests", work / "tests", ignore=_IGNORE, dirs_exist_ok=True)  # newest tests
     shutil.copy2(ROOT / "pyproject.toml", work / "pyproject.toml")
     files = sorted(
         str(p.relative_to(work))
@@ -131,7 +131,16 @@ def prepare(name: str, group: dict[str, Any], tool: dict[str, Any], resume: bool
     return work
 
 
-def run_mutmut(work: Path, jobs: int) -> float:
+def pending_mutants(work: Path) -> list[str]:
+    """Mutants generated in an earlier (interrupted) run of this work dir that have no result yet."""
+    out = []
+    for meta in sorted((work / "mutants").glob("src/**/*.py.meta")):
+        data = json.loads(meta.read_text(encoding="utf-8"))
+        out += [k for k, v in sorted(data.get("exit_code_by_key", {}).items()) if v is None]
+    return out
+
+
+def run_mutmut(work: Path, jobs: int, names: list[str] | None = None) -> float:
     env = dict(os.environ)
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         env[var] = "1"
@@ -140,7 +149,7 @@ def run_mutmut(work: Path, jobs: int) -> float:
     log = work / "mutmut.log"  # mutmut's progress output (one spinner line per mutant)
     with log.open("w", encoding="utf-8") as out:
         proc = subprocess.run(
-            [sys.executable, "-m", "mutmut", "run", "--max-children", str(jobs)],
+            [sys.executable, "-m", "mutmut", "run", "--max-children", str(jobs), *(names or [])],
             cwd=work, env=env, stdout=out, stderr=subprocess.STDOUT,
         )  # fmt: skip
     if proc.returncode != 0:
@@ -298,6 +307,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=1, help="mutmut --max-children (default 1: shared CPU)")
     ap.add_argument("--resume", action="store_true", help="keep .cache/mutants/<group> and mutmut's results")
     ap.add_argument("--report-only", action="store_true", help="only rebuild the report from earlier runs")
+    ap.add_argument(
+        "--sample", type=int, default=0,
+        help="with --resume: run only a seeded random sample of N of the pending mutants "
+        "(an estimate of the kill rate when the whole run does not fit; marked in the report)",
+    )  # fmt: skip
+    ap.add_argument("--seed", type=int, default=0, help="seed of --sample")
     ap.add_argument("--out", type=Path, default=ROOT / "reports")
     args = ap.parse_args(argv)
     cfg = load_config()
@@ -315,13 +330,25 @@ def main(argv: list[str] | None = None) -> int:
     equivalents = load_equivalents()
     commit = _git("rev-parse", "HEAD") + ("-dirty" if _git("status", "--porcelain", "src", "tests") else "")
     results: dict[str, Any] = {}
+    sampled: dict[str, dict[str, int]] = {}
     for name in names:
         work = WORK / name
         seconds = 0.0
         if not args.report_only:
             work = prepare(name, all_groups[name], tool, args.resume)
             print(f"== mutants: group {name} in {work}", flush=True)
-            seconds = run_mutmut(work, args.jobs)
+            names_to_run: list[str] | None = None
+            if args.sample:
+                if not args.resume:
+                    ap.error("--sample needs --resume (the mutants of an earlier run are sampled)")
+                import random
+
+                pend = pending_mutants(work)
+                names_to_run = sorted(random.Random(args.seed).sample(pend, min(args.sample, len(pend))))
+                print(f"   sampling {len(names_to_run)} of {len(pend)} pending mutants (seed {args.seed})")
+            seconds = run_mutmut(work, args.jobs, names_to_run)
+            if names_to_run is not None:
+                sampled[name] = {"sampled": len(names_to_run), "pending_before": len(pend), "seed": args.seed}
         if not (work / "mutants").is_dir():
             print(f"group {name}: no mutmut results in {work}", file=sys.stderr)
             continue
@@ -330,6 +357,7 @@ def main(argv: list[str] | None = None) -> int:
             "commit": commit, "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
             "seconds": seconds, "tests": all_groups[name]["tests"],
             "patterns": all_groups[name]["source"], "quick": bool(all_groups[name].get("quick")),
+            "sample": sampled.get(name),
         }  # fmt: skip
         results[name] = res
         print(f"   {name}: {res['mutants']} mutants, kill rate {_rate(res['kill_rate'])} {res['counts']}")
