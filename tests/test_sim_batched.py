@@ -241,3 +241,20 @@ def test_bad_batches_are_refused() -> None:
         simulate(net, rule, x0, xh0, 1.0, engine="fast")
     with pytest.raises(ValueError, match="engine='global'"):
         simulate(net, PeriodicSampler(0.1), x0, xh0, 1.0, engine="local")
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "numba"])
+def test_max_events_is_per_network_and_exact_at_its_boundary(kernel: str) -> None:
+    from consensus_verify.sim.event_triggered import TooManyEventsError
+
+    x0, xh0 = _auv_init()
+    rule = _rule(1.0, 0.6, 0.5, 1.0, bhat_norm_from_gain(K_AUV, MU_AUV))
+    net = EventTriggeredNetwork(A_AUV, B_AUV, C_AUV, K_AUV, LOB_AUV, A_STAR)  # linear: both kernels
+    full = simulate_batch([net, net], rule, np.stack([x0, x0]), np.stack([xh0, xh0]), 0.5, kernel=kernel)
+    count = int(full[0].event_time.size)  # initial events included
+    ok = simulate_batch([net, net], rule, np.stack([x0, x0]), np.stack([xh0, xh0]), 0.5, kernel=kernel,
+                        max_events=count)
+    assert ok[1].event_time.size == count  # the bound is per network, not for the batch
+    with pytest.raises(TooManyEventsError, match="max_events"):
+        simulate_batch([net, net], rule, np.stack([x0, x0]), np.stack([xh0, xh0]), 0.5, kernel=kernel,
+                       max_events=count - 1)
