@@ -517,3 +517,57 @@ def test_lemma2_certificate_bad_input(kw: dict, match: str) -> None:
     args.update(kw)
     with pytest.raises(ValueError, match=match):
         lemma2_certificate(**args)
+
+
+@pytest.mark.parametrize(
+    "a1, a2, match",
+    [
+        (float("nan"), 0.9, "alpha_1"),
+        (1.02, float("nan"), "alpha_2"),
+        (0.0, 0.9, "alpha_1 and alpha_2 must be > 0, got 0.0, 0.9"),
+        (1.02, 0.0, "alpha_1 and alpha_2 must be > 0, got 1.02, 0.0"),
+        (-1.0, 2.0, "must be > 0"),
+        (1.0, 0.9, "the Corollary's alpha form needs alpha_1 > 1"),
+    ],
+)
+def test_corollary_alpha_form_bad_input(a1: float, a2: float, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        corollary_loss_bound_alpha(a1, a2)
+
+
+def test_corollary_alpha_form_boundary_at_alpha_2_one() -> None:
+    """alpha_2 >= 1: every p < 1 works (1.0); just below 1 the formula ln a1 / (ln a1 - ln a2)."""
+    assert corollary_loss_bound_alpha(1.02, 1.0) == 1.0
+    a2 = 1.0 - 1e-9
+    expected = np.log(1.02) / (np.log(1.02) - np.log(a2))
+    assert corollary_loss_bound_alpha(1.02, a2) == pytest.approx(expected, rel=1e-12)
+    assert corollary_loss_bound_alpha(1.02, a2) < 1.0
+
+
+def test_ms_operator_bad_input_is_named() -> None:
+    good = 0.5 * np.eye(2)
+    with pytest.raises(ValueError, match="psi1_samples"):
+        ms_operator(np.full((2, 2), np.nan), good, 0.5)
+    with pytest.raises(ValueError, match="psi2"):
+        ms_operator(good, np.eye(3), 0.5)
+    with pytest.raises(ValueError, match="psi2 must be a single matrix"):
+        ms_operator(good, np.array([good, good]), 0.5)
+    with pytest.raises(ValueError, match="weights"):
+        ms_operator(np.array([good, good]), good, 0.5, weights=[1.0])
+    fam = np.array([good, 0.3 * np.eye(2)])
+    M = ms_operator(fam, good, 0.5, weights=[0.25, 0.75])
+    ref = 0.5 * (0.25 * np.kron(fam[0], fam[0]) + 0.75 * np.kron(fam[1], fam[1])) + 0.5 * np.kron(good, good)
+    np.testing.assert_allclose(M, ref, rtol=1e-15)
+
+
+@pytest.mark.parametrize("events", [np.zeros((2, 2), dtype=int), np.array([0, -1]), np.array([0, 2])])
+def test_event_sequences_out_of_range_are_refused(events: np.ndarray) -> None:
+    with pytest.raises(ValueError, match="events must be a 1-D array with entries in 0..1"):
+        lemma2_log_bound_along([1.1, 0.9], events)
+    with pytest.raises(ValueError, match="events must be a non-empty 1-D array with entries in 0..1"):
+        empirical_rate([1.1, 0.9], events)
+    with pytest.raises(ValueError, match="non-empty"):
+        empirical_rate([1.1, 0.9], np.array([], dtype=int))
+    assert lemma2_log_bound_along([1.1, 0.9], np.array([], dtype=int)).tolist() == [0.0]
+    np.testing.assert_allclose(lemma2_log_bound_along([1.1, 0.9], np.array([1, 0])),
+                               [0.0, -2 * np.log(0.9), -2 * np.log(0.9) - 2 * np.log(1.1)], rtol=1e-15)  # fmt: skip
