@@ -599,7 +599,7 @@ def _run_block(
         sp_buf = sp_store if sp_store is not None else np.zeros((1, 1, 1))
         reg_arr = np.empty((m - 1, p, N, R))
         reg_arr[:] = S[n:]
-        F = noise_factor if noise_factor is not None else np.zeros((n, 0))
+        F = np.ascontiguousarray(noise_factor) if noise_factor is not None else np.zeros((n, 0))  # one compiled signature
         rank = F.shape[1]
         wbuf = np.empty((min(_NOISE_CHUNK, steps), rank, N * R)) if noise_factor is not None else np.zeros((1, 1, 1))
         reg_ptr = 0
