@@ -715,3 +715,35 @@ def test_inequalities_default_supply_scale_is_one_and_integer_input_is_converted
     Cbig = np.array([[12, 11]], dtype=np.int8)  # Ct^T Ct has 144 > 127: wraps in int8
     assert np.array_equal(ms_pform_inequality(psi, psi.T, 0.3, Gt, Cbig, X, a, g),
                           ms_pform_inequality(f[0], f[0].T, 0.3, f[1], Cbig.astype(float), f[3], a, g))  # fmt: skip
+
+
+@pytest.mark.paper("fan")
+def test_paper_theorem2_structure_case_b() -> None:
+    """Theorem 2 as printed (case B): the structured reading (X = diag(X11, X22), Y = [Y1, 0]) gives a
+    protocol gain [K, 0] exactly; the free reading's certificate is the (E.1) check of its own point
+    (one S1 check per grid delay, S2, eq. (16)), margins as numbers; case A is refused."""
+    from consensus_verify.synthesis.sampled_hinf import paper_theorem2_lmi
+
+    prob = _robot("B")
+    with pytest.raises(ValueError, match="case B"):
+        paper_theorem2_lmi(_robot("A"), 1.005, 0.95, structured=True)
+    for structured in (True, False):
+        res = paper_theorem2_lmi(prob, 1.002, 0.99, structured=structured, n_grid=5)
+        assert res.structured is structured and res.alpha_1 == 1.002 and res.alpha_2 == 0.99
+        assert np.isfinite(res.max_margin)
+        assert (res.status == "optimal") == (res.Kbar is not None) == (res.certificate is not None)
+        if res.status != "optimal":
+            assert res.max_margin <= 1e-6  # no strictly feasible point: the max margin says so
+            continue
+        assert res.Kbar is not None and res.P is not None and res.certificate is not None
+        n = prob.n_states
+        if structured:
+            assert res.past_input_ratio == 0.0 and np.all(res.Kbar[:, n:] == 0.0)
+        else:
+            assert res.past_input_ratio == pytest.approx(
+                np.linalg.norm(res.Kbar[:, n:], 2) / np.linalg.norm(res.Kbar[:, :n], 2), rel=1e-12)
+        names = [c.name for c in res.certificate.checks]
+        assert sum(nm.startswith("S1 (E.1)") for nm in names) == 5 and names[-1] == "S2 (E.1)"
+        assert np.linalg.eigvalsh(res.P)[0] > 0
+        rate = dict((nm, v) for nm, v, _, _ in res.certificate.scalars)["alpha_1^eta alpha_2^(1-eta)"]
+        assert rate == pytest.approx(1.002**ROBOT_ETA * 0.99 ** (1 - ROBOT_ETA), rel=1e-14)
