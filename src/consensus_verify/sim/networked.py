@@ -52,8 +52,13 @@ same realisation).
 
 Performance
 -----------
-Everything is vectorised over the Monte Carlo runs (arrays ``(runs, N, n)``;
-only the time loop is Python).  Randomness comes from ``numpy`` Generators
+Everything is vectorised over the Monte Carlo runs (arrays ``(runs, N, n)``).
+The time loop is compiled (``kernel="numba"``, :mod:`consensus_verify.sim._mc_kernel`:
+one pass per sample over the runs, releasing the GIL so that the block threads
+run in parallel) wherever it applies, else a Python loop of array calls; both
+consume the same random streams in the same order.  Statistics (spread,
+settling times, final states) are accumulated as the run goes; only
+``store="all"`` keeps trajectories.  Randomness comes from ``numpy`` Generators
 seeded from ``seed``, with separate child streams for events and noise, so
 :func:`sample_events` with the same seed reproduces the events of a run.
 
