@@ -571,3 +571,43 @@ def test_event_sequences_out_of_range_are_refused(events: np.ndarray) -> None:
     assert lemma2_log_bound_along([1.1, 0.9], np.array([], dtype=int)).tolist() == [0.0]
     np.testing.assert_allclose(lemma2_log_bound_along([1.1, 0.9], np.array([1, 0])),
                                [0.0, -2 * np.log(0.9), -2 * np.log(0.9) - 2 * np.log(1.1)], rtol=1e-15)  # fmt: skip
+
+
+def test_corollary_boundaries_of_the_critical_tolerance() -> None:
+    """rho_2 exactly 1 + tol is case (i), just above it (ii); rho_1 exactly 1 - tol fails the
+    precondition (strict <), just below passes; the necessary interval at g1 = 0 is [0, 1)."""
+    tol = 1e-6
+    c_i = corollary_loss_bound(np.diag([0.5]), np.diag([1.0 + tol]), critical_tol=tol)
+    c_ii = corollary_loss_bound(np.diag([0.5]), np.diag([1.0 + 2 * tol]), critical_tol=tol)
+    assert c_i.case == "i" and c_i.paper_p_max == 1.0
+    assert c_ii.case == "ii"
+    g0, g1 = -np.log(0.5), -np.log(1.0 + 2 * tol)
+    assert c_ii.paper_p_max == pytest.approx(g0 / (g0 - g1), rel=1e-12)
+    edge = corollary_loss_bound(np.diag([1.0 - tol]), np.diag([0.5]), critical_tol=tol)
+    assert not edge.precondition_holds and np.isnan(edge.paper_p_max)
+    inside = corollary_loss_bound(np.diag([1.0 - 2 * tol]), np.diag([0.5]), critical_tol=tol)
+    assert inside.precondition_holds and inside.paper_p_max == 1.0
+    with pytest.raises(ValueError, match="the Corollary needs a Schur-stable received-event mode"):
+        corollary_loss_bound(np.diag([1.5]), np.diag([0.5]), strict=True)
+    crit = corollary_loss_bound(np.diag([0.5]), np.diag([1.0]))
+    assert crit.rho_2 == 1.0 and crit.necessary_interval == (0.0, 1.0)
+    # g0 <= 0 < g1: only large loss rates satisfy the necessary condition
+    inv = corollary_loss_bound(np.diag([2.0]), np.diag([0.5]))
+    lo, hi = inv.necessary_interval  # type: ignore[misc]
+    assert hi == 1.0 and lo == pytest.approx(np.log(2.0) / (np.log(2.0) + np.log(2.0)), rel=1e-12)
+    assert corollary_loss_bound(np.diag([2.0]), np.diag([2.0])).necessary_interval is None
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: spectral_radius(np.full((2, 2), np.nan)), "mode"),
+        (lambda: corollary_loss_bound(np.full((2, 2), np.nan), np.eye(2)), "psi1"),
+        (lambda: corollary_loss_bound(np.eye(2), np.eye(3)), "psi2"),
+        (lambda: corollary_loss_bound(np.eye(2), np.array([np.eye(2), np.eye(2)])),
+         "psi2 must be a single matrix \\(the loss mode does not depend on tau\\)"),
+    ],
+)
+def test_ads_bad_input_names_the_argument(call: object, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        call()  # type: ignore[operator]
