@@ -116,26 +116,39 @@ def _rows(study: Any) -> list[dict[str, Any]]:
     return list(study.robust.rows)
 
 
-def _sweep_robustness(ledger: Ledger, study: Any, holds: dict[str, Callable[[dict[str, Any]], bool]],
-                      names: tuple[str, ...] = SIM_RANGES, extra: str = "") -> tuple[Robustness, str]:
+#: claim id -> {reading or rule: (holding, points)}: the per-reading robustness counts, collected by
+#: :func:`_sweep_robustness` and reported by the claim ``rule-16-reading-dependence``.
+PER_READING: dict[str, dict[str, tuple[int, int]]] = {}
+
+
+def _sweep_robustness(ledger: Ledger, study: Any, holds: dict[str, Callable[[dict[str, Any]], bool | None]],
+                      names: tuple[str, ...] = SIM_RANGES, extra: str = "", claim: str = "") -> tuple[Robustness, str]:
     """Robustness over the sweep's points x the readings in ``holds`` (reading -> predicate of a row).
 
-    A row whose run was stopped (too many events) counts as not holding.
+    A row whose run was stopped (too many events) counts as not holding.  A predicate that returns
+    ``None`` says the row cannot decide it (e.g. too few windows for a fit): that row is left out of
+    the count and the text says how many were.  ``claim`` files the per-reading counts under
+    :data:`PER_READING`.
     """
     rows = _rows(study)
     points = holding = 0
     parts = []
     for reading, f in holds.items():
-        ok = 0
+        ok = n = 0
         for r in rows:
             try:
-                good = bool(f(r))
+                v = f(r)
             except (KeyError, TypeError, ValueError):
-                good = False
-            ok += good
-        points += len(rows)
+                v = False
+            if v is None:
+                continue
+            n += 1
+            ok += bool(v)
+        points += n
         holding += ok
-        parts.append(f"{reading}: {ok} of {len(rows)}")
+        parts.append(f"{reading}: {ok} of {n}" + (f" ({len(rows) - n} undecidable)" if n < len(rows) else ""))
+        if claim:
+            PER_READING.setdefault(claim, {})[reading] = (ok, n)
     text = (f"robustness sweep ({len(rows)} points across [ranges], {study.robust_horizon:g} s): "
             + "; ".join(parts) + (f". {extra}" if extra else ""))
     return Robustness(_varied(ledger, *names), points, holding, reading=text), text
@@ -742,7 +755,7 @@ def claim_fig_2_4(ledger: Ledger, ctx: Context, study: Any) -> None:
     rob, rob_text = _sweep_robustness(ledger, study, {
         "sigma-free (16)": lambda r: r["dyn_err_end"] < f * r["dyn_err0"] and r["dyn_rate"] > 0,
         "mixed (16)": lambda r: r["mix_err_end"] < f * r["mix_err0"] and r["mix_rate"] > 0,
-    })
+    }, claim="fig-2-4-position-consensus")
     ledger.check(
         "fig-2-4-position-consensus",
         predicate=Predicate(f"max_ij ||p_i - p_j|| at the end below {100 * f:g} % of its initial value and still "
@@ -787,7 +800,7 @@ def claim_fig_5_7(ledger: Ledger, ctx: Context, study: Any) -> None:
     rob, rob_text = _sweep_robustness(ledger, study, {
         "sigma-free (16)": lambda r: r["dyn_verr_ratio"] < f,
         "mixed (16)": lambda r: r["mix_verr_ratio"] < f,
-    })
+    }, claim="fig-5-7-velocity-consensus")
     ledger.check(
         "fig-5-7-velocity-consensus",
         predicate=Predicate(f"max_ij ||v_i - v_j|| at the end below {100 * f:g} % of its initial value and still "
@@ -828,32 +841,35 @@ def claim_fig_8(ledger: Ledger, ctx: Context, study: Any) -> None:
     cnt_L = _study.window_counts(ev, TL, w).sum(axis=1)
     mean_T = np.nanmean(_study.window_mean_interval(allT, T, w), axis=1)
     mean_L = np.nanmean(_study.window_mean_interval(n.result.event_times(), TL, w), axis=1)
-    taus = np.concatenate([np.diff(e) for e in allT])
-    cv = float(np.std(taus) / np.mean(taus))
-    slack = float(mean_T[0] - mean_T[-1])
+    # significance margin: a shortening counts only beyond 10 % of the first window's mean interval
+    # (window means of a few dozen intervals with CV ~ 0.6 move by a few % between windows by chance)
+    margin = 0.10
+    rel_short = float((mean_T[0] - mean_T[-1]) / mean_T[0])
+    slack = rel_short - margin
     rob, rob_text = _sweep_robustness(ledger, study, {
-        "sigma-free (16)": lambda r: r["dyn_mean_tau_last"] < r["dyn_mean_tau_first"] and r["dyn_cv"] > 0.1,
-        "mixed (16)": lambda r: r["mix_mean_tau_last"] < r["mix_mean_tau_first"] and r["mix_cv"] > 0.1,
-    })
+        "sigma-free (16)": lambda r: r["dyn_mean_tau_last"] < (1 - margin) * r["dyn_mean_tau_first"],
+        "mixed (16)": lambda r: r["mix_mean_tau_last"] < (1 - margin) * r["mix_mean_tau_first"],
+    }, claim="fig-8-intervals-shrink")
     shrinks = slack > 0
     ledger.check(
         "fig-8-intervals-shrink",
         predicate=Predicate(
-            f"aperiodic events (CV of the inter-event times > 0.1) and the agent-averaged mean inter-event time "
-            f"is shorter in the last {w:g}-s window of the figure horizon than in the first; slack = first - last (s)",
-            min(slack, cv - 0.1)),
+            f"the agent-averaged mean inter-event time is shorter in the last {w:g}-s window of the figure horizon "
+            f"than in the first by more than {margin:.0%}; slack = (first - last) / first - {margin:g}", slack),
         method="consensus_verify.sim.event_triggered.EventTriggeredResult.event_times",
         computed={f"agent-averaged mean inter-event time per {w:g}-s window, 0-{T:g} s (s)": mean_T.tolist()},
         inputs=SIM_INPUTS,
         robustness=rob,
-        headline=f"mean interval per window {mean_T[0]:.4f} -> {mean_T[-1]:.4f} s over 0-{T:g} s; holds at {rob.holding}/{rob.points} sweep points x readings",
+        headline=(f"mean interval per window {mean_T[0]:.4f} -> {mean_T[-1]:.4f} s over 0-{T:g} s ({rel_short:+.1%} "
+                  f"shorter; needs > {margin:.0%}); holds at {rob.holding}/{rob.points} sweep points x readings"),
         explanation=(
-            f"The inputs are piecewise constant with aperiodic events (coefficient of variation of the "
-            f"inter-event times {cv:.2f}). The agent-averaged mean inter-event time per {w:g}-s window is "
+            f"(The aperiodic, piecewise-constant part of Fig. 8 is claim fig-8-aperiodic.) The agent-averaged mean "
+            f"inter-event time per {w:g}-s window is "
             f"{', '.join(f'{x:.4f}' for x in mean_T)} s up to {T:g} s"
             + (f" ({', '.join(f'{x:.4f}' for x in mean_L)} s over the long run)" if TL > T else "")
-            + (": the intervals do shorten on the figure horizon" if shrinks else
-               ": on the figure horizon the intervals do not shorten (the network count of events per window, "
+            + (f": the intervals shorten by {rel_short:.1%} on the figure horizon" if shrinks else
+               f": on the figure horizon the intervals do not shorten by more than {margin:.0%} ({rel_short:+.1%}; "
+               "the network count of events per window, "
                f"{cnt_T.tolist()}, rises only because the agents differ; the earlier criterion read that count)")
             + f". Clear shortening appears later ({', '.join(f'{x:.3g}' for x in cnt_L)} network events per window "
             f"over {TL:g} s): the onset of the densification examined under energy-efficiency -- the threshold "
@@ -862,7 +878,7 @@ def claim_fig_8(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"{rob_text} Candidate G* ({GUESS}); {PARAMS_GUESS}."
         ),
         evidence=Evidence(
-            text=f"Criterion: agent-averaged mean inter-event time in the last {w:g}-s window of the figure horizon below the first window's (the paper: 'the triggering time is initially large ... it reduces with time'), and aperiodic events (CV > 0.1).",
+            text=f"Criterion: agent-averaged mean inter-event time in the last {w:g}-s window of the figure horizon more than {margin:.0%} below the first window's (the paper: 'the triggering time is initially large ... it reduces with time').",
             numbers={
                 f"network events per {w:g}-s window (figure horizon)": cnt_T.tolist(),
                 "events per agent (figure horizon)": [int(e.size) for e in evT],
@@ -922,13 +938,22 @@ def claim_fig_9(ledger: Ledger, ctx: Context, study: Any) -> None:
 def claim_fig_10_12(ledger: Ledger, ctx: Context, study: Any) -> None:
     n, f = study.normal, study.failure
     T = study.horizon
+    t_last = max(fl.t_end for fl in study.failures)
+    if T < t_last + 2.0 or study.robust_horizon < t_last + 2.0:
+        ledger.not_checked(
+            "fig-10-12-link-failure",
+            reason=(f"the figure horizon ({T:g} s) or the sweep horizon ({study.robust_horizon:g} s) ends less than 2 s "
+                    f"after the last link failure ({t_last:g} s): the recovery after the failures cannot be measured "
+                    "(--quick); the full run decides"),
+            headline=f"not decidable on {min(T, study.robust_horizon):g} s (last failure ends at {t_last:g} s)",
+        )
+        return
     mask = n.t <= T + 1e-9
     t_n = {e: _study.settling_time(n.t[mask], n.pos_err[mask], e) for e in study.settle_thresholds}
     t_f = {e: _study.settling_time(f.t, f.pos_err, e) for e in study.settle_thresholds}
     both = [e for e in study.settle_thresholds if math.isfinite(t_n[e]) and math.isfinite(t_f[e])]
     eps = min(both) if both else math.nan
     eT_n, eT_f = n.err_at(T), f.err_at(T)
-    t_last = max(fl.t_end for fl in study.failures)
     r_f = _study.decay_rate(f.t, f.pos_err, t_last + 1.0, T)
     r_n = _study.decay_rate(n.t, n.pos_err, t_last + 1.0, T)
     conn = {}
@@ -951,7 +976,7 @@ def claim_fig_10_12(ledger: Ledger, ctx: Context, study: Any) -> None:
     ev_f = int(sum(e.size for e in _events(f)))
     rob, rob_text = _sweep_robustness(ledger, study, {
         "sigma-free (16)": lambda r: r["fail_rate"] > 0 and r["fail_err_end"] > r["dyn_err_end"],
-    }, names=tuple(x for x in SIM_RANGES if x not in ("rule_reading", "sigma")))
+    }, names=tuple(x for x in SIM_RANGES if x not in ("rule_reading", "sigma")), claim="fig-10-12-link-failure")
     ledger.check(
         "fig-10-12-link-failure",
         predicate=Predicate("after the last failure the error decays again (rate > 0) and consensus comes later "
@@ -1012,29 +1037,31 @@ def claim_fig_13_15(ledger: Ledger, ctx: Context, study: Any) -> None:
     rob, rob_text = _sweep_robustness(ledger, study, {
         "constant threshold": lambda r: r["cst_err_end"] >= 0.5 * r["cst_err_half"] and r["cst_err_end"] > 10 * r["dyn_err_end"],
         "relative threshold": lambda r: r["rel_err_end"] >= 0.5 * r["rel_err_half"] and r["rel_err_end"] > 10 * r["dyn_err_end"],
-    }, names=(*SIM_RANGES, "static_rule", "static_threshold"))
+    }, names=(*SIM_RANGES, "static_rule", "static_threshold"), claim="fig-13-15-static-residual-error")
     ledger.check(
         "fig-13-15-static-residual-error",
         predicate=Predicate("the static error stalls (e(T)/e(T/2) >= 0.5) and ends above 10x the adaptive rule's; "
                             "slack = min(q_static - 0.5, e_static / (10 e_adaptive) - 1)", min(q_s - 0.5, eL_s / (10 * eL_n) - 1)),
         method="consensus_verify.sim.event_triggered.simulate (StaticTrigger); _readings.simulate_rule (RelativeStaticTrigger)",
         inputs={**SIM_INPUTS, "static rule of refs. [11, 26, 31]": "guess", "static threshold": "guess"},
-        fitted="the static rule is not given; the constant absolute threshold ||Bhat|| ||e_i||^2 >= pi h(0) "
-        "leaves an error band ||e_i|| ~ sqrt(pi h(0) / ||Bhat||) by construction, so the residual error cannot fail to appear",
         robustness=rob,
-        headline=f"by construction under a constant threshold; the relative static rule ends at {eR:.3g} m (ratio {qR:.2f}): {'also' if rel_ok else 'no'} residual error",
+        headline=(f"static error {eL_s:.3g} m vs adaptive {eL_n:.3g} m at {TL:g} s (e(T)/e(T/2) {q_s:.2f} vs {q_n:.2f}): "
+                  f"{'a residual error' if ok else 'no residual error on this horizon'}; relative static rule {eR:.3g} m "
+                  f"(ratio {qR:.2f}); holds at {rob.holding}/{rob.points} sweep points x rules"),
         computed={
             f"consensus error at {TL:g} s: static / dynamic (m)": [eL_s, eL_n],
             f"e({TL:g} s) / e({TL / 2:g} s): static / dynamic": [q_s, q_n],
         },
         explanation=(
-            "Not a reproduction: the paper gives neither its static rule nor a threshold, and the constant "
-            "threshold used for the figures guarantees a residual error. Under the relative static rule (the "
+            "The paper gives neither its static rule nor a threshold (both guesses, varied in the sweep). The constant "
+            "threshold ||Bhat|| ||e_i||^2 >= pi h(0) leaves an error band ||e_i|| ~ sqrt(pi h(0) / ||Bhat||) "
+            "asymptotically, but on the simulated horizons the static error has not reached that band and has not "
+            "stalled: the criterion decides (no 'fitted': the rule was not chosen from Figs. 13-15). Under the relative static rule (the "
             f"mixed rule with h excluded, sigma = {study.sigma:g}) the error at {rel.horizon:g} s is {eR:.3g} m "
             f"(e(T)/e(T/2) = {qR:.2f}; adaptive rule {eN_T:.3g} m): "
             + ("it too stalls. " if rel_ok else "no stall -- a relative static rule converges, so 'static triggering "
                "cannot provide complete consensus' holds only for the constant-threshold reading. ")
-            + rob_text + " The paper would have to state its static rule and threshold. "
+            + rob_text + " "
             +
             f"Under the constant threshold the error stalls: {_at(study, s)} (e({TL:g})/e({TL / 2:g}) = "
             f"{q_s:.2f}; fitted rate {r_s:.3f} /s over the second half), while the dynamic rule keeps "
@@ -1068,7 +1095,7 @@ def claim_fig_16(ledger: Ledger, ctx: Context, study: Any) -> None:
     rob, rob_text = _sweep_robustness(ledger, study, {
         "constant threshold": lambda r: r["cst_mean_tau_last"] > r["cst_mean_tau_first"],
         "relative threshold": lambda r: r["rel_mean_tau_last"] > r["rel_mean_tau_first"],
-    }, names=(*SIM_RANGES, "static_rule", "static_threshold"))
+    }, names=(*SIM_RANGES, "static_rule", "static_threshold"), claim="fig-16-static-intervals-grow")
     ledger.check(
         "fig-16-static-intervals-grow",
         predicate=Predicate("agent-averaged mean inter-event time: last window longer than the first; slack = last - first (s)",
@@ -1076,12 +1103,12 @@ def claim_fig_16(ledger: Ledger, ctx: Context, study: Any) -> None:
         method="consensus_verify.sim.event_triggered.EventTriggeredResult.event_times",
         computed={"mean inter-event time per window, agent-average (s)": mean_tau.tolist()},
         inputs={**SIM_INPUTS, "static rule of refs. [11, 26, 31]": "guess", "static threshold": "guess"},
-        fitted="a constant absolute threshold makes the intervals grow as the error settles (||e_i|| must reach a "
-        "fixed level while s_i changes ever more slowly), so the outcome is built into the guessed rule",
         robustness=rob,
-        headline=f"by construction under a constant threshold; relative static rule: mean interval {rel_tau[0]:.3g} -> {rel_tau[-1]:.3g} s",
-        explanation="Not a reproduction (the static rule is a guess that guarantees the outcome; the paper would have to "
-        f"state its rule). Under the relative static rule the mean interval per window is "
+        headline=(f"constant static threshold: mean interval {finite[0]:.3g} -> {finite[-1]:.3g} s; relative static rule "
+                  f"{rel_tau[0]:.3g} -> {rel_tau[-1]:.3g} s; grows at {rob.holding}/{rob.points} sweep points x rules"),
+        explanation="The static rule and its threshold are guesses (varied in the sweep). A constant absolute threshold "
+        "makes the intervals grow once the error has settled near its band, which the simulated horizons do not "
+        "always reach, so the outcome is measured, not built in. Under the relative static rule the mean interval per window is "
         f"{', '.join(f'{x:.3g}' for x in rel_tau)} s. {rob_text} " + (
             f"Under the static threshold the intervals grow: mean inter-event time per "
             f"{study.window:g}-s window {', '.join(f'{x:.3g}' for x in mean_tau)} s (network events per "
@@ -1245,7 +1272,7 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
     rob, rob_text = _sweep_robustness(ledger, study, {
         "sigma-free (16)": lambda r: r["dyn_events_per_agent"] < r["per_events_per_agent"] and r["dyn_err_end"] <= r["per_err_end"],
         "mixed (16)": lambda r: r["mix_events_per_agent"] < r["per_events_per_agent"] and r["mix_err_end"] <= r["per_err_end"],
-    }, extra=f"'holds' = fewer updates per agent than periodic sampling with T = {study.robust_period:g} s and no larger final error")
+    }, extra=f"'holds' = fewer updates per agent than periodic sampling with T = {study.robust_period:g} s and no larger final error", claim="energy-efficiency")
     slack = float(matched[1] - dyn_updates.max()) if matched is not None else -1.0
     ledger.check(
         "energy-efficiency",
@@ -1380,48 +1407,78 @@ def claim_zeno_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
 
 
 def claim_zeno_dwell(ledger: Ledger, ctx: Context, study: Any) -> None:
+    """Sec. 5: 'the minimum inter-event time is larger than zero' -- the trend of the per-window minimum.
+
+    The predicate is the fitted exponential decay rate of the smallest inter-event time per window
+    over the second half of the long run (slack = -rate).  The fit needs at least two windows in
+    the second half; when the run is too short (``--quick``) the claim is recorded not-checked
+    with that reason, and a sweep row too short for the fit is left out of the robustness count.
+    """
     n = study.normal
-    paper, corr, _ = _zeno_bounds(study)
+    _, corr, _ = _zeno_bounds(study)
     TL, w = n.horizon, study.window
     ev = n.result.event_times()
     mins = _study.window_min_interval(ev, TL, w)
-    centres = w * (np.arange(mins.size) + 0.5)
-    m = (centres >= TL / 2) & np.isfinite(mins)
-    decay = float(-np.polyfit(centres[m], np.log(mins[m]), 1)[0]) if m.sum() >= 2 else math.nan
+    decay = _window_decay(mins.tolist(), w)
     b_end = float(corr(TL).min())
     fin = mins[np.isfinite(mins)]
-    rob, rob_text = _sweep_robustness(ledger, study, {
-        "sigma-free (16)": lambda r: _window_decay(r["dyn_min_tau_windows"], w) <= 0,
-        "mixed (16)": lambda r: _window_decay(r["mix_min_tau_windows"], w) <= 0,
-    }, extra="'holds' = the smallest inter-event time per window does not decay over the second half of the horizon")
+    verb = ("falls" if fin[-1] < fin[0] else "rises" if fin[-1] > fin[0] else "stays") if fin.size >= 2 else "has one window"
+    trend = f"the smallest interval per {w:g}-s window {verb} {fin[0]:.3g} -> {fin[-1]:.3g} s" if fin.size else "no intervals"
+    bound_text = (f"Theorem 3 gives no positive minimum inter-event time: its bound (49) is amplitude x "
+                  f"exp(-(beta_i + nu pi_i) t / 2), which tends to 0 (corrected form: {float(corr(0.0).min()):.3g} s at "
+                  f"t = 0, {b_end:.3g} s at {TL:g} s, rate {float(corr.rate.min()):.3g} /s).")
+    numbers = {"corrected bound at 0 s / end (s)": [float(corr(0.0).min()), b_end],
+               f"smallest inter-event time per {w:g}-s window (s)": mins.tolist()}
+    rows = _rows(study)
+    decidable = any(math.isfinite(_window_decay(list(r.get("dyn_min_tau_windows") or [math.nan]), w)) for r in rows)
+    if not (math.isfinite(decay) and decidable):
+        full = float(ctx.inputs["simulation"]["long_horizon"])
+        ledger.not_checked(
+            "zeno-positive-dwell-time",
+            reason=(f"the base run ({TL:g} s) or the sweep runs ({study.robust_horizon:g} s) have fewer than two "
+                    f"{w:g}-s windows in their second half, so the trend of the smallest inter-event time cannot be "
+                    f"fitted (the full run uses {full:g} s); measured: {trend}. {bound_text}"),
+            headline=f"not decidable on {TL:g} s: {trend}",
+            evidence=Evidence(numbers=numbers, figures=["fig-zeno", "fig-events"]),
+        )
+        return
+
+    def trend_holds(key: str) -> Callable[[dict[str, Any]], bool | None]:
+        def f(r: dict[str, Any]) -> bool | None:
+            if r.get(f"{key}_stopped"):
+                return False  # stopped: denser than robust_max_events allows
+            d = _window_decay(r[f"{key}_min_tau_windows"], w)
+            return None if not math.isfinite(d) else d <= 0
+        return f
+
+    rob, rob_text = _sweep_robustness(ledger, study, {"sigma-free (16)": trend_holds("dyn"),
+                                                      "mixed (16)": trend_holds("mix")},
+                                      claim="zeno-positive-dwell-time",
+                                      extra="'holds' = the smallest inter-event time per window does not decay "
+                                            "over the second half of the horizon")
     ledger.check(
         "zeno-positive-dwell-time",
         predicate=Predicate("a uniform positive lower bound on the inter-event times: the smallest inter-event time "
                             "per window does not decay over the second half of the long run; slack = -fitted decay rate (1/s)",
-                            -decay if math.isfinite(decay) else -1.0),
+                            -decay),
         method=zeno_bound,
         computed={
             f"smallest inter-event time per {w:g}-s window (s)": mins.tolist(),
+            "fitted decay rate of the per-window minimum, second half (1/s)": decay,
             "bound (49) decay rate (beta + nu pi)/2 (1/s)": float(corr.rate.min()),
         },
         inputs=SIM_INPUTS,
         robustness=rob,
-        headline=f"the smallest interval per window falls {fin[0]:.3g} -> {fin[-1]:.3g} s; the bound (49) decays at {float(corr.rate.min()):.2f} /s",
+        headline=f"{trend} (fitted rate {decay:.3g} /s over the second half); the bound (49) decays at {float(corr.rate.min()):.2f} /s",
         explanation=(
-            f"Theorem 3 excludes Zeno behaviour (no accumulation of events in finite time) but gives no "
-            f"positive minimum inter-event time: its bound (49) is amplitude x exp(-(beta_i + nu pi_i) "
-            f"t / 2), which tends to 0 (corrected form: {float(corr(0.0).min()):.3g} s at t = 0, "
-            f"{b_end:.3g} s at {TL:g} s, rate {float(corr.rate.min()):.3g} /s). The measured smallest "
-            f"inter-event time per {w:g}-s window also decays ({', '.join(f'{x:.3g}' for x in mins)} s; "
-            f"fitted rate {decay:.3f} /s over the second half), so the Conclusions' 'minimum "
-            f"inter-event time is larger than zero' holds on each finite horizon only, with a minimum "
-            f"that shrinks exponentially with the horizon. Candidate G* ({GUESS}); {PARAMS_GUESS}; the "
-            f"decay of the bound holds for every parameter choice (beta_i > 0). {rob_text}"
+            f"{bound_text} The measured smallest inter-event time per {w:g}-s window: "
+            f"{', '.join(f'{x:.3g}' for x in mins)} s; fitted decay rate {decay:.3f} /s over the second half "
+            + ("(it decays: 'minimum inter-event time larger than zero' holds on each finite horizon only, with a "
+               "minimum that shrinks with the horizon). " if decay > 0 else
+               "(no decay on this run: the minimum does not shrink with the horizon here). ")
+            + f"Candidate G* ({GUESS}); {PARAMS_GUESS}. {rob_text}"
         ),
-        evidence=Evidence(
-            numbers={"corrected bound at 0 s / end (s)": [float(corr(0.0).min()), b_end]},
-            figures=["fig-zeno", "fig-events"],
-        ),
+        evidence=Evidence(numbers=numbers, figures=["fig-zeno", "fig-events"]),
     )
 
 
@@ -1726,7 +1783,7 @@ def claim_directed(ledger: Ledger, ctx: Context, study: Any) -> None:
     one_way = int(np.sum((study.adjacency > 0) & (study.adjacency.T == 0)))
     rob, rob_text = _sweep_robustness(ledger, study, {
         "sigma-free (16)": lambda r: r["dyn_rate"] > 0 and r["dyn_err_end"] < 0.1 * r["dyn_err0"],
-    }, names=("graph", "pi", "beta", "nu", "h0", "position_range", "velocity_range"))
+    }, names=("graph", "pi", "beta", "nu", "h0", "position_range", "velocity_range"), claim="directed-topology")
     n = study.normal
     ratio = n.err_at(study.horizon) / float(n.pos_err[0])
     ledger.check(
@@ -1739,7 +1796,9 @@ def claim_directed(ledger: Ledger, ctx: Context, study: Any) -> None:
                   "error ratio at the figure horizon": ratio},
         inputs=SIM_INPUTS,
         robustness=rob,
-        headline=f"G* has {one_way} one-way links; all {sum(asym)} candidate graphs are directed; consensus on G*",
+        headline=(f"G* has {one_way} one-way links; all {sum(asym)} candidate graphs are directed; error ratio on G* at "
+                  f"{study.horizon:g} s {ratio:.3g} ({'below' if ratio < 0.1 else 'not below'} 0.1); consensus at "
+                  f"{rob.holding}/{rob.points} sweep points"),
         explanation=("A non-uniform zeta (the published one) is impossible on an undirected graph, so Fig. 1 is "
                      f"directed whatever it is. {rob_text}"),
     )
@@ -1863,13 +1922,61 @@ def claim_step_46(ledger: Ledger, ctx: Context, study: Any) -> None:
     )
 
 
+def _what0_on_repaired(study: Any) -> dict[str, Any]:
+    """The printed What_0 of (47) on the repaired feasible instance (Theorem 3's corrected hypotheses hold).
+
+    Candidate witness states: observers in consensus (xhat = 0, s = 0, held inputs 0), h_i -> 0,
+    one agent's estimation error along the direction v maximising ||L_ob C v||^2 / v' Gamma v,
+    taken as its own initial state (W(0) = W(state); both sides scale with sqrt(W)); and every
+    sample of the instance's simulated run (W(t) <= W(0)).  Returns the largest ||s_i'|| / What_0.
+    """
+    from scipy.linalg import eigh
+
+    from consensus_verify.nonlinear import CubicDrag
+    from consensus_verify.triggering import lyapunov_value
+
+    rp = study.repaired
+    N = study.adjacency.shape[0]
+    P, Kw, Gamma, z = rp.design.P, rp.design.K, rp.Gamma, rp.zeta
+    LC = study.L_ob @ study.C
+    _, V = eigh(LC.T @ LC, Gamma)
+    v = V[:, -1] / math.sqrt(float(V[:, -1] @ Gamma @ V[:, -1]))
+    kw = dict(zeta=z, P=P, Gamma=Gamma, A=study.A, B=study.B, C=study.C, K=Kw, L_ob=study.L_ob,
+              adjacency=study.adjacency, U=rp.U, H=study.H)
+    state_ratio = 0.0
+    for j in range(N):
+        x = np.zeros((N, 6))
+        x[j] = v
+        W = lyapunov_value(x, np.zeros((N, 6)), np.full(N, 1e-12), study.adjacency, P, Gamma, z)
+        paper = zeno_bound(rp.rule, form="paper", W_initial=W, **kw)  # type: ignore[arg-type]
+        rate = np.linalg.norm(-(study.L @ (x @ LC.T)), axis=1)
+        state_ratio = max(state_ratio, float(np.max(rate / paper.What0)))
+    res = rp.result
+    W_run = np.asarray(res.W)
+    paper_run = zeno_bound(rp.rule, form="paper", W_initial=float(W_run[0]), **kw)  # type: ignore[arg-type]
+    drag = CubicDrag(study.k_drag, rp.v_max, state_dim=6, indices=study.drag_idx)
+    run_ratio = 0.0
+    for k in range(0, res.t.size, max(1, res.t.size // 200)):
+        X, Xh, Uk = res.x[k], res.xhat[k], res.u[k]
+        Xhd = Xh @ study.A.T + drag(Xh) @ study.H.T + Uk @ study.B.T + (X - Xh) @ LC.T
+        run_ratio = max(run_ratio, float(np.max(np.linalg.norm(-(study.L @ Xhd), axis=1) / paper_run.What0)))
+    return {"state": state_ratio, "run": run_ratio, "W_monotone": bool(np.all(W_run <= W_run[0] * (1 + 1e-9))),
+            "c": rp.c, "U": rp.U}
+
+
 def claim_step_47(ledger: Ledger, ctx: Context, study: Any) -> None:
-    """(47): the printed What_0 is not a bound on ||s_i'|| (a witness state of the example's plant and graph)."""
+    """(47) as a derivation step: W <= W(0) => ||s_i'|| <= printed What_0, given (14) and K = mu B^T P.
+
+    The witness (example's plant, L_ob and G*; P = 1e4 x the example's P with K = mu B^T P; Gamma =
+    1e-8 x the (14) certificate) satisfies every premise the derivation of (47) uses ((14),
+    K = mu B^T P, W <= W(0)), but not (15), which is infeasible for the example's data for every P.
+    So the flaw claimed is in the derivation step, not in Theorem 3's conclusion: on the repaired
+    feasible instance (all corrected hypotheses) the printed What_0 is not violated
+    (:func:`_what0_on_repaired`).
+    """
     from consensus_verify.triggering import lyapunov_value
 
     N = 6
-    # P = 1e4 x the example's P with K = mu B^T P (consistent), Gamma = 1e-8 x the (14) certificate
-    # ((14) is homogeneous in (Gamma, Q, eps), so it still holds), h_i = 1e-12 (h decays to 0)
     P = 1e4 * study.P
     Kw = study.mu * study.B.T @ P
     Gamma = 1e-8 * study.observer_certificate.Gamma
@@ -1885,107 +1992,170 @@ def claim_step_47(ledger: Ledger, ctx: Context, study: Any) -> None:
     rate = np.linalg.norm(-(study.L @ xh_dot), axis=1)
     i = int(np.argmax(rate - paper.What0))
     corr_ok = bool(np.all(rate <= corr.What0))
+    rep = _what0_on_repaired(study)
     ledger.check(
         "step-47-what0",
-        predicate=Predicate("||s_i'|| <= What_0 (printed (47)) at every state with W <= W(0); slack = What_0 - ||s_i'|| at the witness",
-                            float(paper.What0[i] - rate[i])),
+        predicate=Predicate("the derivation step of (47): at every state with W <= W(0), given (14) and K = mu B^T P (the "
+                            "premises the step uses; not (15)), ||s_i'|| <= What_0 (printed); slack = What_0 - ||s_i'|| "
+                            "at the witness", float(paper.What0[i] - rate[i])),
         witness=Witness({"xhat": "all 0 (s = 0, held inputs 0)", "x": "agent 1's position 1 m, else 0",
                          "P": "1e4 x the example's P, K = mu B^T P", "Gamma": "1e-8 x the (14) certificate",
+                         "(15)": "not satisfied (infeasible for the example's data for every P)",
                          "h_i": 1e-12, "agent": i + 1, "W": W}, "||s_i'|| <= What_0 (printed)",
                         float(rate[i]), float(paper.What0[i])) if rate[i] > paper.What0[i] else None,
         method=zeno_bound,
         computed={"||s_i'|| per agent": rate.tolist(), "printed What_0": paper.What0.tolist(),
-                  "corrected What_0": corr.What0.tolist(), "corrected bounds every agent": corr_ok},
+                  "corrected What_0": corr.What0.tolist(), "corrected bounds every agent": corr_ok,
+                  "repaired instance: max ||s_i'|| / printed What_0, witness-type states": rep["state"],
+                  "repaired instance: max ||s_i'|| / printed What_0 along its run": rep["run"]},
         inputs={"(47) factor '(||L|| N)'": "reconstructed", "L_ob, mu (printed)": "verbatim", **GRAPH_INPUT},
         robustness=Robustness(_varied(ledger, "graph"), 1, 0, "one witness state suffices: the flaw is in the derivation"),
-        headline=f"printed What_0 is not a bound: ||s_{i + 1}'|| = {rate[i]:.3g} > {paper.What0[i]:.3g} (the corrected {corr.What0[i]:.3g} holds)",
+        headline=(f"the derivation of (47) fails off (15): ||s_{i + 1}'|| = {rate[i]:.3g} > printed What_0 = {paper.What0[i]:.3g}; "
+                  f"on the feasible instance (all hypotheses) the printed What_0 holds (ratio <= {max(rep['state'], rep['run']):.2g})"),
         explanation=(
-            "The printed derivation of (47) multiplies the observer-error term by W_0 (it must be "
-            "sqrt(V_o / lambda_min(Gamma)) <= X_0), treats the held s_j(t_k^j) as s_i(t) and bounds the drag term "
-            "with the false Lemma 2. Witness on the example's plant, L_ob and G*: observers in consensus (s = 0), "
+            "What this flaw claims, and what not: the printed derivation of (47) multiplies the observer-error term by "
+            "W_0 (it must be sqrt(V_o / lambda_min(Gamma)) <= X_0), treats the held s_j(t_k^j) as s_i(t) and bounds the "
+            "drag term with the false Lemma 2, so the step 'W <= W(0) implies ||s_i'|| <= What_0' fails for data that meet "
+            "every premise the step uses. Witness on the example's plant, L_ob and G*: observers in consensus (s = 0), "
             "agent 1's position estimate off by 1 m, h_i = 1e-12, P = 1e4 x the example's P with K = mu B^T P, "
-            "Gamma = 1e-8 x the (14) certificate (still a solution of (14), which is homogeneous): the printed "
-            "bound scales like sqrt(V / lambda_min(P)) while ||s_i'|| = ||sum_j a_ij L_ob C (x~_j - x~_i)|| does not, "
-            f"so ||s_{i + 1}'|| = {rate[i]:.4g} > What_0 = {paper.What0[i]:.4g}; the corrected constant "
-            f"({corr.What0[i]:.4g}) bounds every agent: {corr_ok}. With the example's printed K (which fixes "
-            "lambda_min(P) <= 5.65) the printed bound happens to hold along the run (claim zeno-bound-49). The Dini "
-            "step D+||e_i|| <= ||e_i'|| = ||s_i'|| itself is correct."
+            "Gamma = 1e-8 x the (14) certificate (still a solution of (14), which is homogeneous): the printed bound "
+            "scales like sqrt(V / lambda_min(P)) while ||s_i'|| = ||sum_j a_ij L_ob C (x~_j - x~_i)|| does not, so "
+            f"||s_{i + 1}'|| = {rate[i]:.4g} > What_0 = {paper.What0[i]:.4g}; the corrected constant ({corr.What0[i]:.4g}) "
+            f"bounds every agent: {corr_ok}. This P does not satisfy (15) -- no P does for the example "
+            "(consensus-gain-lmi45) -- so the witness is not an instance of Theorem 3's hypotheses. On the repaired "
+            f"feasible instance (c = {rep['c']:g}, U = {rep['U']:g}; (14) and the corrected (15) hold) the printed What_0 "
+            f"is NOT violated: the largest ||s_i'|| / What_0 is {rep['state']:.3g} over witness-type states (estimation "
+            f"error along the worst direction, W(0) = W(state)) and {rep['run']:.3g} along the instance's run "
+            f"(W(t) <= W(0): {rep['W_monotone']}); there zeta_m lambda_min(P) is small, which inflates W_0. So the flaw is "
+            "in the derivation (the step does not follow from its premises); Theorem 3's conclusion is not refuted "
+            "(zeno-repaired-instance). The Dini step D+||e_i|| <= ||e_i'|| = ||s_i'|| itself is correct."
         ),
     )
 
 
 def claim_rule_16_readings(ledger: Ledger, ctx: Context, study: Any) -> None:
-    def margin(sc: Any) -> float:
-        res = sc.result
-        trig = res.event_cause == 1
-        h = res.event_h[trig]
-        return float(np.min(res.event_g[trig] / (study.pi * h))) if h.size else math.nan
+    """(48) as printed (with the sigma_i zeta_i ||s_i||^2 term) at the trigger events of each reading of (16).
 
+    Sigma-free reading: an event is located where ||Bhat|| ||e_i||^2 = pi_i h_i, so the printed (48)
+    ``||Bhat|| ||e_i||^2 >= sigma_i zeta_i ||s_i||^2 + pi_i h_i`` fails there by sigma_i zeta_i ||s_i||^2
+    (s_i at the event interpolated on the output grid).  Mixed reading: the printed (48) is the
+    rule's own trigger condition, so it holds at every located event by construction.
+    """
     n, m = study.normal, study.mixed
-    # sigma-free: at an event g_i = ||Bhat|| ||e||^2 - pi h ~ 0 (event_g); mixed: the simulator records
-    # (||Bhat|| ||e||^2 - pi h) / (pi h) at every event (= sigma zeta ||s||^2 / (pi h) + g / (pi h) >= 0)
-    mg_free = margin(n)
-    res = m.result
+    tol = 1e-3  # located events have g ~ 0 to the locator's tolerance; 1e-3 of pi h separates that from a real violation
+    res = n.result
     trig = np.flatnonzero(res.event_cause == 1)
-    mg_mix = float(m.result.stats["min_threshold_margin"])  # (||Bhat|| ||e||^2 - pi h) / (pi h) at events
-    # g at a located event is ~0: to 1e-10 s in the library simulator, to the bisection tolerance (1e-9 of
-    # the step) in _readings; 1e-3 of pi h separates that from a real violation (O(1) relative)
-    tol = 1e-3
-    slack = min(mg_free, mg_mix) + tol
-    ev_free_T = int(sum((e < study.horizon).sum() for e in n.result.event_times(["trigger"])))
-    ev_mix = int(m.result.events_per_agent(("trigger",)).sum())
+    S = -np.einsum("ij,tjp->tip", study.L, res.xhat)  # s_i on the output grid
+    s_sq = np.empty(trig.size)
+    for q, k in enumerate(trig):
+        i = int(res.event_agent[k])
+        s_sq[q] = float(sum(np.interp(res.event_time[k], res.t, S[:, i, c]) ** 2 for c in range(S.shape[2])))
+    z_ag = study.zeta[res.event_agent[trig]]
+    h = res.event_h[trig]
+    step_free = res.event_g[trig] / (study.pi * h)  # (||Bhat|| ||e||^2 - pi h) / (pi h): the threshold step
+    # relative to the printed threshold sigma zeta ||s||^2 + pi h (in [-1, 0] when the event fires at pi h)
+    printed_free = (res.event_g[trig] - study.sigma * z_ag * s_sq) / (study.sigma * z_ag * s_sq + study.pi * h)
+    q_free = int(np.argmin(printed_free))
+    mg_free_step, mg_free_printed = float(step_free.min()), float(printed_free.min())
+    mres = m.result
+    mtrig = np.flatnonzero(mres.event_cause == 1)
+    Sm = -np.einsum("ij,tjp->tip", study.L, mres.xhat)
+    sm_sq = np.array([float(sum(np.interp(mres.event_time[k], mres.t, Sm[:, int(mres.event_agent[k]), c]) ** 2
+                                for c in range(Sm.shape[2]))) for k in mtrig])
+    thr_m = study.sigma * study.zeta[mres.event_agent[mtrig]] * sm_sq + study.pi * mres.event_h[mtrig]
+    mg_mix_printed = float(np.min(mres.event_g[mtrig] / thr_m))
+    mg_mix_step = float(mres.stats["min_threshold_margin"])
+    ev_free_T = int(sum((e < study.horizon).sum() for e in res.event_times(["trigger"])))
+    ev_mix = int(mres.events_per_agent(("trigger",)).sum())
+    ok_free, ok_mix = mg_free_printed >= -tol, mg_mix_printed >= -tol
+    PER_READING["rule-16-readings"] = {"sigma-free (16)": (int(ok_free), 1), "mixed (16)": (int(ok_mix), 1)}
     ledger.check(
         "rule-16-readings",
-        predicate=Predicate("at every trigger event ||Bhat|| ||e_i||^2 >= pi_i h_i (the threshold step of (48)) under both "
-                            "readings; slack = min (||Bhat|| ||e||^2 - pi h) / (pi h) + 1e-6", slack),
-        method="sim.event_triggered.simulate (sigma-free); _readings.simulate_rule (mixed)",
-        computed={"min (||Bhat|| ||e||^2 - pi h) / (pi h) at events: sigma-free, mixed": [mg_free, mg_mix],
+        predicate=Predicate("the printed (48), ||Bhat|| ||e_i||^2 >= sigma_i zeta_i ||s_i||^2 + pi_i h_i, at every trigger "
+                            "event of the base (sigma-free) reading; slack = min (||Bhat|| ||e||^2 - sigma zeta ||s||^2 - "
+                            f"pi h) / (sigma zeta ||s||^2 + pi h) + {tol:g} (the event locator's tolerance; s_i "
+                            "interpolated on the output grid)", mg_free_printed + tol),
+        method="sim.event_triggered.simulate (sigma-free, s_i interpolated at the events); _readings.simulate_rule (mixed)",
+        computed={"printed (48): min margin relative to its threshold at events, sigma-free / mixed": [mg_free_printed, mg_mix_printed],
+                  "threshold step ||Bhat|| ||e||^2 >= pi h: min relative margin, sigma-free / mixed": [mg_free_step, mg_mix_step],
                   "events (figure horizon): sigma-free, mixed": [ev_free_T, ev_mix]},
         inputs={**SIM_INPUTS, "sigma of the mixed reading": "guess"},
-        robustness=Robustness(_varied(ledger, "rule_reading", "sigma"), 2, int(mg_free >= -tol) + int(mg_mix >= -tol),
-                              "(48)'s threshold inequality at every event of the base run"),
-        headline=f"(48) holds under both readings; over {study.horizon:g} s the mixed reading fires {ev_mix} events, the sigma-free {ev_free_T}",
+        robustness=Robustness({"rule_reading": ledger.spec.ranges["rule_reading"].describe(),
+                               "sigma": f"fixed at {study.sigma:g} (the base point; under the sigma-free reading the "
+                                        "printed (48) fails for every sigma > 0 wherever s_i != 0)"},
+                              2, int(ok_free) + int(ok_mix), "the printed (48) at every event of the base run, per reading"),
+        headline=(f"printed (48) at the events: sigma-free reading min margin {mg_free_printed:.3g} (fails), mixed "
+                  f"{mg_mix_printed:.2g} (holds by construction); the step ||Bhat|| ||e||^2 >= pi h holds under both"),
         explanation=(
             "The printed (16) shows no sigma, but the printed (48) reads 'sigma_i zeta_i gamma_i ||s_i||^2 + pi_i h_i', "
             "the printed (42) has (1 - sigma_M), and Sec. 3 says that excluding h_i leaves a static rule: all three "
             "fit a mixed threshold ||Bhat|| ||e_i||^2 >= sigma_i zeta_i ||s_i||^2 + pi_i h_i with h_i' = -beta_i h_i - "
-            "nu (||Bhat|| ||e_i||^2 - sigma_i zeta_i ||s_i||^2) (triggering.MixedTrigger; derivations.md). Under both "
-            "readings the threshold step of (48) holds at every event; (17)-(18) hold under both. What changes is "
-            "the behaviour: see energy-efficiency, zeno-positive-dwell-time, fig-8, static-reduction and "
-            "fig-13-15 (each evaluated under both readings)."
+            "nu (||Bhat|| ||e_i||^2 - sigma_i zeta_i ||s_i||^2) (triggering.MixedTrigger; derivations.md). Under the "
+            "sigma-free reading an event fires where ||Bhat|| ||e_i||^2 = pi_i h_i, so the printed (48) fails there by "
+            f"sigma_i zeta_i ||s_i||^2 (smallest relative margin {mg_free_printed:.3g}, agent "
+            f"{int(res.event_agent[trig[q_free]]) + 1} at t = {float(res.event_time[trig[q_free]]):.3g} s); under the "
+            f"mixed reading the printed (48) is the trigger condition itself (margin {mg_mix_printed:.2g}: true by "
+            "construction of the event locator, not a test). The weaker step ||Bhat|| ||e_i||^2 >= pi_i h_i that (49) "
+            f"needs holds under both ({mg_free_step:.2g}, {mg_mix_step:.2g}), also by construction. So (48) as printed "
+            "belongs to the mixed reading; see rule-16-reading-dependence for the verdicts that change with the reading."
         ),
-        evidence=Evidence(numbers={"trigger events of the mixed run": int(trig.size)}),
+        evidence=Evidence(numbers={"trigger events of the mixed run": int(mtrig.size),
+                                   "trigger events of the sigma-free run (long horizon)": int(trig.size)}),
     )
 
 
 def claim_static_reduction(ledger: Ledger, ctx: Context, study: Any) -> None:
-    from consensus_verify.triggering import TriggerNotSimulableError, ZeroThresholdTrigger
+    """Sec. 3 after (8): excluding h_i from (16) leaves a static rule -- the reduced rule under each reading.
+
+    Sigma-free reading: the reduced rule is ``||Bhat|| ||e_i||^2 >= 0``; right after a reset
+    (``e_i = 0``) its trigger function is 0, so it fires again at once: inter-event time 0 (computed
+    from :meth:`ZeroThresholdTrigger.trigger_function` at ``e = 0``).  Mixed reading: the relative
+    static rule ``||Bhat|| ||e_i||^2 >= sigma_i zeta_i ||s_i||^2``, simulated (base run and every
+    sweep point).  The slack is the base reading's (sigma-free, the reading of the figures)
+    smallest inter-event time; the other reading enters through the robustness record.
+    """
+    from consensus_verify.triggering import ZeroThresholdTrigger
 
     z = ZeroThresholdTrigger(study.bhat)
-    try:
-        z.check_simulable()
-        free_ok = True
-    except TriggerNotSimulableError:
-        free_ok = False
+    g_reset = float(z.trigger_function(0.0))  # trigger function right after a reset (e_i = 0)
+    tau_free = 0.0 if g_reset >= 0.0 else math.inf  # g >= 0 at the reset: the next event is the reset instant
     rel = study.relative
     taus = np.concatenate([np.diff(t) for t in rel.result.event_times()])
     tau_min = float(taus.min()) if taus.size else math.nan
+
+    def rel_positive(r: dict[str, Any]) -> bool:
+        if r.get("rel_stopped"):
+            return False
+        mins = [v for v in r["rel_min_tau_windows"] if v is not None and math.isfinite(v)]
+        return bool(mins) and min(mins) > 0.0
+
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "sigma-free (16)": lambda r: tau_free > 0.0,
+        "mixed (16)": rel_positive,
+    }, names=("rule_reading", "sigma", "graph", "position_range", "velocity_range"), claim="static-reduction",
+        extra="'holds' = the reduced rule runs with positive inter-event times over the sweep horizon "
+              "(sigma-free: the reduced rule fires at the reset instant at every point)")
     ledger.check(
         "static-reduction",
-        predicate=Predicate("excluding h_i leaves a rule with positive inter-event times; slack = the reduced "
-                            "sigma-free rule's inter-event time (0: it fires continuously)", 0.0, strict=True),
-        method="triggering.ZeroThresholdTrigger.check_simulable; _readings.simulate_rule (RelativeStaticTrigger)",
-        computed={"sigma-free reduction: simulable": free_ok, "mixed reduction (relative static): min inter-event time (s)": tau_min},
-        inputs={"reading of rule (16)": "guess", "sigma": "guess"},
-        robustness=Robustness(_varied(ledger, "rule_reading", "sigma"), 2, int(free_ok) + int(tau_min > 0),
-                              "the reduced rule has positive inter-event times along the base run"),
-        headline=f"sigma-free reading: h_i = 0 fires continuously; mixed reading: a relative static rule (min interval {tau_min:.3g} s)",
+        predicate=Predicate("excluding h_i leaves a rule with positive inter-event times; slack = the reduced rule's "
+                            "smallest inter-event time (s) under the base (sigma-free) reading", tau_free, strict=True),
+        method="triggering.ZeroThresholdTrigger.trigger_function at e = 0; _readings.simulate_rule (RelativeStaticTrigger)",
+        computed={"sigma-free reduction: trigger function right after a reset": g_reset,
+                  "sigma-free reduction: inter-event time (s)": tau_free,
+                  "mixed reduction (relative static): min inter-event time, base run (s)": tau_min},
+        inputs={"reading of rule (16)": "guess", "sigma (mixed reading)": "guess",
+                "graph, initial conditions (mixed reading's runs)": "guess"},
+        robustness=rob,
+        headline=(f"sigma-free reading: the reduced rule fires at every reset (interval {tau_free:g} s); mixed reading: "
+                  f"a relative static rule, smallest interval {tau_min:.3g} s (base run)"),
         explanation=(
             "Under the sigma-free reading, deleting h_i from ||Bhat|| ||e_i||^2 - pi_i h_i >= 0 leaves "
-            "||Bhat|| ||e_i||^2 >= 0, true at every instant (also right after a reset): inter-event time 0, "
-            "continuous sampling -- not a static event-triggered rule. Under the mixed reading the same deletion "
-            "leaves the relative rule ||Bhat|| ||e_i||^2 >= sigma_i zeta_i ||s_i||^2, which runs with positive "
-            f"intervals (smallest {tau_min:.3g} s over {rel.horizon:g} s). The sentence fits the mixed reading only."
+            f"||Bhat|| ||e_i||^2 >= 0, whose trigger function right after a reset is {g_reset:g} >= 0: the next "
+            "event is the reset instant, inter-event time 0 -- continuous sampling, not a static event-triggered "
+            "rule. Under the mixed reading the same deletion leaves the relative rule ||Bhat|| ||e_i||^2 >= "
+            f"sigma_i zeta_i ||s_i||^2, which runs with positive intervals (smallest {tau_min:.3g} s over "
+            f"{rel.horizon:g} s in the base run). Per reading: sigma-free -> deviates, mixed -> holds at the "
+            f"sweep points counted below; the sentence fits the mixed reading only. {rob_text}"
         ),
     )
 
@@ -2003,7 +2173,7 @@ def claim_static_intervals(ledger: Ledger, ctx: Context, study: Any) -> None:
     rob, rob_text = _sweep_robustness(ledger, study, {
         "constant threshold": lambda r: r["cst_mean_tau"] < r["dyn_mean_tau"],
         "relative threshold": lambda r: r["rel_mean_tau"] < r["dyn_mean_tau"],
-    }, names=(*SIM_RANGES, "static_rule", "static_threshold"))
+    }, names=(*SIM_RANGES, "static_rule", "static_threshold"), claim="static-intervals-small")
     ledger.check(
         "static-intervals-small",
         predicate=Predicate("the static rule's mean inter-event time is below the adaptive rule's (figure horizon); "
@@ -2022,40 +2192,331 @@ def claim_static_intervals(ledger: Ledger, ctx: Context, study: Any) -> None:
 
 
 def claim_observer_noise(ledger: Ledger, ctx: Context, study: Any) -> None:
+    """Sec. 4.1: the observer is robust against noise and data loss and acts as a filter.
+
+    Measured as effects, with the noise-free run from the same initial state subtracted (the
+    decay of the initial observer error x~(0) = [0; v(0)] is not an effect of noise or loss):
+    (a) noise: rms over agents and ``t >= t_settle`` of ||p~_noisy - p~_free|| (position estimation
+    error) against the rms of the measurement noise vector ||n_i|| (white, std ``level`` per axis,
+    redrawn every RK4 step); "acts as a filter" <=> the ratio is below 1.  (b) data loss: an output
+    dropout of ``d`` s starting at ``t_drop``; the excess estimation error max_i ||x~_drop - x~_free||
+    must shrink once the data return (its value at the end of the run below its peak: the loss
+    leaves no lasting error).  Every noise level and dropout length is a robustness point.
+    """
     from consensus_verify.synthesis.observer_consensus import hinf_norm
 
     Ac = study.A - study.L_ob @ study.C
-    g_pos = float(hinf_norm(Ac, study.L_ob, study.C))  # measurement noise -> position estimation error
-    g_all = float(hinf_norm(Ac, study.L_ob, np.eye(6)))
-    # simulation: noise of 0.01 m on every position measurement and a 1-s output dropout
-    noise, drop = 0.01, [(6.0, 7.0)]
-    res = _readings_mod().simulate_rule(
-        study.A, study.B, study.C, study.H, study.K, study.L_ob, study.adjacency, study._fast_drag, study.rule,
-        study.x0, study.xhat0, 10.0, n_eval=1001, noise=noise, noise_seed=ctx.seed("observer-noise"), dropouts=drop)
-    xt = np.linalg.norm(res.x - res.xhat, axis=2).max(axis=1)
-    late = xt[(res.t > 3.0) & (res.t < 6.0)]
-    after = xt[(res.t > 7.0) & (res.t <= 7.5)]
+    g_pos = float(hinf_norm(Ac, study.L_ob, study.C))  # peak gain noise -> position estimation error
+    T, t_settle, t_drop = 8.0, 2.0, 3.0
+    levels = [0.01] if study.quick else [0.003, 0.01, 0.03]
+    drops = [1.0] if study.quick else [0.5, 1.0, 2.0]
+    n_eval = 801
+
+    def run(noise: float = 0.0, drop: float = 0.0) -> Any:
+        return _readings_mod().simulate_rule(
+            study.A, study.B, study.C, study.H, study.K, study.L_ob, study.adjacency, study._fast_drag, study.rule,
+            study.x0, study.xhat0, T, dt=study.dt, n_eval=n_eval, noise=noise, noise_seed=ctx.seed(f"observer-noise-{noise:g}"),
+            dropouts=[(t_drop, t_drop + drop)] if drop > 0 else [])
+
+    ctx.progress(f"observer noise and data loss: {1 + len(levels) + len(drops)} runs of {T:g} s")
+    base = run()
+    xt0 = base.x - base.xhat
+    ratios: dict[float, float] = {}
+    for lv in levels:
+        r = run(noise=lv)
+        dp = (r.x - r.xhat)[..., :3] - xt0[..., :3]
+        m = r.t >= t_settle
+        rms_err = float(np.sqrt(np.mean(np.sum(dp[m] ** 2, axis=-1))))
+        ratios[lv] = rms_err / (math.sqrt(3.0) * lv)
+    recov: dict[float, tuple[float, float]] = {}
+    for d in drops:
+        r = run(drop=d)
+        ex = np.linalg.norm((r.x - r.xhat) - xt0, axis=2).max(axis=1)
+        recov[d] = (float(ex.max()), float(ex[-1]))
+    worst_noise = max(ratios.values())
+    worst_rec = max(e / pk if pk > 0 else 0.0 for pk, e in recov.values())
+    slack = min(1.0 - worst_noise, 1.0 - worst_rec)
+    pts = len(levels) + len(drops)
+    hold = sum(v < 1.0 for v in ratios.values()) + sum((e / pk if pk > 0 else 0.0) < 1.0 for pk, e in recov.values())
+    lv0 = 0.01 if 0.01 in ratios else levels[0]
+    d0 = 1.0 if 1.0 in recov else drops[0]
     ledger.check(
         "observer-noise-robustness",
-        predicate=Predicate("the observer does not amplify measurement noise: peak gain from noise to position "
-                            "estimation error <= 1; slack = 1 - gain", 1.0 - g_pos),
-        method="synthesis.observer_consensus.hinf_norm; _readings.simulate_rule (noise, dropout)",
-        computed={"peak gain noise -> position error": g_pos, "peak gain noise -> full state error": g_all,
-                  "max ||x~_i|| with 0.01 m noise, 3-6 s": float(late.max()), "max ||x~_i|| after a 1-s dropout": float(after.max())},
-        inputs={"L_ob (printed)": "verbatim", "noise level and dropout": "guess"},
-        robustness=Robustness({"noise level": "0.01 m white noise per RK4 step, 1-s output dropout (the paper gives none)"},
-                              1, int(g_pos <= 1.0), "the gain is independent of the noise level (linear error dynamics)"),
-        headline=f"noise -> position-error gain {g_pos:.2f} (peak), full state {g_all:.2f}; a 1-s dropout lets ||x~|| reach {float(after.max()):.3g}",
+        predicate=Predicate("noise: rms position-estimation error caused by the noise (noise-free run subtracted) below "
+                            "the rms of the measurement noise; data loss: the excess error a dropout causes shrinks once "
+                            "the data return (end of the run below its peak); slack = min(1 - rms ratio, 1 - end/peak)", slack),
+        method="_readings.simulate_rule (noise, dropout) against the noise-free run; synthesis.observer_consensus.hinf_norm",
+        computed={"rms noise effect / rms noise, per noise level (m)": {f"{k:g}": v for k, v in ratios.items()},
+                  "dropout excess error: peak, at the end, per dropout length (s)":
+                      {f"{k:g}": list(v) for k, v in recov.items()},
+                  "peak gain noise -> position error (H-infinity)": g_pos},
+        inputs={"L_ob (printed)": "verbatim", "noise level": "guess", "dropout length": "guess",
+                **GRAPH_INPUT, "initial conditions": "guess"},
+        robustness=Robustness({"noise level": f"white, std {', '.join(f'{x:g}' for x in levels)} m per axis (the paper gives none)",
+                               "dropout length": f"{', '.join(f'{x:g}' for x in drops)} s from t = {t_drop:g} s",
+                               "graph, trigger parameters, initial conditions": "fixed at the base point"},
+                              pts, hold, "each noise level and each dropout length"),
+        headline=(f"noise effect rms = {ratios[lv0]:.3g} x the noise rms (std {lv0:g} m); a {d0:g}-s dropout's excess error "
+                  f"{recov[d0][0]:.3g} -> {recov[d0][1]:.3g} by {T:g} s"),
         explanation=(
-            f"The linear observer error dynamics x~' = (A - L_ob C) x~ - L_ob n have peak gain {g_pos:.3g} from "
-            f"measurement noise to the position estimation error ({g_all:.3g} to the whole state): "
-            + ("the observer attenuates noise at every frequency, " if g_pos <= 1 else
-               "the observer amplifies noise near its resonance instead of filtering it, ")
-            + f"and at low frequency the noise passes through (gain 1: the estimate follows the noisy measurement). In "
-            f"the simulation with 0.01 m noise the estimation error stays at {float(late.max()):.3g} (3-6 s); during a "
-            f"1-s output dropout the observer runs open loop and the error grows to {float(after.max()):.3g}. "
-            "'Robust' holds in the sense of bounded errors; 'acts as a filter' holds only if the gain is below 1."
+            f"Effects measured against the noise-free run from the same state (the initial observer error decays the same "
+            f"way in both and cancels). Noise: over t >= {t_settle:g} s the position estimation error caused by white "
+            f"measurement noise has rms {', '.join(f'{v:.3g}' for v in ratios.values())} x the rms of the noise itself "
+            f"(std {', '.join(f'{x:g}' for x in levels)} m per axis): "
+            + ("the observer filters the noise" if worst_noise < 1 else "the observer does not attenuate the noise")
+            + f" in the rms sense. The peak (H-infinity) gain from noise to position error is {g_pos:.3g} > 1: a "
+            "resonance amplifies noise in a narrow band, and at low frequency the gain is exactly 1 for this observer "
+            "(the estimate follows the measured position), so 'peak gain <= 1' would sit at its boundary by "
+            "construction; the rms criterion is the meaning of 'acts as a filter' for white noise. Data loss: an output "
+            f"dropout of {', '.join(f'{x:g}' for x in drops)} s from {t_drop:g} s leaves an excess estimation error "
+            + "; ".join(f"peak {pk:.3g}, {e:.3g} at {T:g} s" for pk, e in recov.values())
+            + (f": the observer recovers after the loss (to at most {worst_rec:.1%} of the peak by {T:g} s)." if worst_rec < 1
+               else ": the loss leaves a lasting error.")
+            + f" Candidate G* ({GUESS}); base-point trigger parameters and initial conditions."
         ),
+    )
+
+
+def claim_assumption_2_failures(ledger: Ledger, ctx: Context, study: Any) -> None:
+    """Assumption 2 during the link failures of Sec. 4.2: strongly connected under each failure set?
+
+    Evaluated on every 0/1 graph with the published zeta (the plausible range of the guessed graph);
+    a failed link that a graph does not have removes nothing.  G* is the base point.
+    """
+    fails = study.failures
+
+    def failed(adj: np.ndarray) -> list[bool]:
+        out = []
+        for fl in fails:
+            g = np.array(adj, dtype=float)
+            for i, j in fl.links:
+                g[i, j] = 0.0
+            out.append(bool(is_strongly_connected(g)))
+        return out
+
+    base = failed(study.adjacency)
+    fam = [failed(np.asarray(g)) for g in study.family]
+    all_ok = sum(all(f) for f in fam)
+    per_set = [sum(f[k] for f in fam) for k in range(len(fails))]
+    lost = [k for k, ok in enumerate(base) if not ok]
+    names = [f"[{fl.t_start:g}, {fl.t_end:g}) s without {', '.join(f'a{i + 1}{j + 1}' for i, j in fl.links)}" for fl in fails]
+    every_fails = all_ok == 0
+    ledger.check(
+        "assumption-2-link-failures",
+        predicate=Predicate("the graph stays strongly connected during every failure interval of Sec. 4.2; slack = "
+                            "-(failure intervals during which G* is not strongly connected)", -float(len(lost))),
+        witness=Witness({"graph": "every one of the graphs with the published zeta (G* shown)",
+                         "failure interval": names[lost[0]] if lost else "",
+                         "graphs strongly connected under all failure sets": all_ok},
+                        "graphs strongly connected during every failure >= 1", float(all_ok), 1.0)
+        if every_fails and lost else None,
+        method="graphs.is_strongly_connected on each failure set",
+        computed={"G*: strongly connected per failure interval": dict(zip(names, base, strict=True)),
+                  "graphs with zeta strongly connected per failure interval": dict(zip(names, per_set, strict=True)),
+                  "graphs with zeta strongly connected during every failure": f"{all_ok} of {len(fam)}"},
+        inputs={**GRAPH_INPUT, "link failures (Sec. 4.2)": "verbatim"},
+        robustness=None if every_fails else Robustness(_varied(ledger, "graph"), len(fam), all_ok,
+                                                        "strongly connected during every failure interval"),
+        headline=(f"G* loses strong connectivity during {len(lost)} of {len(fails)} failure intervals; "
+                  f"{all_ok} of {len(fam)} graphs with zeta stay strongly connected during every failure"),
+        explanation=(
+            "Assumption 2 (strongly connected graph) is what Theorems 1-3 use, and Sec. 4.2 applies them with links "
+            f"removed. Removing each failure set from G*: {', '.join(f'{n}: {ok}' for n, ok in zip(names, base, strict=True))} "
+            f"(strongly connected). Over the {len(fam)} graphs with the published zeta, {all_ok} stay strongly connected "
+            "during every failure interval"
+            + (": no graph consistent with the paper's zeta satisfies Assumption 2 during the failures, so the "
+               "theorems do not cover Figs. 10-12." if every_fails else
+               "; whether the paper's graph does depends on the unknown Fig. 1.")
+            + " A failed link that a graph lacks removes nothing."
+        ),
+    )
+
+
+def claim_fig_8_aperiodic(ledger: Ledger, ctx: Context, study: Any) -> None:
+    """Fig. 8: the event-triggered inputs are piecewise constant and aperiodic (CV of the intervals)."""
+    n = study.normal
+    T = study.horizon
+    allT = tuple(e[e < T] for e in n.result.event_times())
+    taus = np.concatenate([np.diff(e) for e in allT])
+    cv = float(np.std(taus) / np.mean(taus))
+    # piecewise constant: u_i on the output grid changes only at agent i's events
+    res = n.result
+    m = res.t < T
+    du = np.abs(np.diff(res.u[m], axis=0)).max(axis=2)  # (steps, agents)
+    jumps_without_event = 0
+    for i in range(res.u.shape[1]):
+        ev = allT[i]
+        for k in np.flatnonzero(du[:, i] > 1e-12):
+            lo, hi = res.t[m][k], res.t[m][k + 1]
+            jumps_without_event += int(not np.any((ev > lo - 1e-9) & (ev <= hi + 1e-9)))
+    rob, rob_text = _sweep_robustness(ledger, study, {
+        "sigma-free (16)": lambda r: r["dyn_cv"] > 0.1,
+        "mixed (16)": lambda r: r["mix_cv"] > 0.1,
+    }, claim="fig-8-aperiodic")
+    ledger.check(
+        "fig-8-aperiodic",
+        predicate=Predicate("the inputs change only at events (piecewise constant) and the inter-event times are aperiodic "
+                            "(coefficient of variation > 0.1); slack = min(CV - 0.1, -input jumps without an event)",
+                            min(cv - 0.1, 0.0 - jumps_without_event)),
+        method="EventTriggeredResult: u on the output grid against the event times; CV of the inter-event times",
+        computed={"coefficient of variation of the inter-event times": cv,
+                  "input jumps between grid samples without an event": jumps_without_event},
+        inputs=SIM_INPUTS,
+        robustness=rob,
+        headline=f"inputs change only at events; inter-event times aperiodic (CV {cv:.2f}); CV > 0.1 at {rob.holding}/{rob.points} sweep points x readings",
+        explanation=(f"Over {T:g} s the inputs u_i = K s_i(t_k^i) change only at agent i's events "
+                     f"({jumps_without_event} jumps without one) and the intervals vary (CV {cv:.2f} > 0.1: aperiodic). "
+                     f"Candidate G* ({GUESS}); {PARAMS_GUESS}. {rob_text}"),
+    )
+
+
+def claim_monitor_information(ledger: Ledger, ctx: Context, study: Any) -> None:
+    """(7) and (16): agent i's input needs s_i only at its events, but its monitor (16) needs s_i(t) for all t.
+
+    e_i(t) = s_i(t_k^i) - s_i(t) with s_i(t) = sum_j a_ij (xhat_j(t) - xhat_i(t)): the trigger
+    function g_i depends on the neighbours' current observer states.  Computed: the derivative of
+    g_i with respect to xhat_j (j a neighbour of i) at a state of the base run between two events.
+    """
+    n = study.normal
+    res = n.result
+    k = int(res.t.size // 3)
+    Xh = res.xhat[k]
+    S = -(study.L @ Xh)
+    # held values: s_i at agent i's last event before t_k (interpolated on the grid)
+    t = float(res.t[k])
+    S_held = np.empty_like(S)
+    for i, ev in enumerate(res.event_times()):
+        tk = float(ev[ev <= t].max())
+        Sg = -np.einsum("jl,tlp->tjp", study.L[i:i + 1], res.xhat)[:, 0, :]
+        S_held[i] = [np.interp(tk, res.t, Sg[:, c]) for c in range(Sg.shape[1])]
+
+    def g(Xh_: np.ndarray) -> np.ndarray:
+        E = S_held - (-(study.L @ Xh_))
+        return study.rule.bhat_norm * (E * E).sum(1) - study.rule.pi * res.h[k]  # g_i of (16)
+
+    best = (0.0, 0, 0)
+    for i in range(study.adjacency.shape[0]):
+        for j in np.flatnonzero(study.adjacency[i] > 0):
+            d = np.zeros_like(Xh)
+            d[j, 0] = 1e-6
+            dg = abs(float(g(Xh + d)[i] - g(Xh - d)[i])) / 2e-6
+            if dg > best[0]:
+                best = (dg, i, int(j))
+    dg, i, j = best
+    ledger.check(
+        "monitor-information",
+        predicate=Predicate("between its events agent i needs no neighbour information (its trigger function (16) does "
+                            "not depend on the neighbours' current estimates); slack = -max |d g_i / d xhat_j|",
+                            -dg),
+        witness=Witness({"state": f"the base run at t = {t:.3g} s", "agent i": i + 1, "neighbour j": j + 1,
+                         "perturbed": "first position component of xhat_j"},
+                        "|d g_i / d xhat_j| == 0", dg, 0.0) if dg > 0 else None,
+        method="finite difference of the trigger function of (16) with respect to a neighbour's observer state",
+        computed={"max |d g_i / d xhat_j| over neighbour pairs": dg},
+        inputs={"rule (16), input (7)": "verbatim", **GRAPH_INPUT},
+        headline=(f"u_i needs s_i only at events, but the monitor (16) reads the neighbours continuously: "
+                  f"|d g_{i + 1} / d xhat_{j + 1}| = {dg:.3g} between events"),
+        explanation=(
+            "The input (7) u_i = K s_i(t_k^i) is held between events, so the controller needs s_i only at the "
+            "triggering times. The rule (16) decides when the next event comes from e_i(t) = s_i(t_k^i) - s_i(t), and "
+            "s_i(t) = sum_j a_ij (xhat_j(t) - xhat_i(t)) contains the neighbours' current observer states: "
+            f"at the base run's state at t = {t:.3g} s the trigger function of agent {i + 1} changes with neighbour "
+            f"{j + 1}'s estimate at rate {dg:.3g}. Agent i therefore needs its neighbours' estimates at every instant "
+            "(continuous communication) to evaluate (16); the paper's 'only at its triggering times' holds for the "
+            "input, not for the monitor. Candidate G*; the dependence is structural (any neighbour pair)."
+        ),
+    )
+
+
+def claim_zeno_repaired(ledger: Ledger, ctx: Context, study: Any) -> None:
+    """Theorem 3 on the only instance that satisfies the (corrected) hypotheses: (49) and the interval trend."""
+    rp = study.repaired
+    res = rp.result
+    W = np.asarray(res.W)
+    kw = dict(W_initial=float(W[0]), zeta=rp.zeta, P=rp.design.P, Gamma=rp.Gamma, A=study.A, B=study.B,
+              C=study.C, K=rp.design.K, L_ob=study.L_ob, adjacency=study.adjacency, U=rp.U, H=study.H)
+    corr = zeno_bound(rp.rule, form="corrected", **kw)  # type: ignore[arg-type]
+    times = res.event_times()
+    min_c = corr.min_ratio(times)
+    taus = np.concatenate([np.diff(t) for t in times])
+    T = float(res.t[-1])
+    half = [np.diff(t[t <= T / 2]) for t in times]
+    late = [np.diff(t[t > T / 2]) for t in times]
+    m1 = float(min(x.min() for x in half if x.size))
+    m2 = float(min(x.min() for x in late if x.size))
+    per_agent_rate = float(np.mean([t.size for t in times]) / T)
+    ledger.check(
+        "zeno-repaired-instance",
+        predicate=Predicate("every inter-event time of the feasible instance >= the corrected bound (49) with its own W(0) "
+                            "(ratio >= 1); slack = min ratio - 1", min_c - 1.0),
+        method=zeno_bound,
+        computed={"min tau / corrected bound (49)": min_c, "smallest inter-event time: first / second half (s)": [m1, m2],
+                  "events per agent per second": per_agent_rate, "smallest inter-event time (s)": float(taus.min()),
+                  "corrected bound at t = 0 / end (s)": [float(corr(0.0).min()), float(corr(T).min())]},
+        inputs={"plant, drag, L_ob (printed)": "verbatim", **GRAPH_INPUT, "the instance (c, U, mu, corrected (15))": "reconstructed",
+                "trigger parameters, initial conditions of the instance": "reconstructed"},
+        robustness=Robustness({"graph": "G* only (the instance is built on it; not swept)"}, 1, int(min_c >= 1),
+                              "(49) along the instance's run"),
+        headline=(f"feasible instance: min tau / bound (49) = {min_c:.3g}; {per_agent_rate:.0f} events per agent per second, "
+                  f"smallest interval {m1:.3g} s (first half) -> {m2:.3g} s (second half)"),
+        explanation=(
+            "The printed example does not satisfy Theorem 3's hypotheses ((15) is infeasible), so zeno-bound-49 tests the "
+            f"bound on data the theorem does not cover. The repaired instance (c = {rp.c:g}, U = {rp.U:g}; corrected (35), "
+            "Q > I, beta > (1 - nu) pi) is the instance of the corrected hypotheses; along its run "
+            f"({T:g} s) every inter-event time is {'above' if min_c >= 1 else 'NOT above'} the corrected bound (49) with the "
+            f"instance's W(0) (min ratio {min_c:.3g}). It fires {per_agent_rate:.0f} events per agent per second (smallest "
+            f"interval {float(taus.min()):.3g} s): no Zeno accumulation on the run, but near-continuous sampling -- the "
+            "exclusion of Zeno behaviour is of no practical use on the only instance the theorems cover. One instance "
+            "(the instance's parameters are the suite's choice, not the paper's)."
+        ),
+    )
+
+
+def _fraction_verdict(holding: int, points: int) -> str:
+    """The verdict a claim would get if this reading alone were the paper's (rules 5-6: the fraction decides)."""
+    if points == 0:
+        return "undecided"
+    return "reproduced" if holding == points else "deviates" if holding == 0 else "consistent"
+
+
+def claim_reading_dependence(ledger: Ledger, ctx: Context, study: Any) -> None:
+    """Issue: which verdicts change with the reading of (16) (and with the static rule of Figs. 13-16).
+
+    For every claim whose robustness record was split by reading (:data:`PER_READING`), the verdict
+    each reading alone would give (fraction holding: 1 -> reproduced, 0 -> deviates, else
+    consistent) next to the claim's pooled verdict.  The predicate: no verdict depends on the reading.
+    """
+    rows: dict[str, str] = {}
+    changed: list[str] = []
+    for cid, per in PER_READING.items():
+        if len(per) < 2 or cid not in ledger.claims:
+            continue
+        by = {rd: _fraction_verdict(k, n) for rd, (k, n) in per.items()}
+        pooled = ledger.claims[cid].verdict.value
+        rows[cid] = "; ".join(f"{rd}: {k}/{n} -> {by[rd]}" for rd, (k, n) in per.items()) + f" (report: {pooled})"
+        if len({v for v in by.values() if v != "undecided"}) > 1:
+            changed.append(cid)
+    ledger.check(
+        "rule-16-reading-dependence",
+        predicate=Predicate("no verdict changes with the reading of (16) (sigma-free vs mixed) or of the static rule "
+                            "(constant vs relative threshold); slack = -(number of claims whose per-reading verdicts differ)",
+                            -float(len(changed))),
+        method="the per-reading robustness counts of the claims below (one sweep, split by reading)",
+        computed={"claims whose verdict changes with the reading": changed, "claims compared": len(rows)},
+        inputs={"both readings of (16)": "reconstructed", "both static rules": "reconstructed"},
+        headline=(f"{len(changed)} of {len(rows)} reading-split verdicts change with the reading: {', '.join(changed)}"
+                  if changed else f"no verdict of the {len(rows)} reading-split claims changes with the reading"),
+        explanation=(
+            "The printed (16) has no sigma term while (42), (48) and the remark on static triggering use one; the "
+            "static rule of Figs. 13-16 is not given. Each claim below was evaluated across the sweep under every "
+            "reading; the table gives, per reading, the points that hold and the verdict that reading alone would "
+            "give (1 of 1 or n of n -> reproduced, 0 -> deviates, in between -> consistent), and the report's "
+            "pooled verdict. "
+            + (f"The verdicts of {', '.join(changed)} depend on which reading the paper means: its conclusions there "
+               "are not determined by the printed text." if changed else "")
+        ),
+        evidence=Evidence(numbers=rows, text="Per claim and reading: holding / points -> the verdict under that reading "
+                          "alone (report: the verdict over both readings)."),
     )
 
 
@@ -2086,20 +2547,28 @@ def claim_lmi44(ledger: Ledger, ctx: Context, study: Any) -> None:
 def claim_repaired(ledger: Ledger, ctx: Context, study: Any) -> None:
     rp = study.repaired
     ok_region = rp.vmax_traj <= rp.v_max
+    # W(t) <= exp(-phi t) W(0)  <=>  -ln(W(t) / W(0)) / t >= phi: the average decay rate up to t (t > 0;
+    # at t = 0 both sides are equal, which made the old relative margin identically 0)
+    Wr, tr = np.asarray(rp.result.W), np.asarray(rp.result.t)
+    avg_rate = -np.log(Wr[1:] / Wr[0]) / tr[1:]
+    k_min = int(np.argmin(avg_rate))
+    rate_slack = float(avg_rate[k_min] - rp.phi)
     ledger.check(
         "theorem-1-repaired",
-        predicate=Predicate("W(t) <= exp(-phi t) W(0) with the corrected phi along the simulated feasible instance, "
-                            "inside the drag region; slack = min_t (bound - W) / bound",
-                            rp.w_slack if ok_region else min(-1e-12, rp.w_slack)),
+        predicate=Predicate("W(t) <= exp(-phi t) W(0) with the corrected phi for t > 0 along the simulated feasible "
+                            "instance, inside the drag region; slack = min_{t > 0} (-ln(W(t)/W(0)) / t) - phi (1/s)",
+                            rate_slack if ok_region else min(-1e-12, rate_slack)),
         method="steps.repaired_instance (synthesize_controller, congruence form; simulate)",
         computed={"phi (1/s)": rp.phi, "terms of phi": rp.phi_terms, "fitted decay rate of W (1/s)": rp.w_rate,
                   "W(end) / W(0)": float(rp.result.W[-1] / rp.result.W[0]), "max |v| (m/s)": rp.vmax_traj,
                   "v_max of the region (m/s)": rp.v_max},
         inputs={"plant, drag, L_ob (printed)": "verbatim", **GRAPH_INPUT, "zeta scale c, U, mu": "guess",
                 "corrected Theorems 1-2": "reconstructed", "trigger parameters": "guess"},
-        robustness=Robustness({"instance": f"one feasible instance (c = {rp.c:g}, U = {rp.U:g}); a family is future work"},
-                              1, int(rp.w_slack >= 0 and ok_region), "W stays below the corrected exponential bound"),
-        headline=f"repaired theorem holds on a feasible instance: W decays at {rp.w_rate:.2f} /s >= phi = {rp.phi:.3g} /s (|v| <= {rp.vmax_traj:.3g} < {rp.v_max:.3g} m/s)",
+        robustness=Robustness({"instance": f"one feasible instance (c = {rp.c:g}, U = {rp.U:g}); trigger parameters, "
+                                           "initial conditions and c fixed (not swept)"},
+                              1, int(rate_slack >= 0 and ok_region), "W stays below the corrected exponential bound"),
+        headline=(f"on ONE feasible instance: the slowest average decay of W up to any t > 0 is {float(avg_rate[k_min]):.3g} /s "
+                  f">= phi = {rp.phi:.3g} /s (a weak rate: W decays at {rp.w_rate:.2f} /s; |v| <= {rp.vmax_traj:.3g} < {rp.v_max:.3g} m/s)"),
         explanation=(
             f"A feasible instance of the corrected theorems: zeta scaled by c = {rp.c:g} (every Young step is "
             f"invariant under zeta -> c zeta), mu = mu*(c) = {rp.mu:.4g}, U = {rp.U:g} (|v| <= {rp.v_max:.3f} m/s), "
@@ -2108,7 +2577,11 @@ def claim_repaired(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"{float(np.abs(rp.design.K).max()):.0f}; (14) from the printed L_ob's certificate scaled so that Q > I; "
             f"beta > (1 - nu) pi. Corrected phi = min{{{', '.join(f'{k}: {v:.3g}' for k, v in rp.phi_terms.items())}}}. "
             f"Along the simulated run ({rp.result.t[-1]:g} s, {int(rp.result.events_per_agent().sum())} events) W(t) "
-            f"stays below exp(-phi t) W(0) (min relative margin {rp.w_slack:.3g}); W actually decays at {rp.w_rate:.3g} /s. "
+            f"stays below exp(-phi t) W(0): its average decay rate up to t is at least {float(avg_rate[k_min]):.3g} /s "
+            f"(at t = {float(tr[1:][k_min]):.3g} s) against phi = {rp.phi:.3g} /s; W actually decays at {rp.w_rate:.3g} /s, "
+            "so the corrected phi is valid but very conservative. This is one instance, not a family: the trigger "
+            "parameters, initial conditions and the scale c are fixed, so the verdict says the corrected theorem "
+            "survived one test, not that it holds over a range. "
             "The repaired theory covers only small velocities and disagreements and needs very large gains: the "
             "printed example is not an instance of it."
         ),
@@ -2178,6 +2651,11 @@ CLAIMS: list[Callable[[Ledger, Context, Any], None]] = [
     claim_static_intervals,
     claim_observer_noise,
     claim_lmi44,
+    claim_assumption_2_failures,
+    claim_fig_8_aperiodic,
+    claim_monitor_information,
+    claim_zeno_repaired,
+    claim_reading_dependence,
 ]
 
 #: The verdicts of the previous report (before issue 8) and why each one changed.
@@ -2202,13 +2680,30 @@ PREVIOUS: dict[str, tuple[str, str]] = {
 }
 
 
+#: The verdicts at the reviewed commit (the review of the converted reproduction, --quick) and why
+#: each one changed; these replace the older entry of PREVIOUS for the same claim.
+REVIEWED: dict[str, tuple[str, str]] = {
+    "static-reduction": ("consistent", "the slack was a literal 0.0; now the reduced rule's inter-event time is computed per reading (sigma-free 0 s at every point, mixed from the sweep)"),
+    "zeno-positive-dwell-time": ("deviates", "a literal slack -1.0 stood in for an impossible fit; the fitted trend now decides, and a run too short for the fit is not-checked"),
+    "fig-13-15-static-residual-error": ("not-reproducible", "'fitted' dropped: the static rule was not chosen from Figs. 13-15 and the residual error is not guaranteed on the simulated horizons; the sweep decides"),
+    "fig-16-static-intervals-grow": ("not-reproducible", "'fitted' dropped: growing intervals are measured, not built in; the sweep decides"),
+    "observer-noise-robustness": ("deviates", "noise and data loss now measured as effects (noise-free run subtracted, rms against the noise rms, dropout runs) instead of a peak gain at its boundary by construction"),
+    "rule-16-readings": ("reproduced", "the predicate is now the printed (48) (with its sigma zeta ||s||^2 term) per reading, which can fail, not the threshold step that the event locator guarantees"),
+    "fig-8-intervals-shrink": ("deviates", "a 10 % significance margin on the shortening; one horizon for the sweep and the figure in --quick; the aperiodic part is its own claim"),
+    "fig-10-12-link-failure": ("consistent", "in --quick the horizons end before the recovery after the last failure: not decidable there"),
+    "directed-topology": ("consistent", "one horizon for the sweep and the predicate in --quick"),
+    "step-47-what0": ("flaw", "the flaw is restricted to the derivation step (a witness off (15)); on the feasible instance the printed What_0 holds"),
+    "theorem-1-repaired": ("reproduced", "the slack excludes t = 0 (it was identically 0 there)"),
+}
+
 
 def reproduce(ledger: Ledger, ctx: Context) -> None:
     """Record every claim of ``published.toml`` (the runner then calls ``ledger.finalize()``)."""
     study = Study(ledger.spec, ctx)
+    PER_READING.clear()
     for claim in CLAIMS:
         claim(ledger, ctx, study)
-    for cid, (prev, why) in PREVIOUS.items():
+    for cid, (prev, why) in {**PREVIOUS, **REVIEWED}.items():
         c = ledger.claims.get(cid)
         if c is not None and c.verdict.value != prev and why:
             ledger.change(cid, previous=prev, why=why)
