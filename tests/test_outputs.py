@@ -113,6 +113,9 @@ def test_a_report_is_built_in_a_staging_folder_and_moved_into_place(root: Path) 
         _snapshot(out / "tiny")
     )
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # nothing left behind
+    page = (out / "tiny" / "index.html").read_text()
+    assert 'href="log.txt"' in page  # the report links its log
+    assert "Lock file" in page
     assert (out / "index.html").is_file() and (out / RUN_LOG).is_file()
 
 
