@@ -174,3 +174,57 @@ def test_mean_trajectory_readings_and_bad_names() -> None:
         analysis.mean_trajectory_settling(prob, K0, 0.9, x0, 1.0, h0="held")
     with pytest.raises(ValueError, match="delays must be"):
         analysis.averaged_mode(prob, K0, 0.9, delays="gamma")
+
+
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., Theorem 1 proof (V = z'Pz + z(k-1)'Qz(k-1))", claims=["theorem-1"])
+def test_diag_pq_margin_decides_feasibility_at_its_boundary() -> None:
+    """Fan et al., Theorem 1: the diag(P, Q) test is feasible exactly when every alpha_s < 1/rho_s (scaled identities)."""
+    psi1 = [0.5 * np.eye(2)]  # Psi' V Psi - alpha^-2 V = (rho^2 - alpha^-2) V: feasible iff alpha < 1/rho
+    psi2 = 0.8 * np.eye(2)
+    assert analysis.diag_pq_margin(psi1, psi2, 1, 1.99, 1.24) > 0
+    assert analysis.diag_pq_margin(psi1, psi2, 1, 2.01, 1.24) < 0  # just past alpha_1 = 1/0.5
+    assert analysis.diag_pq_margin(psi1, psi2, 1, 1.99, 1.26) < 0  # just past alpha_2 = 1/0.8
+    with pytest.raises(ValueError, match="paper's coordinates"):
+        analysis.diag_pq_margin(psi1, np.eye(3), 1, 1.5, 1.1)
+
+
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., eq. (16)", claims=["theorem-1"])
+def test_diag_pq_cover_pairs_lie_below_every_pair_with_eq16() -> None:
+    """Fan et al., eq. (16): each tested pair is at or below rate 1, and the pairs span [a_0, 1] in alpha_2."""
+    psi1 = [0.95 * np.eye(2)]
+    psi2 = 0.8 * np.eye(2)
+    cov = analysis.diag_pq_cover(psi1, psi2, 1, 0.9, 4)
+    eta = 0.9
+    rates = [a1**eta * a2 ** (1 - eta) for a1, a2 in cov["pairs"]]
+    assert all(r <= 1 + 1e-12 for r in rates)
+    assert cov["pairs"][0][1] == pytest.approx(0.95**9)
+    assert cov["pairs"][-1][0] == pytest.approx(1.0)
+    # this family is feasible at every covering pair (alpha_s below 1/rho_s): the test would say so
+    assert cov["largest"] > 0
+
+
+def _scalar_modes(a: float, k: float) -> tuple[np.ndarray, np.ndarray]:
+    prob = SampledConsensusProblem.create(np.array([[a]]), np.array([[1.0]]), np.eye(1), np.eye(1), 1.0, T,
+                                          tuple(INPUTS["network"]["tau_range_A"]), 0.9, case="A", form="generic")
+    mds = [prob.modes(np.array([[k]]), float(t)) for t in prob.tau_grid(11)]
+    return np.array([m.psi1 for m in mds]), mds[0].psi2
+
+
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., Corollary (i)", claims=["corollary-i-stable-open-loop"])
+@pytest.mark.exhibits_flaw("corollary-i-stable-open-loop")
+def test_stable_agent_with_power_bounded_hold_map_is_ms_unstable_below_p1() -> None:
+    """Fan et al., Corollary (i): Psi_2 power-bounded, rho(Psi_1) < 1, yet MS-unstable for some p < 1 (loop DC gain > 1)."""
+    from consensus_verify.ads import ms_loss_threshold
+
+    fam, psi2 = _scalar_modes(-1.0, 10.0)
+    alg, geo = analysis.jordan_block_at_one(psi2)
+    assert alg == geo == 1
+    assert max(analysis.psi2_growth(psi2).values()) < 2.0
+    assert max(float(np.max(np.abs(np.linalg.eigvals(m)))) for m in fam) < 1
+    assert ms_loss_threshold(fam, psi2).p_star < 0.95
+    # with loop DC gain below 1 a long burst no longer amplifies the input: stable up to p -> 1
+    fam_s, psi2_s = _scalar_modes(-1.0, 0.5)
+    assert ms_loss_threshold(fam_s, psi2_s).p_star > 0.999

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -551,3 +552,66 @@ def lemma_checks(problem: SampledConsensusProblem, K: np.ndarray, P: np.ndarray,
     return {"lemma1_petersen": -worst_e1, "lemma2_sequence": lemma2,
             "lemma2_rate": rate_best - (a1**eta * a2 ** (1 - eta)), "schur": 1.0 if schur_ok else -1.0,
             "lemma3_w0": -w0, "lemma4": min(1 / a1 - rho1, 1 / a2 - rho2)}
+
+
+def diag_pq_margin(psi1_family: list[np.ndarray], psi2: np.ndarray, n: int, alpha_1: float, alpha_2: float,
+                   cap: float = 1e4) -> float:
+    """Best margin of Theorem 1's stability conditions with ``V = diag(P, Q)`` and the gain fixed (Fan et al., Theorem 1 proof).
+
+    The paper's Lyapunov function ``V = z'Pz + zbar'Q zbar`` in the paper's coordinates
+    ``Z = [z; zbar]`` of (10)/(11), with the gain fixed, makes the ``w = 0`` parts of the
+    per-event conditions, ``Psi_s' V Psi_s - alpha_s^-2 V < 0`` (every delay of the family for
+    ``s = 1``), linear in ``(P, Q)``: this is the convex test.  Returns
+    ``max t`` subject to ``P >= I``, ``Q >= I``, ``tr P + tr Q <= cap`` and every condition
+    ``<= -t I`` (Clarabel).  ``t > 0`` iff some ``(P, Q)`` of condition number below about
+    ``cap`` satisfies the strict conditions; ``t <= 0``: no such ``(P, Q)`` (the H-infinity
+    conditions contain these, Lemma 3, so they fail too).
+    """
+    import cvxpy as cp
+
+    if n <= 0 or psi2.shape != (2 * n, 2 * n):
+        raise ValueError(f"psi2 must be ({2 * n}, {2 * n}) in the paper's coordinates, got {psi2.shape}")
+    if not (alpha_1 > 0 and alpha_2 > 0):
+        raise ValueError(f"alpha_1, alpha_2 must be > 0, got {alpha_1}, {alpha_2}")
+    P = cp.Variable((n, n), symmetric=True)
+    Q = cp.Variable((n, n), symmetric=True)
+    t = cp.Variable()
+    Z = np.zeros((n, n))
+    V = cp.bmat([[P, Z], [Z, Q]])
+    eye = np.eye(2 * n)
+    cons = [P >> np.eye(n), Q >> np.eye(n), cp.trace(P) + cp.trace(Q) <= cap]
+    for M, a in [*((m, alpha_1) for m in psi1_family), (psi2, alpha_2)]:
+        E = M.T @ V @ M - a**-2 * V
+        cons.append((E + E.T) / 2 << -t * eye)
+    prob = cp.Problem(cp.Maximize(t), cons)
+    try:
+        prob.solve(solver="CLARABEL")
+    except cp.error.SolverError:  # a numerically hard instance: the second solver decides
+        prob.solve(solver="SCS", eps=1e-9)
+    if prob.status not in ("optimal", "optimal_inaccurate") or prob.value is None:
+        raise RuntimeError(f"diag(P, Q) test: solver status {prob.status}")
+    return float(prob.value)
+
+
+def diag_pq_cover(psi1_family: list[np.ndarray], psi2: np.ndarray, n: int, eta: float, n_pairs: int,
+                  cap: float = 1e4) -> dict[str, Any]:
+    """The ``diag(P, Q)`` test at rate pairs that cover every pair with eq. (16) (Fan et al., eqs. (16)-(18)).
+
+    Feasibility is monotone: a pair feasible at ``(alpha_1, alpha_2)`` is feasible at every
+    smaller ``alpha_1`` and ``alpha_2``.  Lemma 4 gives ``alpha_1 < 1/rho_1`` (``rho_1`` the
+    largest spectral radius of the family), so (16) needs ``alpha_2 > a_0 = rho_1^(eta/(1-eta))``;
+    and ``alpha_2 < 1`` (``Psi_2`` fixes ``[0; zbar]`` with ``K zbar = 0``).  On a geometric
+    grid ``a_0 < a_1 < ... < a_N = 1``, the pair ``(a_{j+1}^(-(1-eta)/eta), a_j)`` lies below
+    every (16) pair with ``alpha_2`` in ``[a_j, a_{j+1}]``; if all ``N`` of them are infeasible,
+    so is every pair with (16).  Returns the pairs, their margins and the largest.
+    """
+    rho1 = max(float(np.max(np.abs(np.linalg.eigvals(m)))) for m in psi1_family)
+    a0 = rho1 ** (eta / (1 - eta))
+    grid = np.geomspace(a0, 1.0, n_pairs + 1)
+    pairs, margins = [], []
+    for j in range(n_pairs):
+        a2 = float(grid[j])
+        a1 = float(grid[j + 1] ** (-(1 - eta) / eta))
+        pairs.append((a1, a2))
+        margins.append(diag_pq_margin(psi1_family, psi2, n, a1, a2, cap))
+    return {"rho_1": rho1, "a0": a0, "pairs": pairs, "margins": margins, "largest": max(margins)}
