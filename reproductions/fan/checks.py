@@ -161,18 +161,20 @@ def claim_hinf_mean_square(ledger: Ledger, ctx: Context, sh: Any) -> None:
                             "alpha_ms > 1: min(certificate margin, log alpha_ms)", slack, strict=True),
         method="consensus_verify.synthesis.sampled_hinf.synthesize(mode='MS') + certify(mode='MS')",
         inputs=sh.robot_inputs(**{"mean-square dissipation inequality (i.i.d. events)": "reconstructed",
-                                  "i.i.d. losses of rate 1 - eta (the paper's 'rate' of S2)": "structure"}),
-        robustness=sh.robot_robustness("ms_certified", "a mean-square level gamma_ms is certified for that robot"),
+                                  "i.i.d. losses of rate 1 - eta (the suite's reading of the paper's 'rate' of S2)": "reconstructed"}),
+        robustness=(rob := sh.robot_robustness("ms_certified", "a mean-square level gamma_ms is certified for that robot")),
         computed={"gamma_ms": res.gamma, "alpha_ms": res.alpha, "K": _r(res.K, 5)},
         headline=(f"certified expected-energy level gamma_ms = {res.gamma:.3g}: E sum|y|^2 <= gamma_ms^2 sum|w|^2 "
-                  "for i.i.d. losses (the right kind of gamma)"),
+                  f"for i.i.d. losses (the right kind of gamma; holds at {rob.holding}/{rob.points} sampled robots)"),
         explanation=(
             "The mean-square form of the per-event inequalities, eta Phi_1 + (1 - eta) Phi_2 < 0 with one "
             "alpha_ms > 1 (derivations.md, A gamma of the right kind), gives E V(k+1) - alpha_ms^-2 V(k) + "
             "|y|^2 - gamma_ms^2 |w|^2 < 0 for i.i.d. events, hence mean-square exponential stability and "
             "E sum |y|^2 <= gamma_ms^2 sum |w|^2 for every deterministic finite-energy w. It is certified "
             "without the solver on a delay grid and, via Petersen's lemma, for every delay; the exact expected "
-            "pulse energies are below gamma_ms^2 (rows)."
+            "pulse energies are below gamma_ms^2 (rows). This is the suite's replacement for the paper's bound, "
+            "not the paper's step: item F4.10 (the per-event inequalities give sum |y|^2 <= gamma^2 sum |w|^2) "
+            "is decided by claim hinf-unweighted-bound."
         ),
         evidence=Evidence(numbers=rows, text="Property tests of the mean-square form: tests/test_synthesis_sampled_hinf.py."),
         certificate=cert if callable(getattr(cert, "as_record", None)) else None,
@@ -258,13 +260,13 @@ def claim_common_events(ledger: Ledger, ctx: Context, sh: Any) -> None:
     """Sec. 3's one-switch model vs per-node events (the paper's TrueTime set-up): consensus value, times, loss."""
     ctx.progress("common vs per-node events: consensus values, times, loss effect")
     rows: dict[str, Any] = {}
-    dev = 0.0
+    devs: list[np.ndarray] = []
     for case in ("A", "B"):
         for eta in (sh.eta, sh.eta_of("second")):
             common = sh.sim(case, eta, noisy=False)
             indep = sh.sim(case, eta, noisy=False, kind="independent")
             tc, ti = common.consensus_value()[:, 1], indep.consensus_value()[:, 1]
-            dev = max(dev, float(np.max(np.abs(ti - tc.mean()))))
+            devs.append(np.abs(ti - tc.mean()))
             rows[f"case {case}, eta {eta:g}: theta_inf common (min, max) / per-node (min, max)"] = _r(
                 [tc.min(), tc.max(), ti.min(), ti.max()], 5)
             mc = np.median(sh.sim(case, eta, noisy=True).settling_time, axis=0)
@@ -272,32 +274,49 @@ def claim_common_events(ledger: Ledger, ctx: Context, sh: Any) -> None:
             rows[f"case {case}, eta {eta:g}: median convergence times common / per-node (v, theta, omega) [s]"] = _r(
                 [list(mc), list(mi)], 4)
     half = 0.05  # half the last printed digit of '2.3'
+    alld = np.concatenate(devs)
+    n_runs = int(alld.size)
+    dev = float(np.percentile(alld, 95))  # the statistic: a quantile, which does not grow with the run count
+    frac_out = float(np.mean(alld > half))
     rows["half of the last printed digit of theta_inf = 2.3"] = half
+    rows["per-node runs pooled over the 4 configurations (cases A, B x 2 loss rates)"] = n_runs
+    rows["|theta_inf(per-node) - theta_inf(common)| over those runs: median, 95th percentile, max"] = _r(
+        [float(np.median(alld)), dev, float(np.max(alld))], 4)
+    rows["fraction of per-node runs with |theta_inf - common value| > 0.05"] = _r(frac_out, 4)
     ledger.check(
         "common-events",
         predicate=Predicate("per-node events give the consensus azimuth of the common-event model to the printed "
-                            "digit: 0.05 minus the largest |theta_inf(per-node) - theta_inf(common)|", half - dev),
+                            "digit in at least 95 % of runs: 0.05 minus the 95th percentile of "
+                            "|theta_inf(per-node) - theta_inf(common)| over the pooled runs", half - dev),
         method="consensus_verify.sim.networked.simulate_network(events='common' | 'independent')",
         inputs=sh.robot_inputs(**{"one delay/loss event per sample for the network (Sec. 3)": "structure",
                                   "per-node TrueTime network (Sec. 5)": "structure",
                                   "gain K (the suite's certified gains)": "reconstructed"}),
-        witness=(Witness(values={"events": "independent per agent", "eta": sh.eta},
-                         relation="|theta_inf(per-node) - theta_inf(common)| <= 0.05", lhs=dev, rhs=half)
+        witness=(Witness(values={"events": "independent per agent", "runs (pooled)": n_runs,
+                                 "configurations": "cases A, B at eta 0.9 and the second rate, no noise",
+                                 "fraction of runs beyond 0.05": round(frac_out, 4)},
+                         relation="95th percentile of |theta_inf(per-node) - theta_inf(common)| <= 0.05",
+                         lhs=dev, rhs=half)
                  if dev > half else None),
         robustness=None if dev > half else Robustness(
             varied=sh.varied(*sh.ROBOT_GUESSES), points=1, holding=1,
             reading="only the reproduction's own robot was simulated per node"),
-        computed={"largest |theta_inf(per-node) - theta_inf(common)|": dev},
-        headline=(f"the one-switch model is not the per-node network: per-node events move theta_inf by up to "
-                  f"{dev:.3f} (printed digit 0.05); times and the loss effect barely change" if dev > half else
-                  f"per-node events keep theta_inf within {dev:.3f} of the common-event value"),
+        computed={"95th percentile of |theta_inf(per-node) - theta_inf(common)|": dev,
+                  "fraction of runs beyond 0.05": frac_out, "runs": n_runs},
+        headline=(f"the one-switch model is not the per-node network: per-node events move theta_inf by more than "
+                  f"{dev:.3f} in 5 % of {n_runs} runs ({100 * frac_out:.0f} % of runs beyond the printed digit 0.05); "
+                  "times and the loss effect barely change" if dev > half else
+                  f"per-node events keep theta_inf within {dev:.3f} of the common-event value in 95 % of {n_runs} runs"),
         explanation=(
             "The reduction of Sec. 3 to one asynchronous subsystem needs one delay and one loss event per sample "
             "for the whole network: only then is sum_i u_i = 0 for the balanced complete graph, the mean follows "
             "the open loop and theta_inf = mean theta0 + mean omega0 / b exactly (derivations.md, The hidden "
             "common-event assumption). The paper simulates a TrueTime network with a node per robot, i.e. "
             "independent delays and losses; these break the invariant, and theta_inf spreads over runs "
-            f"(by up to {dev:.3f}, more than the printed digit). The convergence times and the effect of the "
+            f"(95th percentile of the deviation {dev:.3f} over {n_runs} pooled runs; {100 * frac_out:.0f} % of the "
+            "runs beyond the printed digit). The statistic is a quantile, so it does not grow with the number of "
+            "runs as a maximum would; only the reproduction's robot was simulated per node (the robot-range sweep "
+            "has no per-node simulations). The convergence times and the effect of the "
             "loss rate stay essentially those of the common model (rows; claim more-loss-slower), so the "
             "per-node network does not explain the published slowdown either."
         ),
@@ -310,76 +329,292 @@ def claim_remark_4_converse(ledger: Ledger, ctx: Context, sh: Any) -> None:
     """Remark 4: 'no feasible LMI => not stable' -- refuted by the example itself."""
     worst = sh.theorem1_rate_bound
     rho = float(sh.synth_a.ms_radius)
+    alpha = float(sh.synth_a.alpha)
     ledger.check(
         "remark-4-converse",
         predicate=Predicate("infeasible LMIs (17), (18) imply that the loop is not robustly exponentially stable: "
-                            "mean-square radius of a stabilising gain minus 1 (>= 0 if no such gain)", rho - 1.0),
+                            "1 minus the certified Lemma-2 rate alpha of a gain (robust exponential stability over "
+                            "every rate-admissible event sequence iff some alpha > 1 is certified)", 1.0 - alpha),
         method="claim theorem-1 (the printed LMIs are infeasible) + the certified case-A gain's mean-square radius",
         inputs=sh.robot_inputs(**{"LMIs (17R)/(18R)": "reconstructed", "gain K (corrected Theorem 1)": "reconstructed"}),
         witness=Witness(values={"LMIs (17), (18)": f"infeasible for every P (rate bound {worst:.4f} <= 1, claim theorem-1)",
-                                "gain": "the certified case-A gain (claim theorem-1-corrected)"},
-                        relation="mean-square spectral radius >= 1 (not stable)", lhs=rho, rhs=1.0),
-        computed={"mean-square radius of the certified gain": rho, "rate bound of the printed LMIs": worst},
+                                "gain": "the certified case-A gain (claim theorem-1-corrected)",
+                                "certificate": "Lemma 2 with the corrected LMIs, every delay of case A"},
+                        relation="certified Lemma-2 rate alpha <= 1 (not robustly exponentially stable)", lhs=alpha, rhs=1.0),
+        computed={"certified Lemma-2 rate alpha": alpha, "mean-square radius of the certified gain": rho,
+                  "rate bound of the printed LMIs": worst},
         headline=(f"Remark 4's converse is false: the printed LMIs are infeasible, yet a certified gain makes the "
-                  f"loop exponentially stable (MS radius {rho:.4f} < 1)"),
+                  f"loop robustly exponentially stable (Lemma-2 rate alpha = {alpha:.5f} > 1; MS radius {rho:.4f} < 1)"),
         explanation=(
             "Theorems 1-2 are sufficient conditions; their infeasibility says nothing about stability. On the "
             "example the printed LMIs have no solution with (16) for any Lyapunov matrix (claim theorem-1), while "
-            "the corrected LMIs give a gain that is certified (claim theorem-1-corrected) and mean-square stable "
-            "(exact test, this row) -- so 'the system will not reach robustly exponentially stable state, if "
+            "the corrected LMIs give a gain whose Lemma-2 rate alpha > 1 is certified for every delay (claim "
+            "theorem-1-corrected): robust exponential stability in the paper's own sense (Lemma 2, over every "
+            "rate-admissible event sequence), and mean-square stable as well (exact test) -- so 'the system will not reach robustly exponentially stable state, if "
             "there are no feasible solutions' is false (derivations.md, Remark 4)."
         ),
-        evidence=Evidence(numbers={"mean-square radius": _r(rho, 6), "printed-LMI rate bound": _r(worst, 5)}),
+        evidence=Evidence(numbers={"certified Lemma-2 rate alpha": _r(alpha, 7), "mean-square radius": _r(rho, 6),
+                                   "printed-LMI rate bound": _r(worst, 5)}),
     )
 
 
+def _scalar_instance(sh: Any, a: float, k: float) -> tuple[np.ndarray, np.ndarray]:
+    """Event maps (10)/(11) of the plant ``x' = a x + u`` with gain ``k``, the example's T and case-A delays.
+
+    Fan et al., eqs. (8)-(11) for a one-state agent (one subsystem, lambda = 1), built by the
+    library's exact sampled model (minimal coordinates [z; h], the hold reading of (11)):
+    returns the received maps over 21 delays and the lost-event map.
+    """
+    prob = SampledConsensusProblem.create(np.array([[a]]), np.array([[1.0]]), np.eye(1), np.eye(1), 1.0, sh.T,
+                                          sh.tau_range("A"), sh.eta, case="A", form="generic")
+    K = np.array([[k]])
+    mds = [prob.modes(K, float(t)) for t in prob.tau_grid(21)]
+    return np.array([m.psi1 for m in mds]), mds[0].psi2
+
+
 def claim_corollary_ii(ledger: Ledger, ctx: Context, sh: Any) -> None:
-    """Corollary (ii) is only necessary: non-commuting modes diverge below its bound."""
+    """Corollary (ii) is only necessary: an unstable plant of the paper's model diverges below its bound."""
     from consensus_verify.ads import corollary_loss_bound, ms_loss_threshold
 
-    psi1 = np.array([[0.5, 4.0], [0.0, 0.5]])  # rho = 0.5 (a stable, strongly non-normal received event)
-    c, s = math.cos(math.pi / 2), math.sin(math.pi / 2)
-    psi2 = 1.1 * np.array([[c, -s], [s, c]])  # rho = 1.1 (an unstable lost event)
-    cb = corollary_loss_bound(psi1, psi2)
-    p_test = 0.5 * cb.paper_p_max
-    th = ms_loss_threshold(psi1, psi2)
-    est = analysis.lyapunov_exponent(psi1[None], psi2, p_test, steps=4000 if sh.quick else 20000, chains=16,
+    a, k = 1.0, 80.0  # unstable agent x' = x + u, a fast gain: received event stable, holding it overshoots
+    fam, psi2 = _scalar_instance(sh, a, k)
+    cb = corollary_loss_bound(fam, psi2)
+    p_test = round(0.8 * cb.paper_p_max, 3)
+    th = ms_loss_threshold(fam, psi2)
+    est = analysis.lyapunov_exponent(fam, psi2, p_test, steps=5000 if sh.quick else 20000, chains=16,
                                      seed=ctx.seed("corollary-ii"))
     # the example's own loops are case (i) (open loop critically stable)
-    fam, psi2_robot = sh.modes_family("A")
-    cb_robot = corollary_loss_bound(fam, psi2_robot)
+    fam_r, psi2_robot = sh.modes_family("A")
+    cb_robot = corollary_loss_bound(fam_r, psi2_robot)
     rows = {
-        "modes: Psi_1 = [[0.5, 4], [0, 0.5]], Psi_2 = 1.1 x rotation by 90 degrees": "",
-        "rho_1, rho_2": _r([cb.rho_1, cb.rho_2], 6),
+        "instance (the suite's construction): agent x' = x + u, gain u = 80 z, T and case-A delays of the example":
+            "event maps (10)/(11) by the exact sampled model (hold reading of (11))",
+        "rho_1 (max over 21 delays), rho_2": _r([cb.rho_1, cb.rho_2], 6),
+        "eigenvalues of Psi_2 (the open loop: e^(aT) > 1, the held input 1)": _r(sorted(np.abs(np.linalg.eigvals(psi2))), 6),
         "Corollary case and its admissible p": [cb.case, _r(cb.paper_p_max, 6)],
-        "tested loss rate p (half the bound)": _r(p_test, 6),
+        "tested loss rate p (0.8 x the bound)": p_test,
         "exact mean-square threshold p*": _r(th.p_star, 6),
         "top Lyapunov exponent at p (mean, standard error) [1/step]": _r([est.mean, est.stderr], 4),
         "the example's loops: Corollary case (rho_1, rho_2)": [cb_robot.case, _r(cb_robot.rho_1, 6), _r(cb_robot.rho_2, 6)],
     }
     lhs = est.mean - 5 * est.stderr
+    is_ii = cb.case == "ii" and cb.rho_1 < 1 < cb.rho_2 and p_test < cb.paper_p_max
     ledger.check(
         "corollary-ii",
         predicate=Predicate("every loss rate below the Corollary (ii) bound gives stability: minus (top Lyapunov "
-                            "exponent - 5 standard errors) at half the bound", -lhs),
-        method="consensus_verify.ads.corollary_loss_bound + analysis.lyapunov_exponent + ads.ms_loss_threshold",
+                            "exponent - 5 standard errors) at 0.8 x the bound, on an instance of case (ii)",
+                            -lhs if is_ii else 1.0),
+        method="event maps of (10)/(11) (SampledConsensusProblem.modes) + ads.corollary_loss_bound + "
+               "analysis.lyapunov_exponent + ads.ms_loss_threshold",
         inputs={"Corollary (ii) formula, rho_s = max |lambda(Psi_s)|": "structure",
-                "two-event system (the suite's example; the robot is case (i))": "verbatim"},
-        witness=Witness(values={"Psi_1": psi1.tolist(), "Psi_2": _r(psi2.tolist(), 6), "p": _r(p_test, 6)},
-                        relation="top Lyapunov exponent - 5 standard errors <= 0 [1/step]", lhs=lhs, rhs=0.0),
+                "event maps (10), (11) (hold reading of (11))": "reconstructed",
+                "counterexample instance (the suite's construction, not the paper's: x' = x + u, gain 80, the "
+                "example's T and case-A delays)": "reconstructed"},
+        witness=Witness(values={"agent": "x' = x + u (unstable)", "gain": k, "T [s]": sh.T,
+                                "delays [s]": list(sh.tau_range("A")), "p": p_test,
+                                "rho_1, rho_2": _r([cb.rho_1, cb.rho_2], 6), "bound": _r(cb.paper_p_max, 6)},
+                        relation="top Lyapunov exponent - 5 standard errors <= 0 [1/step]", lhs=lhs, rhs=0.0)
+        if is_ii and lhs > 0 else None,
         computed={"bound": cb.paper_p_max, "p tested": p_test, "Lyapunov exponent": est.mean, "MS threshold": th.p_star},
-        headline=(f"Corollary (ii) is not sufficient: at p = {p_test:.3f} < {cb.paper_p_max:.3f} the top Lyapunov "
+        headline=(f"Corollary (ii) is not sufficient: an unstable agent of the paper's model (x' = x + u, one gain, "
+                  f"case-A delays) has bound p < {cb.paper_p_max:.3f}, yet at p = {p_test:.3f} the top Lyapunov "
                   f"exponent is {est.mean:+.3f} per step (almost-sure divergence; MS-unstable from p* = {th.p_star:.3f})"),
         explanation=(
             "The bound p < ln rho_1/(ln rho_1 - ln rho_2) follows from Lemma 4 (alpha_s < 1/rho_s for a common "
             "quadratic V) and (16): it is what Lemma 2 could at best certify, a necessary condition for a Lemma-2 "
-            "certificate, not a stability guarantee (derivations.md, The Corollary). With non-commuting events "
-            "the spectral radii say little about products: here the received event is stable but non-normal, "
-            "the lost event an expanding rotation, and at half the admissible loss rate almost every trajectory "
-            "diverges. The paper's robot is case (i) (row), so this is checked on a two-event system of the "
-            "suite."
+            "certificate, not a stability guarantee (derivations.md, The Corollary). The instance is built from "
+            "the paper's own model -- an unstable plant (rho_2 = e^(aT) > 1), the example's T and case-A delay "
+            "range, one gain, event maps (10)/(11) -- but it is the suite's construction, not the paper's (the "
+            "paper's robot is case (i), row). The fast gain makes the received event stable (rho_1 < 1); a lost "
+            "packet holds an input sized for the old state, so runs of losses overshoot, and at 0.8 times the "
+            "admissible loss rate almost every trajectory diverges."
         ),
         evidence=Evidence(numbers=rows, text="Property test of the formula: tests/test_ads.py::test_corollary_case_ii_formula."),
+    )
+
+
+def claim_corollary_i_stable_open_loop(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Corollary (i) under its strong premise (Psi_2 power-bounded): a stable agent diverges at some p < 1."""
+    from consensus_verify.ads import corollary_loss_bound, ms_loss_threshold
+
+    a, k = -1.0, 10.0  # stable agent x' = -x + u; Psi_2 has the eigenvalues e^(-T) and 1 (semisimple)
+    fam, psi2 = _scalar_instance(sh, a, k)
+    cb = corollary_loss_bound(fam, psi2)
+    alg, geo = analysis.jordan_block_at_one(psi2)
+    growth = analysis.psi2_growth(psi2)
+    th = ms_loss_threshold(fam, psi2)
+    p_test = 0.99
+    est = analysis.lyapunov_exponent(fam, psi2, p_test, steps=5000 if sh.quick else 20000, chains=16,
+                                     seed=ctx.seed("corollary-i-stable-open-loop"))
+    premise = cb.case == "i" and alg == geo and cb.rho_1 < 1 and max(growth.values()) < 10.0
+    lhs = est.mean - 5 * est.stderr
+    rows = {
+        "instance (the suite's construction): agent x' = -x + u, gain u = 10 z, T and case-A delays of the example":
+            "event maps (10)/(11) by the exact sampled model (hold reading of (11))",
+        "eigenvalues of Psi_2 (open loop: e^(-T) and the held input 1)": _r(sorted(np.abs(np.linalg.eigvals(psi2))), 6),
+        "eigenvalue 1 of Psi_2: algebraic / geometric multiplicity (semisimple: critically stable)": [alg, geo],
+        "||Psi_2^k|| for k = 10, 100, 1000, 10000 (bounded)": _r(list(growth.values()), 4),
+        "rho_1 (received event, max over 21 delays) < 1": _r(cb.rho_1, 6),
+        "Corollary case and its admissible p": [cb.case, _r(cb.paper_p_max, 6)],
+        "exact mean-square threshold p*": _r(th.p_star, 6),
+        "top Lyapunov exponent at p = 0.99 (mean, standard error) [1/step]": _r([est.mean, est.stderr], 4),
+    }
+    ledger.check(
+        "corollary-i-stable-open-loop",
+        predicate=Predicate("an instance meeting the strong premise (Psi_2 power-bounded, rho(Psi_1) < 1) is stable "
+                            "for every p < 1: minus (top Lyapunov exponent - 5 standard errors) at p = 0.99",
+                            -lhs if premise else 1.0),
+        method="event maps of (10)/(11) (SampledConsensusProblem.modes) + analysis.jordan_block_at_one, psi2_growth, "
+               "lyapunov_exponent + ads.ms_loss_threshold",
+        inputs={"Corollary (i) as stated": "structure", "event maps (10), (11) (hold reading of (11))": "reconstructed",
+                "counterexample instance (the suite's construction, not the paper's: x' = -x + u, gain 10, the "
+                "example's T and case-A delays)": "reconstructed"},
+        witness=Witness(values={"agent": "x' = -x + u (stable)", "gain": k, "T [s]": sh.T,
+                                "delays [s]": list(sh.tau_range("A")), "p": p_test,
+                                "Psi_2": "eigenvalues e^(-T), 1 (semisimple), sup_k ||Psi_2^k|| = "
+                                         f"{max(growth.values()):.3g}"},
+                        relation="top Lyapunov exponent - 5 standard errors <= 0 [1/step]", lhs=lhs, rhs=0.0)
+        if premise and lhs > 0 else None,
+        computed={"p* (mean square)": th.p_star, "Lyapunov exponent at p = 0.99": est.mean,
+                  "sup ||Psi_2^k||": max(growth.values())},
+        headline=(f"Corollary (i) is false even under its strong premise: a stable agent (x' = -x + u, gain 10; "
+                  f"Psi_2 power-bounded, rho(Psi_1) = {cb.rho_1:.3f}) is mean-square unstable from p* = {th.p_star:.3f} "
+                  f"and diverges almost surely at p = 0.99 (exponent {est.mean:+.4f} +- {est.stderr:.4f} per step)"),
+        explanation=(
+            "The premise in its strong reading holds on this instance: the open loop Psi_2 (a lost packet holds "
+            "the input) has the eigenvalues e^(-T) < 1 and a semisimple 1, so ||Psi_2^k|| stays bounded (rows), "
+            "and the received event is stable (rho_1 < 1, the closed-loop condition of the proof, item F4.24). "
+            "The conclusion fails: during a long run of losses the state settles where the held input drives it "
+            "(plant DC gain 1), and the next reception sets an input 10 times larger in magnitude (loop DC gain "
+            "10), so each long burst multiplies |h| by about 10; "
+            "with p close to 1 bursts dominate and almost every trajectory diverges. The proof's step "
+            "alpha_s < 1/rho_s (Lemma 4) is only necessary for a common quadratic V (derivations.md, The "
+            "Corollary). The instance is built from the paper's model (one agent, the example's T and delays, "
+            "one gain, event maps (10)/(11)); it is the suite's construction, not the paper's."
+        ),
+        evidence=Evidence(numbers=rows),
+    )
+
+
+def claim_open_loop_critically_stable(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Sec. 5 'the open loop MAS is critically stable': true of A_k, false of the lost-event map Psi_2."""
+    import scipy.linalg
+
+    pl = sh.robot.plant
+    Ak = scipy.linalg.expm(pl.A * sh.T)
+    a_alg, a_geo = analysis.jordan_block_at_one(Ak)
+    rows: dict[str, Any] = {
+        "A_k = e^(AT): |eigenvalues|": _r(sorted(np.abs(np.linalg.eigvals(Ak))), 6),
+        "A_k: eigenvalue 1, algebraic / geometric multiplicity (the literal statement: semisimple)": [a_alg, a_geo],
+    }
+    worst = (0, 0, "")
+    for case in ("A", "B"):
+        _, psi2 = sh.modes_family(case)
+        alg, geo = analysis.jordan_block_at_one(psi2)
+        rows[f"case {case}: Psi_2 eigenvalue 1, algebraic / geometric multiplicity"] = [alg, geo]
+        rows[f"case {case}: ||Psi_2^k|| for k = 10, 100, 1000, 10000"] = _r(list(analysis.psi2_growth(psi2).values()), 4)
+        if geo - alg < worst[1] - worst[0] or not worst[2]:
+            worst = (alg, geo, case)
+    alg, geo, wcase = worst
+    ledger.check(
+        "open-loop-critically-stable",
+        predicate=Predicate("the open loop of the Corollary, Psi_2 (both cases), is critically stable: its eigenvalue "
+                            "1 is semisimple (sup_k ||Psi_2^k|| < inf); geometric minus algebraic multiplicity, the "
+                            "smaller over the cases", float(geo - alg)),
+        method="reproductions/fan/analysis.jordan_block_at_one, psi2_growth on sh.modes_family (minimal coordinates)",
+        inputs=sh.robot_inputs(**{"Psi_2 of (11) and (15) (hold reading)": "reconstructed"}),
+        witness=Witness(values={"case": wcase, "map": "Psi_2 (a lost packet holds the input)",
+                                "cause": "the azimuth integrates the held input (theta' = omega)"},
+                        relation="algebraic multiplicity of the eigenvalue 1 of Psi_2 <= its geometric multiplicity",
+                        lhs=float(alg), rhs=float(geo)) if geo < alg else None,
+        robustness=None if geo < alg else Robustness(
+            varied=sh.varied(*sh.ROBOT_GUESSES), points=1, holding=1,
+            reading="the reproduction's robot only"),
+        computed={"A_k multiplicities": [a_alg, a_geo], "Psi_2 multiplicities": [alg, geo]},
+        headline=(f"A_k is critically stable (simple eigenvalue 1), but the open loop the Corollary uses is not: "
+                  f"Psi_2 has a Jordan block at 1 (multiplicities {alg}/{geo}), ||Psi_2^k|| grows without bound"),
+        explanation=(
+            "The literal statement about the plant holds: A_k = e^(AT) has spectral radius 1 with a simple "
+            "eigenvalue 1 (theta' = omega, rows). What the Corollary needs is the open loop of the networked "
+            "system -- the lost-event map Psi_2, which holds the last input -- and there the eigenvalue 1 is "
+            "defective: the held input keeps driving omega and hence theta, so ||Psi_2^k|| grows linearly "
+            "(rows). This holds for every robot of the plausible range (an integrator fed by a held input: the "
+            "structure, not the parameter values, makes the Jordan block). Corollary (i) is therefore applied to "
+            "an open loop that is not critically stable (claim corollary-admissible-loss; derivations.md, The "
+            "Corollary)."
+        ),
+        evidence=Evidence(numbers=rows),
+    )
+
+
+def claim_lemma_2_rate(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Lemma 2 'the largest such alpha is the convergence rate' against the loop's actual decay."""
+    res = sh.synth_a
+    log_alpha = math.log(float(res.alpha))
+    est = next(e for e in sh.lyap["A"] if abs(e.p - (1 - sh.eta)) < 1e-9)
+    decay = -float(est.mean)
+    rel = abs(decay - log_alpha) / decay if decay > 0 else float("inf")
+    ok = rel <= 0.1
+    ledger.check(
+        "lemma-2-rate",
+        predicate=Predicate("the certified Lemma-2 log-rate log alpha equals the loop's actual decay rate (minus the "
+                            "top Lyapunov exponent at p = 1 - eta) to within 10 %: 0.1 minus the relative difference",
+                            0.1 - rel),
+        method="certified rate of claim theorem-1-corrected vs analysis.lyapunov_exponent (i.i.d. losses, uniform delays)",
+        inputs=sh.robot_inputs(**{"gain K, alpha_1, alpha_2 (corrected Theorem 1)": "reconstructed",
+                                  "i.i.d. losses of rate 1 - eta (the suite's reading)": "reconstructed"}),
+        robustness=Robustness(
+            varied=sh.varied(*sh.ROBOT_GUESSES), points=1, holding=int(ok),
+            reading="only the reproduction's robot (the robot-range sweep does not estimate Lyapunov exponents)"),
+        computed={"log alpha per step (certified)": log_alpha, "actual decay rate per step": decay,
+                  "standard error of the decay rate": float(est.stderr), "ratio actual / certified": decay / log_alpha},
+        headline=(f"the certified rate is {'the' if ok else 'only a bound on the'} convergence rate: log alpha = "
+                  f"{log_alpha:.4g} per step, actual decay {decay:.4g} +- {est.stderr:.1g} per step "
+                  f"({decay / log_alpha:.2g}x; one robot)"),
+        explanation="" if ok else (
+            "Lemma 2 gives V(k) <= prod alpha_s^-2 V(0): the certified alpha is a guaranteed rate, not the rate at "
+            "which the loop converges. On the certified case-A loop the state decays (top Lyapunov exponent at "
+            f"the loss rate 1 - eta, i.i.d. losses) {decay / log_alpha:.2g} times faster than the certified "
+            "log-rate, and the largest alpha the Lyapunov matrix allows is still a bound (claim "
+            "augmented-loop-steps, lemma2_rate). So 'the largest such alpha is the convergence rate' holds only "
+            "as a definition of a certified rate (derivations.md, Lemmas 1-4). Checked on the reproduction's "
+            "robot only."
+        ),
+        evidence=Evidence(numbers={"alpha_1, alpha_2, alpha": _r([res.alpha_1, float(res.alpha_2), float(res.alpha)], 7),
+                                   "top Lyapunov exponents of the case-A loop (p: mean, se)": {
+                                       f"p={e.p:g}": _r([e.mean, e.stderr], 4) for e in sh.lyap["A"]}}),
+    )
+
+
+def claim_rate_depends_on_alphas(ledger: Ledger, ctx: Context, sh: Any) -> None:
+    """Remark 4: the certified rate depends on the chosen alpha_s (the region of case A)."""
+    eta = sh.eta
+    pts = [(a2, a1) for a2, a1 in sh.region_a if math.isfinite(a1)]
+    logs = [eta * math.log(a1) + (1 - eta) * math.log(a2) for a2, a1 in pts]
+    spread = (max(logs) - min(logs)) / max(abs(v) for v in logs) if len(logs) >= 2 else 0.0
+    ok = spread > 0.05
+    ledger.check(
+        "rate-depends-on-alphas",
+        predicate=Predicate("the largest certifiable log-rate differs between the alpha_2 values of the grid by more "
+                            "than 5 % of its largest magnitude: relative spread minus 0.05", spread - 0.05, strict=True),
+        method="max_certifiable_alpha1 on case A's alpha_2 grid (claim theorem-1-corrected's region)",
+        inputs=sh.robot_inputs(**{"corrected LMIs (dilation, full Lyapunov matrix on [z; h])": "reconstructed"}),
+        robustness=Robustness(
+            varied=sh.varied(*sh.ROBOT_GUESSES), points=1, holding=int(ok),
+            reading="only the reproduction's robot (the robot-range sweep certifies one alpha_2 per robot)"),
+        computed={"(alpha_2, largest alpha_1, log-rate)": [[_r(a2, 6), _r(a1, 6), _r(v, 4)] for (a2, a1), v in zip(pts, logs, strict=True)],
+                  "relative spread": spread},
+        headline=(f"the certified rate depends on the chosen alpha_2: log-rates {min(logs):.3g} to {max(logs):.3g} per "
+                  f"step over {len(pts)} alpha_2 values (one robot); the actual decay of a fixed gain does not"),
+        explanation=(
+            "Remark 4's statement holds for the certified rate: for each alpha_2 the largest alpha_1 with feasible "
+            "corrected LMIs gives a different alpha_1^eta alpha_2^(1-eta) (region figure). It is a property of the "
+            "certificate, not of the loop: the actual decay of a fixed gain is one number (claim lemma-2-rate), "
+            "independent of the alpha_s chosen to certify it (derivations.md, Lemmas 1-4). Checked on the "
+            "reproduction's robot only."
+            if ok else "The certified rate hardly changes with alpha_2 on this grid (rows)."
+        ),
+        evidence=Evidence(numbers={"region (alpha_2, largest alpha_1)": _r(sh.region_a, 6)}, figures=["alpha-region"]),
     )
 
 
@@ -575,8 +810,16 @@ def claim_reduction_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
         computed={"largest relative error": worst},
         headline=f"the reduction (4)-(7) and the asynchronous form hold on the example to {worst:.1g} (with losses, both cases)",
         explanation=("M L = Lbar M, the entries l_ij - l_1j, the decoupling with lambda = 5 and the event maps of "
-                     "the lost-event map and of Case B: the register model reproduce the full network step by step "
-                     "(derivations.md, The reduction)."),
+                     "the lost-event map and of Case B: the register model reproduce the full network step by step, "
+                     "with losses (derivations.md, The reduction). Two items rest on this: the loss model (item "
+                     "F3.1: a loss holds the previous input, a switch between S1 and S2) is what the event maps "
+                     "implement, and they reproduce the network that holds its inputs; and 'consensus iff K "
+                     "stabilises the N - 1 decoupled subsystems' (item F2.8) follows because z = (M (x) I) x and "
+                     "the decoupling are invertible linear maps applied to the same event sequence, so z -> 0 "
+                     "(consensus) iff every subsystem state -> 0 -- the trajectories agree to round-off, which is "
+                     "what is computed. Not covered: item F3.16 (consensus of the network for its event sequence "
+                     "is not the same notion as robust exponential stability of the ADS over every rate-admissible "
+                     "sequence; the latter implies the former, the converse is not shown)."),
         evidence=Evidence(numbers={f"case {c}": _r(v, 3) for c, v in errs.items()}, text=(
             "Property tests that generalise these steps: tests/test_graphs.py::test_reduction_identity, "
             "tests/test_sim_networked.py::test_reduced_model_reproduces_the_full_network, "
@@ -659,10 +902,19 @@ def claim_augmented_loop_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
         method="reproductions/fan/analysis.lemma_checks + closed_loop.case_a_coordinate_map",
         inputs=sh.robot_inputs(**{"gain K, P (corrected Theorem 1)": "reconstructed",
                                   "Lemmas 1-4 (standard forms)": "structure"}),
-        robustness=_step_robustness(sh, "steps_lemmas", "the lemma checks hold on that robot's certified loops"),
+        robustness=(rob := _step_robustness(sh, "steps_lemmas", "the lemma checks hold on that robot's certified loops")),
         computed=_r({**lem, "coordinate map gap": coord_gap}, 4),
-        headline=f"Lemmas 1-4 and the proof steps hold on the certified loops of both cases (smallest margin {slack:.2g})",
-        explanation="The standard lemmas as the proofs use them, on the example's own loops (derivations.md, Lemmas 1-4).",
+        headline=(f"Lemmas 1-4 and the proof steps hold on the certified loops of both cases (smallest margin {slack:.2g}; "
+                  f"holds at {rob.holding}/{rob.points} sampled robots)"),
+        explanation=("The standard lemmas as the proofs use them, on the example's own loops (derivations.md, Lemmas "
+                     "1-4). The w = 0 steps (items F4.13, F4.18: with w = 0 the inequalities give exponential "
+                     "stability) are decided by lemma2_sequence -- V along simulated event sequences never exceeds "
+                     "prod alpha_s^-2 V(0) -- not by lemma3_w0, which is a principal submatrix of (E.1) and negative "
+                     "whenever lemma1_petersen is (it cannot fail on its own). Not covered here: Petersen's lemma "
+                     "as an 'iff' (item F4.1: only the per-event inequality at the delays of a grid is checked), "
+                     "'the largest alpha is the convergence rate' (item F4.3: claim lemma-2-rate; lemma2_rate "
+                     "compares two rates of the same P and is >= 0 by construction) and Yu's 3x3 completion "
+                     "lemma (item F4.5: none of these entries tests it)."),
         evidence=Evidence(numbers=_r({**lem, "coordinate map gap": coord_gap}, 4), text=(
             "Property tests: tests/test_synthesis_sampled_hinf.py (Petersen form, Schur signs), tests/test_ads.py "
             "(Lemma 2 bound, best alphas), tests/test_closed_loop.py::test_paper_and_minimal_coordinates_agree_via_map.")),
@@ -694,7 +946,7 @@ def claim_region_attribution(ledger: Ledger, ctx: Context, sh: Any) -> None:
                         relation="late disagreement / initial disagreement >= 1e-9 (a region)", lhs=worst, rhs=floor),
         computed={"largest relative late disagreement without noise": worst},
         headline=(f"the region is not caused by the delay uncertainty (without noise the agents agree to "
-                  f"{worst:.1g} of the initial spread) and not set by gamma: it scales with the noise intensity"),
+                  f"{worst:.1g} of the initial spread); that gamma sets it is argued, not witnessed"),
         explanation=(
             "Read with 'uncertainties' as the model's uncertainties (the random delay, written as F(tau), and the "
             "noise): the delay uncertainty alone leaves no region -- the loop is exponentially stable in mean "
@@ -702,7 +954,11 @@ def claim_region_attribution(ledger: Ledger, ctx: Context, sh: Any) -> None:
             "scales with sqrt(q) and is fixed by the loop's second-moment dynamics (rows), not by the H-infinity "
             "level, which bounds finite-energy inputs only (claims noise-l2, hinf-unweighted-bound; derivations.md, "
             "Noise: white noise is not in L2). If 'uncertainties' means the noise only, the first half of the "
-            "sentence holds (claim noise-convergence-region) and the attribution to H-infinity control still fails."
+            "sentence holds (claim noise-convergence-region). What the witness refutes is the first half under "
+            "the paper's own use of 'uncertainty' for the delay (F(tau)): with the delay uncertainty and no noise "
+            "the agents DO reach the same state. It does not refute 'determined by the nature of H-infinity "
+            "control' by itself (the sqrt(q) scaling holds for any fixed loop); that half is argued in "
+            "derivations.md (Noise: white noise is not in L2), not witnessed."
         ),
         evidence=Evidence(numbers=rows, figures=["fig6-states", "fig8-states"]),
     )
@@ -713,16 +969,16 @@ def claim_case_b_delay_wording(ledger: Ledger, ctx: Context, sh: Any) -> None:
     lo, hi = sh.tau_range("B")
     ledger.check(
         "case-b-delay-wording",
-        predicate=Predicate("the case-B delay is short (at most one sampling period): T minus its lower end", sh.T - lo,
-                            strict=True),
+        predicate=Predicate("the case-B delay is short (at most one sampling period): T minus its upper end", sh.T - hi),
         method="published.toml [inputs.network] (case B range against T)",
         inputs={"T, case-B delay range": "structure"},
         witness=Witness(values={"T [s]": sh.T, "case-B delays [s]": [lo, hi]},
-                        relation="lower end of the case-B delays < T", lhs=lo, rhs=sh.T),
+                        relation="upper end of the case-B delays <= T", lhs=hi, rhs=sh.T),
         computed={"T": sh.T, "tau range B": [lo, hi]},
         headline="a slip: Fig. 9's text calls the long delay (0.01 s < tau < 0.02 s > T) 'short'",
-        explanation=("A wording slip without consequence: the case-B delay exceeds one sampling period (case B, m = 2; "
-                     "derivations.md, Sampled models)."),
+        explanation=("A wording slip without consequence for the results (counted as a flaw of the text, not of the "
+                     "method): the case-B delays reach up to two sampling periods (case B, m = 2; derivations.md, "
+                     "Sampled models)."),
         evidence=Evidence(numbers={"T": sh.T, "case B": [lo, hi]}),
     )
 
@@ -741,6 +997,10 @@ CHECK_CLAIMS = [
     claim_common_events,
     claim_remark_4_converse,
     claim_corollary_ii,
+    claim_corollary_i_stable_open_loop,
+    claim_open_loop_critically_stable,
+    claim_lemma_2_rate,
+    claim_rate_depends_on_alphas,
     claim_hinf_unweighted_bound,
     claim_hinf_mean_square,
     claim_region_attribution,

@@ -864,7 +864,8 @@ def claim_longer_delay_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         predicate=Predicate("every case-B median convergence time exceeds the case-A one (v, theta, omega; "
                             "every loss rate; each case with its own theorem's gain)", slack, strict=True),
         method="simulate_network medians (own gains) + mean-trajectory times (same gain)",
-        inputs=sh.robot_inputs(**{"gain K (the suite's certified gains; the paper's are garbled)": "reconstructed",
+        inputs=sh.robot_inputs(**{"the paper's gain K (the ordering of the times depends on it)": "unrecoverable",
+                                  "gain K of the check (the suite's certified gains)": "reconstructed",
                                   "noise intensity q": "guess", "definition of the convergence time": "guess",
                                   "initial held input h0": "guess", "delay distribution": "guess"}),
         robustness=sh.robot_robustness(
@@ -875,12 +876,19 @@ def claim_longer_delay_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                "initial held input h0": sh.varied("h0")["h0"],
                "delay distribution": sh.varied("delay_distribution")["delay_distribution"]}),
         computed={"smallest case-B minus case-A median [s]": slack},
-        headline=(f"case B slower by at least {slack:.2g} s; with one and the same gain the longer delay "
-                  f"{'also slows' if same_ok else 'does not slow'} the loop" if ok else
-                  f"not every case-B time exceeds case A's (smallest difference {slack:.2g} s)"),
+        headline=(("not reproducible (the paper's gain is garbled); on the suite's loops, each case with its own "
+                   f"theorem's gain, case B is slower by at least {slack:.2g} s" if ok else
+                   "not reproducible (the paper's gain is garbled); on the suite's loops not every case-B time "
+                   f"exceeds case A's (smallest difference {slack:.2g} s)")
+                  + f"; with one and the same gain (case B's) the longer delay {'also slows' if same_ok else 'does not slow'} "
+                  f"the loop: theta {same_a[1]:.3g} s (case-A delays) vs {same_b[1]:.3g} s (case-B delays)"),
         explanation=(
-            ("Holds as the paper states it (each case with the gain of its own theorem). " if ok else
-             "Not every case-B time exceeds its case-A time. ")
+            "Not reproducible as a statement about the paper's loops: which case converges faster depends on the "
+            "gains, and the paper's gains are garbled (as for claims convergence-times-fig6..9); the paper would "
+            "have to print K for both cases (and the robot's parameters). What is computed is the suite's "
+            "designed loops. "
+            + ("There the figure-to-figure observation holds (each case with the gain of its own theorem). " if ok else
+               "There not every case-B time exceeds its case-A time. ")
             + "The cause, measured: the certifiable rate shrinks with the longer delay, so Theorem 2's gain is "
             f"{gA / gB:.1f}x smaller than Theorem 1's. "
             + ("With one and the same gain the longer delay alone hardly matters -- it even converges slightly "
@@ -929,6 +937,22 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                 [list(got[1]), list(base_t)], 4)
             ok_e2 = ok_e2 and bool(np.all(got[1] > base_t))
         red_hold.append(ok_e2)
+    # the loss rate reaches the simulation: lost packets of the coupled runs (same seed as the claims' runs)
+    pl = sh.robot.plant
+    for case in ("A", "B"):
+        counts = {}
+        for e in sh.etas:
+            ev = simulate_network(pl.A, pl.B, sh.gain(case), sh.adjacency, sh.x0, T=sh.T, tau_range=sh.tau_range(case),
+                                  eta=float(e), horizon=sh.horizon(case), runs=sh.runs, events="common",
+                                  seed=ctx.seed(f"sim-{case}-common"), delay_levels=int(sh.sim_cfg["delay_levels"]),
+                                  store="final", keep_events=True).events
+            assert ev is not None
+            lost = (~ev.received).sum(axis=0)
+            counts[e] = lost
+            rows[f"case {case}, eta {e:g}: lost packets per run (mean, min, max) of {ev.steps} samples"] = _r(
+                [float(lost.mean()), int(lost.min()), int(lost.max())], 5)
+        nested = all(bool(np.all(counts[e] >= counts[sh.eta])) for e in sh.second_etas)
+        rows[f"case {case}: every run loses at least as many packets at the lower reception rates (coupled)"] = nested
     pub = {f: sh._published_time(f) for f in FIGURE_CONFIG}
     rows["published: Fig. 7 / Fig. 6"] = _r(np.asarray(pub["fig7"]) / np.asarray(pub["fig6"]), 4)
     rows["published: Fig. 9 / Fig. 8"] = _r(np.asarray(pub["fig9"]) / np.asarray(pub["fig8"]), 4)
@@ -940,7 +964,8 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                             "standard errors (every coordinate, both cases, both readings of the second rate)",
                             slack, strict=True),
         method="simulate_network with coupled events (same seed: a packet lost at eta 0.9 is lost at 0.85 too)",
-        inputs=sh.robot_inputs(**{"gain K (the suite's certified gains; the paper's are garbled)": "reconstructed",
+        inputs=sh.robot_inputs(**{"the paper's gain K (the size of the loss effect depends on it)": "unrecoverable",
+                                  "gain K of the check (the suite's certified gains)": "reconstructed",
                                   "second loss rate": "guess", "noise intensity q": "guess",
                                   "definition of the convergence time": "guess",
                                   "initial held input h0": "guess", "delay distribution": "guess",
@@ -955,10 +980,15 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                "delay distribution": sh.varied("delay_distribution")["delay_distribution"]}), sh, red_hold),
         computed={"smallest paired change minus 2 standard errors [s]": slack,
                   "the same with per-node events [s]": min(indep_slacks)},
-        headline=("a higher loss rate slows every coordinate" if ok else
-                  f"no consistent slowdown: paired changes of hundredths of a second (slack {slack:.2g} s; "
-                  f"per-node events {min(indep_slacks):.2g} s) against the published +5-13 %"),
-        explanation="" if ok else (
+        headline=("not reproducible (the paper's gain is garbled); on the suite's loops "
+                  + ("a higher loss rate slows every coordinate" if ok else
+                     f"there is no consistent slowdown: paired changes of hundredths of a second (slack {slack:.2g} s; "
+                     f"per-node events {min(indep_slacks):.2g} s) against the published +5-13 %")),
+        explanation=(
+            "Not reproducible as a statement about the paper's loops: how much a lost packet slows the loop "
+            "depends on the gain, and the paper's gains are garbled (as for claims convergence-times-fig6..9); "
+            "the paper would have to print K (and the robot's parameters). What is computed is the suite's "
+            "designed loops. ") + ("On them a higher loss rate slows every coordinate." if ok else (
             "With the certified gains a higher loss rate changes the convergence times by hundredths of a "
             "second, and not towards slower (paired differences below): a lost packet only holds the previous "
             "input for one more period, which barely matters when the loop is well inside its mean-square "
@@ -972,7 +1002,7 @@ def claim_more_loss_slower(ledger: Ledger, ctx: Context, sh: Shared) -> None:
             "smaller gain; it holds for both cases at "
             + (", ".join(f"eta {e:g}" for e, h in zip(sh.second_etas, red_hold, strict=True) if h) or "neither second rate")
             + "."
-        ),
+        )),
         evidence=Evidence(numbers=rows, figures=["fig6-states", "fig7-states"]),
     )
 
@@ -998,10 +1028,16 @@ def claim_noise_region(ledger: Ledger, ctx: Context, sh: Shared) -> None:
     rms = {f"q={r['q']:g}, G={r['disturbance']}": _r(r["disagreement_rms"], 3)
            for r in ns.rows}
     rows["stationary rms disagreement of one subsystem (v, theta, omega) across [ranges.noise_intensity], exact"] = rms
+    finite = all(bool(np.all(np.isfinite(np.asarray(r["disagreement_rms"], dtype=float)))) for r in ns.rows)
+    ms_rad = float(sh.synth_a.ms_radius)
+    rows["mean-square radius of the case-A loop at eta (< 1: finite stationary second moment)"] = _r(ms_rad, 6)
+    slack = min(slack, 1.0 - ms_rad, 1.0 if finite else -1.0)
     ledger.check(
         "noise-convergence-region",
-        predicate=Predicate("with noise the late disagreement stays > 1000x the noise-free one (a region, not "
-                            "exact consensus); log10 of the smallest ratio minus 3", slack),
+        predicate=Predicate("with noise the loop stays stable and only a region is reached: the late disagreement "
+                            "stays > 1000x the noise-free one (log10 of the smallest ratio minus 3), the stationary "
+                            "second moment is finite at every swept noise reading, and the mean-square radius is "
+                            "< 1 (1 minus it): the smallest", slack),
         method="simulate_network with and without white noise (same events); stationary second moment (sweeps.noise_point)",
         inputs=sh.robot_inputs(**{"noise intensity q": "guess",
                                   "gain K (the suite's certified gain)": "reconstructed"}),
@@ -1012,10 +1048,14 @@ def claim_noise_region(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                               for k in ("M", "I_v", "I_w", "r", "l")}},
             reading="the exact stationary disagreement of a subsystem is positive"),
         computed={"smallest late-disagreement ratio noisy / noise-free": ratio_min},
-        headline=f"a noise-limited region (ratio >= {ratio_min:.2g}); set by the noise intensity, not by gamma",
+        headline=(f"the loop stays stable under noise (MS radius {ms_rad:.4f} < 1, finite stationary disagreement at "
+                  f"every swept noise reading) and reaches only a region (late disagreement >= {ratio_min:.2g} x the noise-free one)"),
         explanation=(
-            "The observation holds, but the criterion cannot fail for any q > 0 and a stable loop, and the "
-            "paper's attribution does not: without noise the agents agree to round-off (the delay uncertainty "
+            "The observation holds: the loop stays stable under noise (mean-square radius < 1, finite stationary "
+            "disagreement at every swept noise reading), and it reaches a region, not exact consensus. The "
+            "'region' half cannot fail for q > 0 and a stable loop; the 'stays stable' half (item F-A7) could. "
+            "This claim does not decide the attribution of the region (items F5.24, F5.43: claim "
+            "region-attribution): without noise the agents agree to round-off (the delay uncertainty "
             "alone leaves no region -- the loop is exponentially stable in mean square); with white noise the "
             "disagreement fluctuates at a stationary level that scales with sqrt(q) and is fixed by the loop's "
             "second-moment dynamics (rows across q), not by gamma: the H-infinity level concerns finite-energy "
@@ -1057,6 +1097,22 @@ def claim_theorem_1(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         }
         worst = max(worst, ob.rate_bound)
     sh.theorem1_rate_bound = worst
+    # P != Q: V = diag(P, Q) in the paper's coordinates with the certified gain fixed (convex), at rate
+    # pairs that cover every pair with eq. (16) (analysis.diag_pq_cover)
+    from consensus_verify.closed_loop import case_a_modes
+
+    K = sh.gain("A")
+    fam_p = [case_a_modes(prob.discretization(float(t)), K, coords="paper").psi1 for t in prob.tau_grid(11)]
+    psi2_p = case_a_modes(prob.discretization(0.5 * prob.T), K, coords="paper").psi2
+    n_pairs = 8 if sh.quick else 20
+    cover = analysis.diag_pq_cover(fam_p, psi2_p, prob.n_states, sh.eta, n_pairs)
+    diag_best = float(cover["largest"])
+    at_cert = analysis.diag_pq_margin(fam_p, psi2_p, prob.n_states, sh.synth_a.alpha_1, float(sh.synth_a.alpha_2))
+    rows["P != Q: V = diag(P, Q), certified case-A gain fixed, 11 delays: rate pairs covering (16) (alpha_1, alpha_2)"] = _r(
+        cover["pairs"], 6)
+    rows["P != Q: best margin t (P, Q >= I, tr <= 1e4; t > 0 iff feasible) at each pair"] = _r(cover["margins"], 4)
+    rows["P != Q: the pairs' lower end a_0 = rho(Psi_1)^(eta/(1-eta)) (Lemma 4), rho(Psi_1)"] = _r([cover["a0"], cover["rho_1"]], 6)
+    rows["P != Q: margin at the certified (alpha_1, alpha_2) of claim theorem-1-corrected"] = _r(at_cert, 4)
     sh._timed("theorems as printed", t0)
     proof = (
         "Proof (derivations.md, Theorem 1 as printed is infeasible). With V = Z'diag(P, P)Z in the paper's coordinates Z = [z; zbar]: in S1 "
@@ -1064,32 +1120,44 @@ def claim_theorem_1(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         "V(Z): alpha_1 <= 1. In S2 zbar is kept, so for Z = [0; zbar] with K zbar = 0 (K is 2x3, it has a null "
         "vector) Psi_2 Z = Z: alpha_2 <= 1 for EVERY Lyapunov matrix. Hence alpha_1^eta alpha_2^(1-eta) <= 1 "
         "and (16) fails, whatever P and K. With P != Q the substitution Y = K X linearises only one block: "
-        "K P^-1 and K Q^-1 both appear, a bilinear problem (one gain in two blocks). So the printed LMIs cannot have the "
-        "solution the example reports."
+        "K P^-1 and K Q^-1 both appear, a bilinear problem (one gain in two blocks), and the obstruction for S1 no "
+        "longer applies (a small Q lets V fall in S1); S2 still forces alpha_2 < 1. With the gain fixed the "
+        "conditions are linear in (P, Q): the rows 'P != Q' solve them at rate pairs that cover every pair with "
+        "(16) (feasibility is monotone in alpha_1 and alpha_2; Lemma 4 bounds alpha_2 from below), for the "
+        "certified case-A gain only -- other gains are not tested."
     )
     ledger.check(
         "theorem-1",
-        predicate=Predicate("the printed structure (V with P = Q, (17R)/(18R)) admits rates with eq. (16): "
-                            "best bound on alpha_1^eta alpha_2^(1-eta) over the Lyapunov matrices tried, minus 1",
-                            worst - 1.0, strict=True),
+        predicate=Predicate("the printed structure admits rates with eq. (16): the larger of (P = Q, any gain) the "
+                            "best bound on alpha_1^eta alpha_2^(1-eta) over the Lyapunov matrices tried minus 1, and "
+                            "(P != Q, V = diag(P, Q), certified gain fixed) the best margin over rate pairs covering (16)",
+                            max(worst - 1.0, diag_best), strict=True),
         method=paper_theorem_lmi,
         inputs={"Psi_1 of (10)": "structure", "Psi_2 of (11), second row [0, I]": "reconstructed",
                 "V = z'Pz + z(k-1)'Qz(k-1), Y = K X (one X)": "structure",
                 "LMIs (17R)/(18R) (entries of (17), (18) garbled)": "reconstructed"},
-        witness=Witness(values={"P": "any SPD matrix (identity, our certified z-block, 3 random)",
+        witness=Witness(values={"P = Q": "any SPD matrix (proof; evaluated: identity, our certified z-block, 3 random)",
                                 "zeta (S1)": "[z; 0]", "zeta (S2)": "[0; zbar] with K zbar = 0"},
                         relation="alpha_1^eta alpha_2^(1-eta) > 1", lhs=worst, rhs=1.0),
-        computed={"largest alpha_1^eta alpha_2^(1-eta) the structure allows": worst,
+        computed={"largest alpha_1^eta alpha_2^(1-eta) with P = Q (best of the matrices tried)": worst,
+                  "P != Q, certified gain fixed: best diag(P, Q) margin over the covering pairs": diag_best,
                   "solver finds a point with (16)": feasible_with_16},
-        headline=(f"Theorem 1 as printed is infeasible: every Lyapunov matrix forces alpha_1^eta alpha_2^(1-eta) "
-                  f"<= {worst:.4f} <= 1, so (16) fails"),
+        headline=(f"Theorem 1 as printed is infeasible: with P = Q, alpha_1^eta alpha_2^(1-eta) <= 1 for every P "
+                  f"and K (proof; <= {worst:.4f} at the {len(Ps)} matrices evaluated); with P != Q, "
+                  f"V = diag(P, Q) is infeasible for the certified gain at all {n_pairs} rate pairs covering (16) "
+                  f"(best margin {diag_best:.3g}, numerical)"),
         explanation=(
-            "The printed structure is infeasible at every rate pair satisfying (16): the obstruction bounds "
-            f"alpha_1^eta alpha_2^(1-eta) by {worst:.4f} <= 1 for every P (analytic, any plant: proof in the "
-            "evidence), and Clarabel finds no strictly feasible point with (16). The LMIs are solvable only with "
-            "alpha_1, alpha_2 < 1 (pair (0.6, 0.9)), where (16) fails. So the example cannot have solved them "
-            "as printed. A corrected Theorem 1 (full Lyapunov matrix on [z; h], dilation) is feasible: claim "
-            "theorem-1-corrected."
+            "What is established: (1) P = Q (one Lyapunov matrix, the reading under which Y = K X linearises "
+            "the conditions): alpha_1 <= 1 and alpha_2 <= 1 for every P and every gain (analytic proof in the "
+            f"evidence; at the {len(Ps)} matrices evaluated the bound is {worst:.4f}), so (16) fails. (2) P != Q "
+            "(the printed V = z'Pz + z(k-1)'Qz(k-1)): the substitution is bilinear, so the printed LMIs are not "
+            "LMIs; with the certified case-A gain fixed the conditions are convex in (P, Q), and they are "
+            f"infeasible at all {n_pairs} rate pairs that together cover every pair with (16) (best margin "
+            f"{diag_best:.3g} < 0; at the certified rates {at_cert:.3g}), a numerical result for that one gain, "
+            "not a statement about every gain or every Lyapunov matrix. The (17R)/(18R) solve finds no strictly "
+            "feasible point with (16); they are solvable only with alpha_1, alpha_2 < 1 (pair (0.6, 0.9)), where "
+            "(16) fails. A corrected Theorem 1 (full Lyapunov matrix on [z; h], dilation) is feasible: claim "
+            "theorem-1-corrected (derivations.md, Theorem 1 as printed is infeasible)."
         ),
         evidence=Evidence(numbers=rows, figures=["alpha-region"], text=proof),
     )
@@ -1244,11 +1312,12 @@ def claim_theorem_1_corrected(ledger: Ledger, ctx: Context, sh: Shared) -> None:
                             "(every delay of the range): min(certificate margin, log alpha)", slack, strict=True),
         method=synthesize,
         inputs=sh.robot_inputs(**{"corrected LMIs (dilation, full Lyapunov matrix on [z; h])": "reconstructed"}),
-        robustness=sh.robot_robustness("a_certified", "a certified case-A gain with alpha > 1 exists for that robot"),
+        robustness=(rob := sh.robot_robustness("a_certified", "a certified case-A gain with alpha > 1 exists for that robot")),
         computed={"alpha": res.alpha, "alpha_1": res.alpha_1, "alpha_2": res.alpha_2, "gamma (per-event level)": res.gamma,
                   "K": _r(res.K, 5)},
         headline=(f"certified gain, alpha = {res.alpha:.6g} > 1 per step (alpha_1 = {res.alpha_1:.5g}, "
-                  f"alpha_2 = {res.alpha_2:.5g}); its gamma = {res.gamma:.3g} is a per-event level, not an l2 gain"),
+                  f"alpha_2 = {res.alpha_2:.5g}); its gamma = {res.gamma:.3g} is a per-event level, not an l2 gain "
+                  f"(holds at {rob.holding}/{rob.points} sampled robots)"),
         explanation=(
             "The paper's own LMIs cannot be solved (claim theorem-1); the corrected ones (full Lyapunov matrix "
             "in [z; h] coordinates, slack G, Petersen's lemma for F(tau); derivations.md, The corrected "
@@ -1276,10 +1345,11 @@ def claim_theorem_2_corrected(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         method=synthesize,
         inputs=sh.robot_inputs(**{"corrected LMIs (dilation, minimal coordinates [z; u(k-1); h])": "reconstructed",
                                   "Psi_2 of (15)": "reconstructed"}),
-        robustness=sh.robot_robustness("b_certified", "a certified case-B protocol gain with alpha > 1 exists for that robot"),
+        robustness=(rob := sh.robot_robustness("b_certified", "a certified case-B protocol gain with alpha > 1 exists for that robot")),
         computed={"alpha": res.alpha, "alpha_1": res.alpha_1, "alpha_2": res.alpha_2, "gamma (per-event level)": res.gamma,
                   "K": _r(res.K, 5)},
-        headline=f"certified protocol gain for case B, alpha = {res.alpha:.6g} > 1 per step",
+        headline=(f"certified protocol gain for case B, alpha = {res.alpha:.6g} > 1 per step "
+                  f"(holds at {rob.holding}/{rob.points} sampled robots)"),
         explanation=(
             "Corrected Theorem 2 (derivations.md, The corrected Theorem 2: minimal coordinates [z; u(k-1); h], "
             "K in both events through the register update, one slack (G11, L) for both LMIs): a protocol gain "
@@ -1308,6 +1378,17 @@ def claim_case_b_same_rates(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         "case A rates (alpha_1, alpha_2)": _r([a.alpha_1, a.alpha_2], 7),
         "case B: largest alpha_1 at the same alpha_2": _r(sh.b_alpha1_max, 7),
     }
+    cert_a = _cert(st.get("certificate"))
+    vm = float("nan")
+    if cert_a is not None:
+        vms = [i.get("verified_margin") for i in cert_a.as_record()["inequalities"] if i.get("kind") == "matrix"]
+        vm = min((float(v) for v in vms if v is not None), default=float("nan"))
+    vm_b = float("nan")
+    if _cert(b.certificate) is not None:
+        vms = [i.get("verified_margin") for i in b.certificate.as_record()["inequalities"] if i.get("kind") == "matrix"]
+        vm_b = min((float(v) for v in vms if v is not None), default=float("nan"))
+    nums["smallest verified (rigorous) margin of the certificates' matrix inequalities: case A at the triple, case B"] = _r(
+        [vm, vm_b], 4)
     ledger.check(
         "case-b-same-rates",
         predicate=Predicate("one triple (gamma, alpha_1, alpha_2) satisfies the per-event inequalities and (25) in "
@@ -1316,13 +1397,16 @@ def claim_case_b_same_rates(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         inputs=sh.robot_inputs(**{"corrected LMIs of both cases": "reconstructed"}),
         robustness=sh.robot_robustness("same_triple", "case B's certified triple is also certified for case A"),
         computed={"gamma": st["triple"][0], "alpha_1": st["triple"][1], "alpha_2": st["triple"][2]},
-        headline=(f"one triple (gamma, alpha_1, alpha_2) = ({st['triple'][0]:.4g}, {st['triple'][1]:.6g}, "
-                  f"{st['triple'][2]:.6g}) is certified in both cases (margins {st['case_a_margin']:.2g}, "
-                  f"{st['case_b_margin']:.2g})"),
+        headline=(f"some common triple exists: (gamma, alpha_1, alpha_2) = ({st['triple'][0]:.4g}, {st['triple'][1]:.6g}, "
+                  f"{st['triple'][2]:.6g}) (case B's own) is certified in both cases (smallest verified matrix "
+                  f"margins {vm:.2g} (A), {vm_b:.2g} (B), strictness margin mu = {mu:.0e}); the paper's triple is garbled"),
         explanation=(
-            "The paper keeps gamma, alpha_1, alpha_2 'the same' in case B; with each case's own gain that is "
-            "possible: case B's certified triple (the harder case) is also certified for case A, whose LMIs "
-            "are feasible at a smaller gamma there. The earlier version of this claim tested case B at case "
+            "What is checked: that some common triple exists (the paper's own triple is garbled, item F5.16, so "
+            "whether it carries over cannot be checked). The paper keeps gamma, alpha_1, alpha_2 'the same' in "
+            "case B; with each case's own gain that is possible: case B's certified triple (the harder case) is "
+            "also certified for case A, whose LMIs are feasible at a much smaller gamma there (minimal gamma in "
+            "the rows), so the check cannot fail in an interesting direction; the margins are small multiples of "
+            "the strictness margin mu, as expected for a certificate near the optimum. The earlier version of this claim tested case B at case "
             "A's own rates (the most ambitious pair case A allows), which is infeasible "
             f"(margin {margin_ab:.2g}); that does not contradict the paper, which chose one triple for both."
             if slack > 0 else
@@ -1398,14 +1482,17 @@ def claim_corollary(ledger: Ledger, ctx: Context, sh: Shared) -> None:
         robustness=sh.robot_robustness("corollary_fails", "the designed loops are mean-square unstable below p = 1 "
                                        "(exact threshold p* < 1) for that robot"),
         computed={"mean-square threshold p* (A, B)": [sh.ms["A"].p_star, sh.ms["B"].p_star]},
-        headline=(f"Corollary (i) is false: the designed loops are mean-square unstable from p* = {p_min:.3f} on"
+        headline=(f"the Corollary's 'p < 1' for the example is false: the designed loops are mean-square unstable "
+                  f"from p* = {p_min:.3f} on"
                   + (f"; top Lyapunov exponent {witness.mean:+.4f} +- {witness.stderr:.4f} per step at p = {witness.p:g}"
                      if witness is not None else "")),
         explanation=(
-            "Corollary (i) is false for the paper's own example. Its premise 'the open loop is critically "
-            "stable' rests on rho(Psi_2) = 1, but the eigenvalue 1 of Psi_2 is defective (a Jordan block: the "
-            "azimuth integrates the held input), so ||Psi_2^k|| grows without bound -- not even marginally stable. "
-            "And its conclusion fails: the designed loops are mean-square unstable from the loss rate p* on, and "
+            "The Corollary's application to the example (Sec. 5: 'by the Corollary, (35) is robustly "
+            "exponentially stable for p < 1') is false. The premise is met only in the spectral reading "
+            "rho(Psi_2) = 1: the eigenvalue 1 of Psi_2 is defective (a Jordan block: the azimuth integrates the "
+            "held input), so ||Psi_2^k|| grows without bound (claim open-loop-critically-stable). Corollary (i) "
+            "itself, under its strong reading (Psi_2 power-bounded), is refuted separately on an instance that "
+            "meets it (claim corollary-i-stable-open-loop). On the example the conclusion fails: the designed loops are mean-square unstable from the loss rate p* on, and "
             "their top Lyapunov exponent is positive at p = 0.99, i.e. almost every trajectory diverges "
             "exponentially (witness). The proof only shows a necessary condition (Lemma 4 gives alpha_s < 1/rho_s "
             "for a common quadratic V), not stability (derivations.md, The Corollary). The alpha-form bound "
@@ -1586,11 +1673,40 @@ CHANGE_REASONS: dict[str, str] = {
 }
 
 
+#: Verdicts of the reviewed version (full run before the review's findings were acted on) and why a
+#: verdict changed since (derivations.md, What the review changed).
+REVIEWED_VERDICTS: dict[str, str] = {
+    "longer-delay-slower": "reproduced",
+    "more-loss-slower": "deviates",
+    "noise-convergence-region": "reproduced",
+    "theorem-1": "flaw",
+    "case-b-same-rates": "reproduced",
+    "corollary-admissible-loss": "flaw",
+    "corollary-ii": "flaw",
+    "remark-4-converse": "flaw",
+    "common-events": "flaw",
+    "region-attribution": "flaw",
+    "case-b-delay-wording": "flaw",
+}
+REVIEW_REASONS: dict[str, str] = {
+    "longer-delay-slower": "the ordering of the convergence times depends on the paper's gain, which is unrecoverable "
+                           "(as in convergence-times-fig6..9): the check of the suite's loops stays as evidence",
+    "more-loss-slower": "the size of the loss effect depends on the paper's gain, which is unrecoverable (as in "
+                        "convergence-times-fig6..9): the check of the suite's loops stays as evidence",
+}
+
+
 def _record_changes(ledger: Ledger) -> None:
-    """``ledger.change`` for every claim whose verdict differs from :data:`PREVIOUS_VERDICTS`."""
-    for cid, prev in PREVIOUS_VERDICTS.items():
+    """``ledger.change`` for every claim whose verdict differs from the reviewed or the previous report."""
+    for cid, prev in REVIEWED_VERDICTS.items():
         claim = ledger.claims.get(cid)
         if claim is None or claim.verdict.value == prev:
+            continue
+        why = REVIEW_REASONS.get(cid, "re-judged after the review (predicate, witness or statistic changed)")
+        ledger.change(cid, previous=prev, why=f"{why} (now {claim.verdict.value})")
+    for cid, prev in PREVIOUS_VERDICTS.items():
+        claim = ledger.claims.get(cid)
+        if claim is None or claim.verdict.value == prev or cid in {c.claim for c in ledger.changes}:
             continue
         why = CHANGE_REASONS.get(cid, "re-judged by the ledger's rules (inputs, robustness, predicate)")
         ledger.change(cid, previous=prev, why=f"{why} (now {claim.verdict.value})")
