@@ -131,6 +131,7 @@ class Provenance:
     lock_file: str = ""
     lock_sha256: str | None = None
     lock_mismatches: dict[str, str] = field(default_factory=dict)
+    log_file: str = ""  # the run's log beside the report (set by the runner), "" if none
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -752,6 +752,7 @@ def reproduce(
         if properties:
             pytest_log = _run_all_properties(runs, wanted, root_dir, profile, prog, say)
         for run in runs:
+            run.provenance.log_file = PAPER_LOG  # written beside the report, linked from it
             report.write_paper_report(run.ledger, run.provenance, staging, error=run.error)
             _write_text(staging / run.spec.id / PAPER_LOG, _paper_log(run, prog.lines, pytest_log))
             _swap_into_place(staging / run.spec.id, out_dir / run.spec.id)
