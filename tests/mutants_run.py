@@ -131,12 +131,16 @@ def prepare(name: str, group: dict[str, Any], tool: dict[str, Any], resume: bool
     return work
 
 
-def pending_mutants(work: Path) -> list[str]:
-    """Mutants generated in an earlier (interrupted) run of this work dir that have no result yet."""
+def all_mutants(work: Path) -> list[str]:
+    """Every mutant generated in an earlier (possibly interrupted) run of this work dir.
+
+    A sample is drawn from all of them (not only the unchecked ones, which mutmut reaches in
+    file order), so that it estimates the kill rate of the whole group; mutmut re-runs the
+    sampled ones with the current tests."""
     out = []
     for meta in sorted((work / "mutants").glob("src/**/*.py.meta")):
         data = json.loads(meta.read_text(encoding="utf-8"))
-        out += [k for k, v in sorted(data.get("exit_code_by_key", {}).items()) if v is None]
+        out += sorted(data.get("exit_code_by_key", {}))
     return out
 
 
@@ -184,8 +188,13 @@ def _norm(s: str) -> str:
 
 
 def collect(name: str, work: Path, equivalents: list[dict[str, str]]) -> dict[str, Any]:
-    """Per file and in total: counts, kill rate, survivors with their diffs."""
+    """Per file and in total: counts, kill rate, survivors with their diffs.
+
+    If the last run was a sample (``sample.json`` in the work dir), only the sampled mutants
+    are counted: the estimate is then over a seeded uniform sample of the group's mutants."""
     mutants_src = work / "mutants"
+    sample_file = work / "sample.json"
+    only = set(json.loads(sample_file.read_text(encoding="utf-8"))["mutants"]) if sample_file.is_file() else None
     eq = [e for e in equivalents if e["group"] == name]
     files: dict[str, Any] = {}
     for meta in sorted(mutants_src.glob("src/**/*.py.meta")):
@@ -195,6 +204,8 @@ def collect(name: str, work: Path, equivalents: list[dict[str, str]]) -> dict[st
         counts: dict[str, int] = {}
         survivors, equivalent = [], []
         for mutant, code in sorted(data.get("exit_code_by_key", {}).items()):
+            if only is not None and mutant not in only:
+                continue
             st = status_of(code)
             if st in ("survived", "no tests", "suspicious"):
                 diff = _diff(work, mutant)
@@ -218,6 +229,14 @@ def collect(name: str, work: Path, equivalents: list[dict[str, str]]) -> dict[st
         for k, v in f["counts"].items():
             total[k] = total.get(k, 0) + v
     return _summarise(total) | {"files": files}
+
+
+def _sample_info(work: Path) -> dict[str, int] | None:
+    f = work / "sample.json"
+    if not f.is_file():
+        return None
+    d = json.loads(f.read_text(encoding="utf-8"))
+    return {"sampled": len(d["mutants"]), "of": int(d["of"]), "seed": int(d["seed"])}
 
 
 def _summarise(counts: dict[str, int]) -> dict[str, Any]:
@@ -279,7 +298,10 @@ def render_html(doc: dict[str, Any]) -> str:
                     f"<h4><code>{e(s['mutant'])}</code> (equivalent: {e(s['reason'])})</h4><pre>{e(s['diff'])}</pre>"
                 )
         rows.append(
-            f"<tr class='group'><td colspan='8'>{e(gname)} total ({e(g.get('commit', ''))[:10]}, "
+            f"<tr class='group'><td colspan='8'>{e(gname)} total"
+            + (f" (random sample of {g['sample']['sampled']} of {g['sample']['of']} mutants, seed {g['sample']['seed']})"
+               if g.get("sample") else "")
+            + f" ({e(g.get('commit', ''))[:10]}, "
             f"{e(g.get('date', ''))}, {g.get('seconds', 0):.0f} s)</td><td><b>{_rate(g['kill_rate'])}</b></td></tr>"
         )
     ov = doc["overall"]
@@ -309,7 +331,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report-only", action="store_true", help="only rebuild the report from earlier runs")
     ap.add_argument(
         "--sample", type=int, default=0,
-        help="with --resume: run only a seeded random sample of N of the pending mutants "
+        help="with --resume: run only a seeded random sample of N of the group's mutants "
         "(an estimate of the kill rate when the whole run does not fit; marked in the report)",
     )  # fmt: skip
     ap.add_argument("--seed", type=int, default=0, help="seed of --sample")
@@ -338,17 +360,21 @@ def main(argv: list[str] | None = None) -> int:
             work = prepare(name, all_groups[name], tool, args.resume)
             print(f"== mutants: group {name} in {work}", flush=True)
             names_to_run: list[str] | None = None
+            (work / "sample.json").unlink(missing_ok=True)
             if args.sample:
                 if not args.resume:
                     ap.error("--sample needs --resume (the mutants of an earlier run are sampled)")
                 import random
 
-                pend = pending_mutants(work)
+                pend = all_mutants(work)
                 names_to_run = sorted(random.Random(args.seed).sample(pend, min(args.sample, len(pend))))
-                print(f"   sampling {len(names_to_run)} of {len(pend)} pending mutants (seed {args.seed})")
+                print(f"   sampling {len(names_to_run)} of {len(pend)} mutants (seed {args.seed})")
+                (work / "sample.json").write_text(
+                    json.dumps({"seed": args.seed, "of": len(pend), "mutants": names_to_run}), encoding="utf-8"
+                )
             seconds = run_mutmut(work, args.jobs, names_to_run)
             if names_to_run is not None:
-                sampled[name] = {"sampled": len(names_to_run), "pending_before": len(pend), "seed": args.seed}
+                sampled[name] = {"sampled": len(names_to_run), "of": len(pend), "seed": args.seed}
         if not (work / "mutants").is_dir():
             print(f"group {name}: no mutmut results in {work}", file=sys.stderr)
             continue
@@ -357,7 +383,7 @@ def main(argv: list[str] | None = None) -> int:
             "commit": commit, "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
             "seconds": seconds, "tests": all_groups[name]["tests"],
             "patterns": all_groups[name]["source"], "quick": bool(all_groups[name].get("quick")),
-            "sample": sampled.get(name),
+            "sample": sampled.get(name) or _sample_info(work),
         }  # fmt: skip
         results[name] = res
         print(f"   {name}: {res['mutants']} mutants, kill rate {_rate(res['kill_rate'])} {res['counts']}")
