@@ -764,7 +764,10 @@ def claim_robot_assumptions(ledger: Ledger, ctx: Context, sh: Any) -> None:
             "The robot's A = diag(-a, [[0, 1], [0, -b]]) has distinct eigenvalues -a, 0, -b (a, b > 0), so it is "
             "diagonalisable; B acts on v and omega, (A, B) is stabilisable (the uncontrollable direction would "
             "have to be theta without omega, which B reaches through omega), C = I. Note the eigenvalue 0: the "
-            "paper's 'without loss of generality nonzero' fails (claim paper-F-form; derivations.md, The example's robot)."
+            "paper's 'without loss of generality nonzero' fails (claim paper-F-form; derivations.md, The example's robot). "
+            "The '(33) solves (32)' part is a self-consistency test: the structure of (32) is reconstructed (the "
+            "OCR is garbled), and the Newton-Euler equations it is compared with are typed from the same "
+            "reconstruction, so it can catch a typo in the plant model, not a misreading of (32)."
         ),
         evidence=Evidence(numbers={"a, b, beta_v, beta_omega": _r([co.a, co.b, co.beta_v, co.beta_omega], 6),
                                    "assumptions across the plausible robots": [bool(r["assumptions_hold"]) for r in rb.rows]},
@@ -914,15 +917,46 @@ def claim_augmented_loop_steps(ledger: Ledger, ctx: Context, sh: Any) -> None:
                      "as an 'iff' (item F4.1: only the per-event inequality at the delays of a grid is checked), "
                      "'the largest alpha is the convergence rate' (item F4.3: claim lemma-2-rate; lemma2_rate "
                      "compares two rates of the same P and is >= 0 by construction) and Yu's 3x3 completion "
-                     "lemma (item F4.5: none of these entries tests it)."),
+                     "lemma (item F4.5: none of these entries tests it). The smallest margins (Petersen, about "
+                     "1e-6 in case A and 1e-8 in case B; the coordinate map at round-off) are small because a "
+                     "certificate at the optimum sits on its boundary: they are not a measure of robustness."),
         evidence=Evidence(numbers=_r({**lem, "coordinate map gap": coord_gap}, 4), text=(
             "Property tests: tests/test_synthesis_sampled_hinf.py (Petersen form, Schur signs), tests/test_ads.py "
             "(Lemma 2 bound, best alphas), tests/test_closed_loop.py::test_paper_and_minimal_coordinates_agree_via_map.")),
     )
 
 
+def _region_vs_gamma(sh: Any) -> dict[str, Any] | None:
+    """Two certified case-A gains: per-event gamma at common rates and stationary region (Fan et al., Sec. 5 insets).
+
+    The gains: the certified case-A gain and case A's gain solved at case B's certified triple
+    (claim case-b-same-rates).  ``gamma_min`` of each by the fixed-gain LMI (R.1) at the triple's
+    rates (both gains are feasible there); the region by the exact stationary second moment
+    (sweeps.noise_point) at the reproduction's noise.  ``None`` if a gamma cannot be computed.
+    """
+    from consensus_verify.certificate import SynthesisError
+    from consensus_verify.synthesis.sampled_hinf.refine import fixed_gain_point
+
+    Kc = sh.same_triple.get("case_a_K")
+    if Kc is None:
+        return None
+    _, a1, a2 = sh.same_triple["triple"]
+    prob = sh.problem("A")
+    out: dict[str, Any] = {"rates": (float(a1), float(a2))}
+    for name, K in (("certified case-A gain", sh.gain("A")), ("case-A gain at case B's triple", np.asarray(Kc, dtype=float))):
+        try:
+            g = float(fixed_gain_point(prob, K, float(a1), float(a2), n_grid=21).gamma_min)
+        except SynthesisError:
+            return None
+        r = sweeps_mod.noise_point({"q": sh.q, "disturbance": str(sh.inp["robot"]["disturbance"]), "K": K.tolist(),
+                                    "horizon": float(sh.inp["noise"]["paper_horizon"]), "published": 2.3}, 0)
+        out[name] = (g, np.asarray(r["disagreement_rms"], dtype=float))
+    return out
+
+
 def claim_region_attribution(ledger: Ledger, ctx: Context, sh: Any) -> None:
-    """Figs. 6-9 insets: the delay uncertainty alone leaves no region; the noise sets it, not gamma."""
+    """Figs. 6-9 insets: the delay uncertainty alone leaves no region; the region is not ordered by gamma."""
+    ctx.progress("region attribution: noise-free runs, two certified gains' gamma and region")
     rows: dict[str, Any] = {}
     worst = 0.0
     for case in ("A", "B"):
@@ -935,30 +969,58 @@ def claim_region_attribution(ledger: Ledger, ctx: Context, sh: Any) -> None:
     rows["with noise: stationary rms disagreement (v, theta, omega), the same gain, across q (scales with sqrt(q))"] = rms
     rows["gamma of the designs: ADS (per-event), mean-square"] = _r([sh.synth_a.gamma, sh.synth_ms.gamma], 4)
     floor = 1e-9
+    rg = _region_vs_gamma(sh)
+    order_slack = float("inf")
+    wit = None
+    if rg is not None:
+        (n1, (g1, r1)), (n2, (g2, r2)) = [(k, v) for k, v in rg.items() if k != "rates"]
+        lo_name, lo, hi_name, hi = (n1, (g1, r1), n2, (g2, r2)) if g1 <= g2 else (n2, (g2, r2), n1, (g1, r1))
+        rel_gap = (hi[1] - lo[1]) / lo[1]  # >= 0 in every coordinate if the smaller gamma has the smaller region
+        j = int(np.argmin(rel_gap))
+        order_slack = float(rel_gap[j])
+        rows["two certified case-A gains at the same rates (alpha_1, alpha_2)"] = _r(list(rg["rates"]), 6)
+        rows[f"{lo_name}: per-event gamma_min, stationary rms disagreement (v, theta, omega)"] = [_r(lo[0], 5), _r(lo[1], 4)]
+        rows[f"{hi_name}: per-event gamma_min, stationary rms disagreement (v, theta, omega)"] = [_r(hi[0], 5), _r(hi[1], 4)]
+        if order_slack < 0:
+            coord = ("v", "theta", "omega")[j]
+            wit = Witness(values={"smaller gamma": f"{lo_name}, gamma_min = {lo[0]:.4g}",
+                                  "larger gamma": f"{hi_name}, gamma_min = {hi[0]:.4g}",
+                                  "rates": _r(list(rg["rates"]), 6), "noise q": sh.q, "coordinate": coord},
+                          relation=f"rms {coord}-disagreement of the smaller-gamma gain <= that of the larger-gamma gain",
+                          lhs=float(lo[1][j]), rhs=float(hi[1][j]))
+    if wit is None:  # fall back on the delay half: no region without noise
+        wit = Witness(values={"noise": "none", "delays": "uniform on the case's range", "eta": sh.eta,
+                              "horizon [s]": [sh.horizon("A"), sh.horizon("B")]},
+                      relation="late disagreement / initial disagreement >= 1e-9 (a region)", lhs=worst, rhs=floor)
     ledger.check(
         "region-attribution",
-        predicate=Predicate("the delay uncertainty alone (no noise) leaves a disagreement above round-off: largest "
-                            "late disagreement relative to the initial one, minus 1e-9", worst - floor),
-        method="consensus_verify.sim.networked.simulate_network without noise (random delays and losses) + sweeps.noise_point",
-        inputs=sh.robot_inputs(**{"gain K (the suite's certified gains)": "reconstructed"}),
-        witness=Witness(values={"noise": "none", "delays": "uniform on the case's range", "eta": sh.eta,
-                                "horizon [s]": [sh.horizon("A"), sh.horizon("B")]},
-                        relation="late disagreement / initial disagreement >= 1e-9 (a region)", lhs=worst, rhs=floor),
-        computed={"largest relative late disagreement without noise": worst},
-        headline=(f"the region is not caused by the delay uncertainty (without noise the agents agree to "
-                  f"{worst:.1g} of the initial spread); that gamma sets it is argued, not witnessed"),
+        predicate=Predicate("the uncertainties cause the region and gamma determines it: the smaller of (a) the "
+                            "largest noise-free late disagreement relative to the initial one minus 1e-9 (the delay "
+                            "uncertainty alone leaves a region) and (b) for two certified gains, the relative amount by "
+                            "which the larger-gamma gain's stationary region exceeds the smaller-gamma gain's (worst "
+                            "coordinate; >= 0 if gamma orders the region)", min(worst - floor, order_slack)),
+        method="simulate_network without noise + synthesis.sampled_hinf.refine.fixed_gain_point (gamma_min) + "
+               "sweeps.noise_point (exact stationary second moment)",
+        inputs=sh.robot_inputs(**{"gain K (the suite's certified gains)": "reconstructed",
+                                  "noise intensity q": "guess"}),
+        witness=wit,
+        computed={"largest relative late disagreement without noise": worst,
+                  "region excess of the larger-gamma gain (worst coordinate, relative)": order_slack},
+        headline=(f"the region is not caused by the delay uncertainty (without noise the agents agree to {worst:.1g} "
+                  "of the initial spread) and not ordered by gamma"
+                  + (f": the gain with the smaller gamma ({wit.values['smaller gamma']}) has the larger "
+                     f"{wit.values['coordinate']} region ({wit.lhs:.3g} vs {wit.rhs:.3g})" if order_slack < 0 else "")),
         explanation=(
             "Read with 'uncertainties' as the model's uncertainties (the random delay, written as F(tau), and the "
             "noise): the delay uncertainty alone leaves no region -- the loop is exponentially stable in mean "
-            "square and the disagreement decays to round-off (witness). The region comes from the noise; its size "
-            "scales with sqrt(q) and is fixed by the loop's second-moment dynamics (rows), not by the H-infinity "
-            "level, which bounds finite-energy inputs only (claims noise-l2, hinf-unweighted-bound; derivations.md, "
-            "Noise: white noise is not in L2). If 'uncertainties' means the noise only, the first half of the "
-            "sentence holds (claim noise-convergence-region). What the witness refutes is the first half under "
-            "the paper's own use of 'uncertainty' for the delay (F(tau)): with the delay uncertainty and no noise "
-            "the agents DO reach the same state. It does not refute 'determined by the nature of H-infinity "
-            "control' by itself (the sqrt(q) scaling holds for any fixed loop); that half is argued in "
-            "derivations.md (Noise: white noise is not in L2), not witnessed."
+            "square and the disagreement decays to round-off (rows). The region comes from the noise; its size "
+            "scales with sqrt(q) and is fixed by the loop's second-moment dynamics, not by the H-infinity level: "
+            "of two certified gains at the same rates, the one with the smaller per-event gamma has the larger "
+            "stationary region in some coordinate (witness), so gamma does not even order the region. gamma "
+            "bounds finite-energy inputs only (claims noise-l2, hinf-unweighted-bound; derivations.md, Noise: "
+            "white noise is not in L2). The comparison does not depend on the guessed intensity q (both regions "
+            "scale with sqrt(q)); only the reproduction's robot and its G reading are used (the sweeps do not "
+            "compute gamma of two gains)."
         ),
         evidence=Evidence(numbers=rows, figures=["fig6-states", "fig8-states"]),
     )
