@@ -164,6 +164,26 @@ def _window_decay(mins: list[float], width: float) -> float:
     return float(-np.polyfit(c[m], np.log(y[m]), 1)[0])
 
 
+def _shortening_slack(first: float, last: float, margin: float) -> float:
+    """Fig. 8 criterion: relative shortening of the mean interval beyond ``margin``: (first - last) / first - margin."""
+    return float((first - last) / first - margin)
+
+
+def _printed_48_margin(g: np.ndarray, sz_s2: np.ndarray, pi_h: np.ndarray) -> np.ndarray:
+    """Margin of the printed (48), ||Bhat|| ||e||^2 >= sigma zeta ||s||^2 + pi h, relative to its threshold.
+
+    ``g = ||Bhat|| ||e||^2 - pi h`` at the events (sigma-free trigger function), ``sz_s2 = sigma_i zeta_i
+    ||s_i||^2``, ``pi_h = pi_i h_i``: returns ``(g - sz_s2) / (sz_s2 + pi_h)`` (>= 0 where (48) holds).
+    """
+    return np.asarray((g - sz_s2) / (sz_s2 + pi_h), dtype=float)
+
+
+def _filter_recovery_slack(noise_ratios: list[float], recoveries: list[tuple[float, float]]) -> float:
+    """A-A15 criterion: min(1 - worst rms noise ratio, 1 - worst end/peak of a dropout's excess error)."""
+    worst_rec = max((e / pk if pk > 0 else 0.0) for pk, e in recoveries)
+    return float(min(1.0 - max(noise_ratios), 1.0 - worst_rec))
+
+
 def _g(x: Any) -> str:
     """A table cell: 4 significant digits, '-' for a missing value (NaN becomes None in JSON)."""
     return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.4g}"
@@ -844,8 +864,8 @@ def claim_fig_8(ledger: Ledger, ctx: Context, study: Any) -> None:
     # significance margin: a shortening counts only beyond 10 % of the first window's mean interval
     # (window means of a few dozen intervals with CV ~ 0.6 move by a few % between windows by chance)
     margin = 0.10
-    rel_short = float((mean_T[0] - mean_T[-1]) / mean_T[0])
-    slack = rel_short - margin
+    rel_short = _shortening_slack(mean_T[0], mean_T[-1], 0.0)
+    slack = _shortening_slack(mean_T[0], mean_T[-1], margin)
     rob, rob_text = _sweep_robustness(ledger, study, {
         "sigma-free (16)": lambda r: r["dyn_mean_tau_last"] < (1 - margin) * r["dyn_mean_tau_first"],
         "mixed (16)": lambda r: r["mix_mean_tau_last"] < (1 - margin) * r["mix_mean_tau_first"],
@@ -2054,7 +2074,7 @@ def claim_rule_16_readings(ledger: Ledger, ctx: Context, study: Any) -> None:
     h = res.event_h[trig]
     step_free = res.event_g[trig] / (study.pi * h)  # (||Bhat|| ||e||^2 - pi h) / (pi h): the threshold step
     # relative to the printed threshold sigma zeta ||s||^2 + pi h (in [-1, 0] when the event fires at pi h)
-    printed_free = (res.event_g[trig] - study.sigma * z_ag * s_sq) / (study.sigma * z_ag * s_sq + study.pi * h)
+    printed_free = _printed_48_margin(res.event_g[trig], study.sigma * z_ag * s_sq, study.pi * h)
     q_free = int(np.argmin(printed_free))
     mg_free_step, mg_free_printed = float(step_free.min()), float(printed_free.min())
     mres = m.result
@@ -2063,7 +2083,9 @@ def claim_rule_16_readings(ledger: Ledger, ctx: Context, study: Any) -> None:
     sm_sq = np.array([float(sum(np.interp(mres.event_time[k], mres.t, Sm[:, int(mres.event_agent[k]), c]) ** 2
                                 for c in range(Sm.shape[2]))) for k in mtrig])
     thr_m = study.sigma * study.zeta[mres.event_agent[mtrig]] * sm_sq + study.pi * mres.event_h[mtrig]
-    mg_mix_printed = float(np.min(mres.event_g[mtrig] / thr_m))
+    # the mixed trigger function is g_mix = g - sigma zeta ||s||^2, so g = g_mix + sigma zeta ||s||^2
+    sz_m = thr_m - study.pi * mres.event_h[mtrig]
+    mg_mix_printed = float(np.min(_printed_48_margin(mres.event_g[mtrig] + sz_m, sz_m, study.pi * mres.event_h[mtrig])))
     mg_mix_step = float(mres.stats["min_threshold_margin"])
     ev_free_T = int(sum((e < study.horizon).sum() for e in res.event_times(["trigger"])))
     ev_mix = int(mres.events_per_agent(("trigger",)).sum())
@@ -2235,7 +2257,7 @@ def claim_observer_noise(ledger: Ledger, ctx: Context, study: Any) -> None:
         recov[d] = (float(ex.max()), float(ex[-1]))
     worst_noise = max(ratios.values())
     worst_rec = max(e / pk if pk > 0 else 0.0 for pk, e in recov.values())
-    slack = min(1.0 - worst_noise, 1.0 - worst_rec)
+    slack = _filter_recovery_slack(list(ratios.values()), list(recov.values()))
     pts = len(levels) + len(drops)
     hold = sum(v < 1.0 for v in ratios.values()) + sum((e / pk if pk > 0 else 0.0) < 1.0 for pk, e in recov.values())
     lv0 = 0.01 if 0.01 in ratios else levels[0]
