@@ -228,3 +228,21 @@ def test_stable_agent_with_power_bounded_hold_map_is_ms_unstable_below_p1() -> N
     # with loop DC gain below 1 a long burst no longer amplifies the input: stable up to p -> 1
     fam_s, psi2_s = _scalar_modes(-1.0, 0.5)
     assert ms_loss_threshold(fam_s, psi2_s).p_star > 0.999
+
+
+@pytest.mark.paper("fan")
+@pytest.mark.guards("Fan et al., Corollary (ii)", claims=["corollary-ii"])
+@pytest.mark.exhibits_flaw("corollary-ii")
+def test_unstable_agent_is_ms_unstable_below_the_corollary_ii_bound() -> None:
+    """Fan et al., Corollary (ii): with a fast gain the loop is MS-unstable well below ln rho_1/(ln rho_1 - ln rho_2)."""
+    from consensus_verify.ads import corollary_loss_bound, ms_loss_threshold
+
+    fam, psi2 = _scalar_modes(1.0, 80.0)
+    cb = corollary_loss_bound(fam, psi2)
+    assert cb.case == "ii" and cb.rho_1 < 1 < cb.rho_2
+    assert ms_loss_threshold(fam, psi2).p_star < 0.5 * cb.paper_p_max
+    # a slow gain on the same agent: the bound is then conservative (stable up to past it)
+    fam_s, psi2_s = _scalar_modes(1.0, 5.0)
+    cb_s = corollary_loss_bound(fam_s, psi2_s)
+    assert cb_s.case == "ii"
+    assert ms_loss_threshold(fam_s, psi2_s).p_star > cb_s.paper_p_max
