@@ -5,10 +5,10 @@ Each run is 300 s at ``T = 0.01`` (30 000 samples) of
 ``(0, T]`` (case A, uniform, tabulated to 1024 levels), packet loss ``1 - eta =
 0.1``, continuous white noise of intensity ``1e-5`` through ``G`` (exact Van Loan
 increments), common events (Fan et al.'s model: one delay and one reception per
-sample for the network) -- the compiled time loop (``kernel="numba"``, one pass
-per sample over the runs), blocks of runs on 2 threads (the loop releases the
-GIL).  Statistics (settling times, final states) are accumulated as the run goes;
-no trajectory is stored.
+sample for the network) -- vectorised over the runs, blocks of runs on 2
+threads, the Gaussian increments drawn a chunk of samples at a time.  Statistics
+(settling times, final states) are accumulated as the run goes; no trajectory is
+stored.
 
 Target: the run reaches at least half of the machine's *random-number limit*,
 measured in the same run: the Gaussian increments (``runs x steps x N x rank``
@@ -17,8 +17,9 @@ the simulator uses) and the event draws (one level and one reception per sample
 and run), drawn alone on the same 2 threads, extrapolated from a slice.  The
 ratio is ``t_rng / t_wall`` (1 = the simulation costs no more than drawing its
 random numbers).  Also measured: the state update alone (the same loop without
-noise, a slice extrapolated), the numpy loop on a slice (the kernel's speed-up),
-one thread (thread speed-up), and the peak memory (target <= 2 GiB).
+noise, a slice extrapolated), one thread (thread speed-up), and the peak memory
+(target <= 2 GiB).  (A compiled numba loop of the same recursion was tried: it
+gained 1.0-1.3x on this benchmark, below the project's 3x bar, and was dropped.)
 
 The gain is the notes' certified case-A gain ``K = [[0.107, -0.109, -0.061],
 [0.107, 0.109, 0.061]]`` (section I); the setup checks that it is mean-square
@@ -129,7 +130,6 @@ def test_monte_carlo_networked(
     steps = int(round(horizon / r["T"]))
     rank = _noise_factor(discrete_noise_covariance(r["A"], r["G"], r["noise_intensity"], r["T"])).shape[1]
     N = r["adjacency"].shape[0]
-    simulate_network(*args, steps=2, runs=2, seed=SEED, **kw)  # compile (or load) the kernel: not timed
 
     res = benchmark.pedantic(
         lambda: simulate_network(*args, horizon=horizon, runs=runs, seed=SEED, **kw),
@@ -148,9 +148,8 @@ def test_monte_carlo_networked(
         simulate_network(*args, steps=sl, runs=sl_runs, seed=SEED, **{**kw, **over})
         return time.perf_counter() - t0
 
-    t_slice = timed()
+    t_slice = timed() * scale
     t_update = timed(noise_intensity=None) * scale
-    t_numpy = timed(kernel="numpy") * scale
     t_1thread = timed(workers=1) * scale
     settle = res.settling_time  # (runs, 3): v, theta, omega
     finite = np.isfinite(settle)
@@ -166,8 +165,8 @@ def test_monte_carlo_networked(
         rng_limit_s=t_rng, state_update_alone_s=t_update,  # (the no-noise run still draws the events)
         state_update_run_steps_per_s=runs * steps / t_update,
         fraction_of_rng_plus_update_limit=(t_rng + t_update) / wall,
-        numpy_loop_s_extrapolated=t_numpy, kernel_speedup_vs_numpy_loop=t_numpy / (t_slice * scale),
-        thread_speedup_2_vs_1=t_1thread / (t_slice * scale),
+        slice_extrapolated_s=t_slice,
+        thread_speedup_2_vs_1=t_1thread / t_slice,
         peak_memory_gib=peak_gib, peak_memory_target_gib=PEAK_MEMORY_GIB,
         peak_memory_met=bool(peak_gib <= PEAK_MEMORY_GIB),
         ms_spectral_radius=ms_radius,
@@ -178,7 +177,7 @@ def test_monte_carlo_networked(
         theta_consensus_mean_std=[float(np.mean(theta_inf)), float(np.std(theta_inf))],
         cpus=os.cpu_count(),
         limit="the Gaussian increments: N x rank standard normals per sample and run (PCG64 "
-        "ziggurat), drawn into a chunk buffer; the compiled loop adds one pass per sample",
+        "ziggurat); then the ~15 array passes per sample over (states, agents, runs)",
     )
     _MEASURED["threads_wall_s"] = wall
 

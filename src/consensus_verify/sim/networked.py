@@ -53,10 +53,11 @@ same realisation).
 Performance
 -----------
 Everything is vectorised over the Monte Carlo runs (arrays ``(runs, N, n)``).
-The time loop is compiled (``kernel="numba"``, :mod:`consensus_verify.sim._mc_kernel`:
-one pass per sample over the runs, releasing the GIL so that the block threads
-run in parallel) wherever it applies, else a Python loop of array calls; both
-consume the same random streams in the same order.  Statistics (spread,
+Only the time loop is Python; the Gaussian increments are drawn a chunk of
+samples at a time into one buffer (``standard_normal(out=...)``) and mapped
+through the noise factor in one batched product.  The run is limited by those
+draws (bench_monte_carlo.py measures the fraction of that limit reached; a
+compiled loop was tried and gained only ~1.0-1.3x, below the project's 3x bar).  Statistics (spread,
 settling times, final states) are accumulated as the run goes; only
 ``store="all"`` keeps trajectories.  Randomness comes from ``numpy`` Generators
 seeded from ``seed``, with separate child streams for events and noise, so
@@ -113,7 +114,7 @@ Store = Literal["all", "spread", "final"]
 
 #: Steps of events drawn at once (chunking does not change the random streams' use).
 _CHUNK = 256
-#: samples of Gaussian increments drawn at once by the compiled loop (a buffer of
+#: samples of Gaussian increments drawn at once (a buffer of
 #: ``_NOISE_CHUNK x rank x N x block`` doubles that stays in cache)
 _NOISE_CHUNK = 16
 
@@ -339,12 +340,6 @@ def _delay_case(tau_range: tuple[float, float], T: float) -> int:
     return delay_case_of_range(tau_range, T)[0]
 
 
-def _check_kernel(kernel: str) -> str:
-    if kernel not in ("auto", "numba", "numpy"):
-        raise ValueError(f"kernel must be 'auto', 'numba' or 'numpy', got {kernel!r}")
-    return kernel
-
-
 def _check_eta(eta: float) -> float:
     """The reception rate ``eta`` in ``(0, 1]``; ``eta = 1`` is a loss-free network."""
     if isinstance(eta, int | float | np.integer | np.floating) and eta == 1:
@@ -486,15 +481,6 @@ def _b0_exact(A: FloatArray, B: FloatArray, T: float, m: int, tau: FloatArray) -
     return np.ascontiguousarray(out, dtype=float)
 
 
-def _mc_kernel_available() -> bool:
-    """Whether the compiled Monte Carlo loop (:mod:`consensus_verify.sim._mc_kernel`) can be used."""
-    try:
-        import numba  # noqa: F401
-    except ImportError:  # pragma: no cover - numba is a dependency
-        return False
-    return True
-
-
 def _run_block(
     A: FloatArray,
     B: FloatArray,
@@ -518,7 +504,6 @@ def _run_block(
     decimate: int,
     settle_fraction: float,
     keep_events: bool,
-    kernel: str = "auto",
 ) -> NetworkedSimResult:
     """The time loop for one block of runs.  Internal layout: runs LAST (``(N*n, R)``), so that every
     operation is one BLAS product or one contiguous elementwise pass over the runs."""
@@ -585,59 +570,17 @@ def _run_block(
     tmp = np.empty((n, N, R))
     MX = np.empty((n, N, R))
     U = np.empty((p, N, R))
-    use_kernel = (
-        kernel != "numpy" and tabT is not None and store != "all" and events is None and noise is None
-        and _mc_kernel_available()
-    )
-    if kernel == "numba" and not use_kernel:
-        raise ValueError(
-            "kernel='numba' needs numba, tabulated delays (delay_levels not None), store 'final' or "
-            "'spread', drawn events and drawn noise; use kernel='numpy'"
-        )
-    if use_kernel:
-        from . import _mc_kernel
-
-        assert tabT is not None and ev_rng is not None
-        save_slot = np.full(steps + 1, -1, dtype=np.int64)
-        for slot, kk in enumerate(save_idx):
-            save_slot[kk] = slot
-        sp_buf = sp_store if sp_store is not None else np.zeros((1, 1, 1))
-        reg_arr = np.empty((m - 1, p, N, R))
-        reg_arr[:] = S[n:]
-        F = np.ascontiguousarray(noise_factor) if noise_factor is not None else np.zeros((n, 0))  # one compiled signature
-        rank = F.shape[1]
-        wbuf = np.empty((min(_NOISE_CHUNK, steps), rank, N * R)) if noise_factor is not None else np.zeros((1, 1, 1))
-        reg_ptr = 0
-        for k0 in range(0, steps, _CHUNK):
-            src._draw(k0)
-            assert src._buf is not None
-            lev_c, tau_c, rec_c = src._buf
-            kc = tau_c.shape[0]
-            assert lev_c is not None
-            if rec_tau is not None and rec_rec is not None:
-                rec_tau[k0 : k0 + kc] = tau_c
-                rec_rec[k0 : k0 + kc] = rec_c
-                if rec_lev is not None:
-                    rec_lev[k0 : k0 + kc] = lev_c
-            shp = (kc, 1, R) if kind == "common" else (kc, N, R)
-            lev3 = np.ascontiguousarray(lev_c.reshape(shp), dtype=np.int64)
-            rec3 = np.ascontiguousarray(rec_c.reshape(shp))
-            # the normals in small chunks (a buffer that stays in cache; the same stream order)
-            for j0 in range(0, kc, _NOISE_CHUNK):
-                kj = min(_NOISE_CHUNK, kc - j0)
-                w = wbuf[:kj]
-                if noise_factor is not None:
-                    assert noise_rng is not None
-                    noise_rng.standard_normal(out=w)
-                reg_ptr, S_cur = _mc_kernel.run_chunk(  # type: ignore[call-arg]
-                    S, S2, reg_arr, reg_ptr, k0 + j0, kj, coupling, K, AB, tabT,
-                    lev3[j0 : j0 + kj], rec3[j0 : j0 + kj],
-                    kind != "common", F, w, noise_factor is not None, thr, last_above, save_slot, sp_buf,
-                    sp_store is not None, MX, U,
-                )
-                if S_cur is not S:
-                    S, S2 = S2, S
-    for k in range(0 if use_kernel else steps):
+    F = noise_factor
+    wbuf = None
+    inc = None
+    if F is not None:
+        assert noise_rng is not None
+        # Gaussian increments drawn _NOISE_CHUNK samples at a time into one buffer (the same
+        # numbers, in the same order, as one draw per sample) and mapped through F in one
+        # batched product per chunk
+        wbuf = np.empty((min(_NOISE_CHUNK, steps), F.shape[1], N * R))
+        inc = np.empty((min(_NOISE_CHUNK, steps), n, N * R))
+    for k in range(steps):
         lev, tau, received = src.get(k)
         if rec_tau is not None and rec_rec is not None:
             rec_tau[k] = tau
@@ -671,10 +614,14 @@ def _run_block(
             Xn += tmp
         if noise is not None:
             Xn += noise[k]
-        elif noise_factor is not None:
-            assert noise_rng is not None
-            w = noise_rng.standard_normal((noise_factor.shape[1], N * R))
-            Xn += (noise_factor @ w).reshape(n, N, R)
+        elif F is not None and wbuf is not None and inc is not None:
+            j = k % _NOISE_CHUNK
+            if j == 0:
+                kc = min(_NOISE_CHUNK, steps - k)
+                assert noise_rng is not None
+                noise_rng.standard_normal(out=wbuf[:kc])
+                np.matmul(F, wbuf[:kc], out=inc[:kc])
+            Xn += inc[j].reshape(n, N, R)
         Hn += H
         S, S2 = S2, S
         sp = spread_of(S)
@@ -746,7 +693,6 @@ def _core(
     keep_events: bool,
     block: int = DEFAULT_BLOCK,
     workers: int | None = None,
-    kernel: str = "auto",
 ) -> NetworkedSimResult:
     """Split the runs into blocks (own random streams each) and run them, threaded if ``workers > 1``."""
     R = x0.shape[0]
@@ -768,7 +714,7 @@ def _core(
             None if events is None else _slice_events(events, r0, r1),
             ev_rng, nz_rng, levels, tables, noise_factor,
             None if noise is None else noise[..., r0:r1],
-            h0b, store, decimate, settle_fraction, keep_events, kernel,
+            h0b, store, decimate, settle_fraction, keep_events,
         )
 
     nw = min(len(streams), os.cpu_count() or 1) if workers is None else max(1, int(workers))
@@ -924,7 +870,6 @@ def simulate_network(
     keep_events: bool = False,
     block: int = DEFAULT_BLOCK,
     workers: int | None = None,
-    kernel: Literal["auto", "numba", "numpy"] = "auto",
 ) -> NetworkedSimResult:
     """Simulate ``N`` agents under the delayed protocol (Fan et al., eq. (3)), exactly at the samples.
 
@@ -952,11 +897,6 @@ def simulate_network(
     block : runs per block; each block has its own random streams (results depend
         on ``seed`` and ``block``, not on ``workers``)
     workers : threads running blocks in parallel (default: one per CPU, at most one per block)
-    kernel : ``"numba"``: the compiled time loop (:mod:`consensus_verify.sim._mc_kernel`; one
-        pass per sample instead of ~15 array calls; needs tabulated delays, ``store`` "final"
-        or "spread", drawn events and noise); ``"numpy"``: the array loop; ``"auto"``
-        (default): numba where it applies.  Both use the same random streams in the same
-        order, so they give the same runs up to round-off (the tests compare them).
 
     Raises ``ValueError`` for mis-shaped or non-finite data, a delay range that is
     not inside one delay case, ``eta`` outside ``(0, 1]``, a graph without a
@@ -981,7 +921,7 @@ def simulate_network(
     return _core(
         Am, Bm, Km, -Lg, X0, TT, nsteps, rng_tau, et, kind, ev, seed, delay_levels, F, W,
         h0, store, int(decimate), float(settle_fraction), keep_events,
-        block=_check_block(block), workers=workers, kernel=_check_kernel(kernel),
+        block=_check_block(block), workers=workers,
     )
 
 
