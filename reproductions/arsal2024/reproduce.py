@@ -785,9 +785,12 @@ def claim_fig_2_4(ledger: Ledger, ctx: Context, study: Any) -> None:
         inputs=SIM_INPUTS,
         robustness=rob,
         explanation=(
-            f"The positions converge: the consensus error falls from {e0:.3g} m to {_at(study, n)}, "
-            f"decaying exponentially at {rate:.3f} /s over the second half of the run. Checked on the "
-            f"candidate G* ({GUESS}); {PARAMS_GUESS}."
+            f"The consensus error goes from {e0:.3g} m to {_at(study, n)} (e(T)/e(T/2) = "
+            f"{eL / n.err_at(TL / 2):.2f}); "
+            + (f"the fitted exponential rate over the second half is {rate:.3f} /s. " if rate > 0 else
+               f"the fitted exponential rate over the second half is {rate:.3f} /s, i.e. the least-squares trend of "
+               "log max_ij ||p_i - p_j|| does not decrease there (the maximum oscillates between agent pairs). ")
+            + f"Checked on the candidate G* ({GUESS}); {PARAMS_GUESS}."
             + ("" if ok else f" The criterion fails on this horizon: the end error is {100 * eL / e0:.2g} % of "
                f"the initial one (criterion {100 * study.consensus_fraction:g} %) -- a longer run decides.")
         ),
@@ -1158,7 +1161,9 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
     growth = float(np.polyfit(centres[m], np.log(cnt[m]), 1)[0]) if m.sum() >= 2 else math.nan
     # mechanism: tau ~ sqrt(pi h / ||Bhat||) / ||s'||, h ~ exp(-r_h t), ||s'|| ~ exp(-r_c t)
     r_h = float(np.mean([_study.decay_rate(n.t, n.result.h[:, i], TL / 2, TL) for i in range(6)]))
-    r_c = _study.decay_rate(n.t, n.pos_err, TL / 2, TL)
+    # consensus rate from the two end points of the second half (the least-squares fit of log max_ij ||p_i - p_j||
+    # is distorted by the oscillating maximum, and can come out negative while the error decreases)
+    r_c = -math.log(n.err_at(TL) / n.err_at(TL / 2)) / (TL / 2)
     predicted = r_h / 2 - r_c
     # periodic sampling at the same accuracy: the largest period (inside the drag region) whose
     # consensus error at the end of the long run is no larger than the dynamic rule's; the errors
@@ -1247,7 +1252,7 @@ def claim_energy(ledger: Ledger, ctx: Context, study: Any) -> None:
         f"first seconds the event rate grows exponentially ({growth:.3f} /s over the second half). "
         f"Mechanism: at an event ||e_i||^2 = pi_i h_i / ||Bhat||, and e_i grows at the rate ||s_i'||, "
         f"so tau ~ sqrt(pi h / ||Bhat||) / ||s'|| ~ exp(-(r_h/2 - r_c) t) with the fitted h decay "
-        f"r_h = {r_h:.3f} and consensus rate r_c = {r_c:.3f} /s: predicted {predicted:.3f} /s. "
+        f"r_h = {r_h:.3f} and consensus rate r_c = -ln(e(T)/e(T/2)) / (T/2) = {r_c:.3f} /s: predicted {predicted:.3f} /s. "
         f"Whenever beta_i / 2 exceeds the consensus rate, h -> 0 makes the triggering asymptotically "
         f"continuous -- and shrinking intervals, which the paper reports for its Fig. 8, are the "
         f"signature of exactly this regime. Against time-triggered sampling at the same accuracy: "
@@ -1610,6 +1615,8 @@ def claim_step_40(ledger: Ledger, ctx: Context, study: Any) -> None:
         computed={"lambda_min(Q - I) at a feasible point of (14)": q_minus_i},
         inputs={"L_ob (printed)": "verbatim", "(14)": "verbatim", "U": "guess"},
         robustness=Robustness(_varied(ledger, "v_region"), 1, 0, "any U below 0.5939 admits the scaled point"),
+        headline=(f"a point of (14) with lambda_min(Q - I) = {q_minus_i:.3g} < 0: Theorem 1 assumes Q > 0 but (40) needs "
+                  "Q > I -- a gap in the statement, repairable by scaling ((14) is homogeneous)"),
         explanation=(
             "The Young step (32) adds + x~'x~ to V_s', which only -x~'Qx~ from (28) can absorb: (40) "
             "reads -sum x~_i'(Q - I)x~_i and is a decrease only if Q > I; Theorem 1 assumes just Q > 0. "
@@ -2192,6 +2199,8 @@ def claim_static_intervals(ledger: Ledger, ctx: Context, study: Any) -> None:
         return float(d.mean())
 
     md, ms, mr = mean_tau(n), mean_tau(s), mean_tau(rel)
+    # the Zeno half of the statement: the relative rule's smallest interval per window as s -> 0
+    rel_mins = _study.window_min_interval(rel.result.event_times(), rel.horizon, study.window)
     rob, rob_text = _sweep_robustness(ledger, study, {
         "constant threshold": lambda r: r["cst_mean_tau"] < r["dyn_mean_tau"],
         "relative threshold": lambda r: r["rel_mean_tau"] < r["dyn_mean_tau"],
@@ -2201,14 +2210,20 @@ def claim_static_intervals(ledger: Ledger, ctx: Context, study: Any) -> None:
         predicate=Predicate("the static rule's mean inter-event time is below the adaptive rule's (figure horizon); "
                             "slack = adaptive - static (s)", md - ms),
         method="consensus_verify.sim.event_triggered.simulate; _readings.simulate_rule",
-        computed={"mean inter-event time (s): adaptive, constant static, relative static": [md, ms, mr]},
+        computed={"mean inter-event time (s): adaptive, constant static, relative static": [md, ms, mr],
+                  f"relative static rule: smallest inter-event time per {study.window:g}-s window (s)": rel_mins.tolist()},
         inputs={**SIM_INPUTS, "static rule": "guess", "static threshold": "guess"},
         robustness=rob,
         headline=f"mean interval: adaptive {md:.3g} s, constant static {ms:.3g} s, relative static {mr:.3g} s",
         explanation=(
             f"Over {T:g} s the constant static threshold triggers {'more' if ms < md else 'less'} often than the "
             f"adaptive rule (mean interval {ms:.3g} vs {md:.3g} s); the relative static rule {mr:.3g} s. Whether "
-            f"'static ET has very small inter-event times' holds depends on the unstated static rule: {rob_text}"
+            f"'static ET has very small inter-event times' holds depends on the unstated static rule: {rob_text} "
+            f"The Zeno half ('a Zeno problem'): the relative rule's smallest interval per {study.window:g}-s window is "
+            f"{', '.join(f'{x:.3g}' for x in rel_mins)} s -- "
+            + ("it shrinks as the consensus error decays" if rel_mins.size >= 2 and rel_mins[-1] < rel_mins[0]
+               else "it does not shrink on this horizon")
+            + "."
         ),
     )
 
@@ -2560,7 +2575,8 @@ def claim_lmi44(ledger: Ledger, ctx: Context, study: Any) -> None:
         method="synthesis.observer_consensus.lmi44_matrix vs condition14_matrix",
         computed={"relative residual": resid},
         inputs={"(14), (44)": "verbatim", "L_ob (printed)": "verbatim", "U": "guess"},
-        robustness=Robustness(_varied(ledger, "v_region"), 1, int(resid <= 1e-12), "an identity in Gamma, L_ob for every U"),
+        robustness=Robustness({"v_region": "fixed at the design U (one point; the identity holds for every U by algebra)"},
+                              1, int(resid <= 1e-12), "an identity in Gamma, L_ob for every U"),
         headline=f"(44) = (14) at Y = Gamma L_ob (residual {resid:.1g}); (14) is bilinear, (44) linear in (Gamma, Y)",
         explanation="",
     )
