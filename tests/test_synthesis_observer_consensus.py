@@ -993,3 +993,38 @@ def test_observer_certificate_numbers() -> None:
     M = condition14_matrix(AUV_A, AUV_C, AUV_H, np.linalg.solve(des.Gamma, des.Y), des.Gamma, des.Q, des.eps, 0.2)
     assert m["(14)"] == pytest.approx(-_lmax(M), rel=1e-6)
     assert m["(14)"] > 1e-7 and des.certificate.valid
+
+
+def test_condition_helpers_name_their_bad_input() -> None:
+    """Bad input raises ValueError naming the argument (project rule), for each helper."""
+    with pytest.raises(ValueError, match="^zeta_min must be"):
+        ControllerLMIData(kappa=1.0, zeta_max=1.0, zeta_min=0.0, Lambda=0.1, U=0.2)
+    with pytest.raises(ValueError, match="^zeta_max must be"):
+        ControllerLMIData(kappa=1.0, zeta_max=-1.0, zeta_min=0.5, Lambda=0.1, U=0.2)
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    Lob = np.vstack([0.5 * I3, 0.5 * I3])
+    with pytest.raises(ValueError, match="laplacian"):
+        theorem1_constants(np.ones((3, 2)), 0.1, Lob, AUV_C)
+    with pytest.raises(ValueError, match="^a must be"):
+        theorem1_constants(L, 0.1, Lob, AUV_C, a=-1.0)
+    with pytest.raises(ValueError, match="^C must have 3 rows"):
+        theorem1_constants(L, 0.1, Lob, np.eye(6))
+    assert theorem1_constants(L, 0.1, Lob, AUV_C, a=0.5).a_source == "given"
+    assert theorem1_constants(L, 0.1, Lob, AUV_C).a_source == "computed (Yu et al. 2010)"
+    with pytest.raises(ValueError, match="^Y must"):
+        lmi44_matrix(AUV_A, AUV_C, AUV_H, np.eye(6), np.ones((6, 2)), np.eye(6), 1.0, 0.1)
+
+
+def test_condition15_reads_integer_P_as_float_and_default_forms() -> None:
+    """P given as small integers is read as floats (int8 sums would wrap); (45)'s Schur complement
+    defaults to the congruence form; check_theorem1 records 'kappa > 0'."""
+    A, B, H = -3.0 * np.eye(2), np.eye(2), 0.1 * np.eye(2)
+    d = ControllerLMIData(kappa=0.0, zeta_max=0.5, zeta_min=0.3, Lambda=0.1, U=0.2)
+    P8 = np.array([[100, 0], [0, 100]], dtype=np.int8)
+    c = check_condition15(A, B, H, P8, 1e-3, d)
+    assert {x.name: x.margin for x in c.checks}["P > 0"] == 100.0
+    S = np.diag([0.5, 0.7])
+    np.testing.assert_array_equal(lmi45_schur_complement(A, B, H, S, 2.0, d),
+                                  lmi45_schur_complement(A, B, H, S, 2.0, d, form="congruence"))  # fmt: skip
+    assert not np.allclose(lmi45_schur_complement(A, B, H, S, 2.0, d),
+                           lmi45_schur_complement(A, B, H, S, 2.0, d, form="printed"))  # fmt: skip
