@@ -271,3 +271,64 @@ def lemma1_on_family(family: Any, rng: np.random.Generator) -> dict[str, Any]:
         worst_rq = min(worst_rq, float((rq.min() - a) / a))
     return {"min zeta_i": min_zeta, "max ||zeta^T L||": worst_resid, "min a(L)": min_a,
             "min (Rayleigh quotient - a) / a": worst_rq}
+
+
+@dataclass
+class RepairedVariant:
+    """One more run of the repaired instance: other trigger parameters and initial conditions."""
+
+    pi: float
+    beta: float
+    nu: float
+    phi: float
+    min_avg_rate: float
+    vmax_traj: float
+    holds: bool
+
+
+def repaired_variants(st: Any, rp: Repaired, n: int, seed: int) -> list[RepairedVariant]:
+    """``n`` further runs of the feasible instance ``rp`` (same c, U, K, P, Gamma; the design fixes them).
+
+    Trigger parameters are drawn with ``pi`` log-uniform in [0.2, 2], ``nu`` uniform in [0.25, 0.9]
+    and ``beta = (1 - nu) pi + d`` with ``d`` log-uniform in [0.05, 1] (so ``beta > (1 - nu) pi``,
+    the corrected Theorem 1's condition); initial conditions in the instance's region (positions
+    within 1 cm, velocities within 5 mm/s).  All runs go through one
+    :func:`consensus_verify.sim.batched.simulate_batch` call; W is evaluated on the output grid.
+    Holds: W(t) <= exp(-phi t) W(0) for t > 0 with the variant's corrected phi, inside the region.
+    """
+    from consensus_verify.sim.batched import simulate_batch
+
+    rng = np.random.default_rng(seed)
+    N = st.adjacency.shape[0]
+    L = st.L
+    P, G, z = rp.design.P, rp.Gamma, rp.zeta
+    drag = CubicDrag(st.k_drag, rp.v_max, state_dim=6, indices=st.drag_idx)
+    net = EventTriggeredNetwork(st.A, st.B, st.C, rp.design.K, st.L_ob, st.adjacency, H=st.H, phi=drag)
+    rules, X0, Xh0, params = [], [], [], []
+    for _ in range(n):
+        pi = float(np.exp(rng.uniform(math.log(0.2), math.log(2.0))))
+        nu = float(rng.uniform(0.25, 0.9))
+        beta = (1 - nu) * pi + float(np.exp(rng.uniform(math.log(0.05), 0.0)))
+        x0 = np.hstack([rng.uniform(-0.01, 0.01, (N, 3)), rng.uniform(-0.005, 0.005, (N, 3))])
+        xh0 = np.hstack([x0[:, :3], np.zeros((N, 3))])
+        Xt, S0 = x0 - xh0, -(L @ xh0)
+        V0 = float(np.einsum("ip,pq,iq->", Xt, G, Xt) + np.einsum("i,ip,pq,iq->", z, S0, P, S0))
+        rules.append(DynamicTrigger(bhat_norm(P, st.B), pi, beta, nu, 0.1 * V0 / N))
+        X0.append(x0)
+        Xh0.append(xh0)
+        params.append((pi, beta, nu))
+    T = float(rp.result.t[-1])
+    res = simulate_batch([net] * n, rules, np.stack(X0), np.stack(Xh0), T, dt=1e-3,
+                         n_eval=int(round(T * 200)) + 1, max_events=400_000)
+    base_terms = [v for k, v in rp.phi_terms.items() if not k.startswith("min_i beta_i")]
+    out = []
+    for (pi, beta, nu), rule, r in zip(params, rules, res, strict=True):
+        Xt = r.x - r.xhat
+        S = -np.einsum("ij,tjp->tip", L, r.xhat)
+        W = (np.einsum("tip,pq,tiq->t", Xt, G, Xt) + np.einsum("i,tip,pq,tiq->t", z, S, P, S) + r.h.sum(axis=1))
+        phi = min(*base_terms, float(rule.decay_condition().min()))
+        avg = -np.log(W[1:] / W[0]) / r.t[1:]
+        vmax = float(max(np.abs(r.x[..., 3:6]).max(), np.abs(r.xhat[..., 3:6]).max()))
+        m = float(avg.min())
+        out.append(RepairedVariant(pi, beta, nu, phi, m, vmax, bool(m >= phi and vmax <= rp.v_max)))
+    return out

@@ -2591,6 +2591,10 @@ def claim_repaired(ledger: Ledger, ctx: Context, study: Any) -> None:
     avg_rate = -np.log(Wr[1:] / Wr[0]) / tr[1:]
     k_min = int(np.argmin(avg_rate))
     rate_slack = float(avg_rate[k_min] - rp.phi)
+    ctx.progress("corrected Theorem 1: further runs of the feasible instance (simulate_batch)")
+    variants = steps.repaired_variants(study, rp, 2 if study.quick else 4, ctx.seed("repaired-variants"))
+    v_hold = sum(v.holds for v in variants)
+    base_holds = rate_slack >= 0 and ok_region
     ledger.check(
         "theorem-1-repaired",
         predicate=Predicate("W(t) <= exp(-phi t) W(0) with the corrected phi for t > 0 along the simulated feasible "
@@ -2602,11 +2606,15 @@ def claim_repaired(ledger: Ledger, ctx: Context, study: Any) -> None:
                   "v_max of the region (m/s)": rp.v_max},
         inputs={"plant, drag, L_ob (printed)": "verbatim", **GRAPH_INPUT, "zeta scale c, U, mu": "guess",
                 "corrected Theorems 1-2": "reconstructed", "trigger parameters": "guess"},
-        robustness=Robustness({"instance": f"one feasible instance (c = {rp.c:g}, U = {rp.U:g}); trigger parameters, "
-                                           "initial conditions and c fixed (not swept)"},
-                              1, int(rate_slack >= 0 and ok_region), "W stays below the corrected exponential bound"),
-        headline=(f"on ONE feasible instance: the slowest average decay of W up to any t > 0 is {float(avg_rate[k_min]):.3g} /s "
-                  f">= phi = {rp.phi:.3g} /s (a weak rate: W decays at {rp.w_rate:.2f} /s; |v| <= {rp.vmax_traj:.3g} < {rp.v_max:.3g} m/s)"),
+        robustness=Robustness({"trigger parameters": "pi log-uniform in [0.2, 2], nu uniform in [0.25, 0.9], beta = (1 - nu) pi "
+                                                         "+ d, d log-uniform in [0.05, 1] (so beta > (1 - nu) pi)",
+                               "initial conditions": "positions within 1 cm, velocities within 5 mm/s (the instance's region)",
+                               "c, U (the design)": f"fixed at c = {rp.c:g}, U = {rp.U:g} (one LMI design; not swept)"},
+                              1 + len(variants), int(base_holds) + v_hold,
+                              "W(t) <= exp(-phi t) W(0) for t > 0 with each run's corrected phi, inside the region"),
+        headline=(f"on one feasible design (c = {rp.c:g}, U = {rp.U:g}), {int(base_holds) + v_hold} of {1 + len(variants)} runs "
+                  f"(trigger parameters, initial conditions): base run's slowest average decay of W {float(avg_rate[k_min]):.3g} /s "
+                  f">= phi = {rp.phi:.3g} /s (a weak rate; |v| <= {rp.vmax_traj:.3g} < {rp.v_max:.3g} m/s)"),
         explanation=(
             f"A feasible instance of the corrected theorems: zeta scaled by c = {rp.c:g} (every Young step is "
             f"invariant under zeta -> c zeta), mu = mu*(c) = {rp.mu:.4g}, U = {rp.U:g} (|v| <= {rp.v_max:.3f} m/s), "
@@ -2617,9 +2625,11 @@ def claim_repaired(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"Along the simulated run ({rp.result.t[-1]:g} s, {int(rp.result.events_per_agent().sum())} events) W(t) "
             f"stays below exp(-phi t) W(0): its average decay rate up to t is at least {float(avg_rate[k_min]):.3g} /s "
             f"(at t = {float(tr[1:][k_min]):.3g} s) against phi = {rp.phi:.3g} /s; W actually decays at {rp.w_rate:.3g} /s, "
-            "so the corrected phi is valid but very conservative. This is one instance, not a family: the trigger "
-            "parameters, initial conditions and the scale c are fixed, so the verdict says the corrected theorem "
-            "survived one test, not that it holds over a range. "
+            "so the corrected phi is valid but very conservative. Further runs of the same design with drawn trigger "
+            "parameters and initial conditions: "
+            + "; ".join(f"(pi, beta, nu) = ({v.pi:.3g}, {v.beta:.3g}, {v.nu:.3g}): slowest average rate {v.min_avg_rate:.3g} "
+                        f"vs phi {v.phi:.3g} /s, max |v| {v.vmax_traj:.3g} m/s" for v in variants)
+            + ". The design (c, U, hence K and P) is one LMI solution and is not swept. "
             "The repaired theory covers only small velocities and disagreements and needs very large gains: the "
             "printed example is not an instance of it."
         ),
@@ -2638,7 +2648,7 @@ def claim_step_39(ledger: Ledger, ctx: Context, study: Any) -> None:
                 "(15) with the corrected (35)": "reconstructed"},
         robustness=Robustness({"instance": f"one feasible instance (c = {rp.c:g}, U = {rp.U:g})"}, 1,
                               int(rp.step39_slack >= 0), "(39) along the instance's run"),
-        headline=f"(39) holds along the feasible instance (min relative margin {rp.step39_slack:.3g})",
+        headline=f"(39) holds along one run of the feasible instance (min relative margin {rp.step39_slack:.3g}); not swept",
         explanation="" if rp.step39_slack >= 0 else "(39) failed along the run of the feasible instance",
         evidence=Evidence(text="(39) for the printed example cannot be checked: (15) is infeasible there "
                           "(consensus-gain-lmi45). e' Bhat e (not ||Bhat|| ||e||^2) is used: it is what (38) gives before the norm step."),
