@@ -611,3 +611,18 @@ def test_corollary_boundaries_of_the_critical_tolerance() -> None:
 def test_ads_bad_input_names_the_argument(call: object, match: str) -> None:
     with pytest.raises(ValueError, match=match):
         call()  # type: ignore[operator]
+
+
+def test_ads_more_boundaries_and_messages() -> None:
+    """NaN alphas named; rho_1 = rho_2 = 1 has an empty necessary interval; the strict Corollary
+    error with rho_1 = rho_2 still formats (nan formula); default delay weights are uniform."""
+    with pytest.raises(ValueError, match="^alphas contains NaN"):
+        lemma2_rate([float("nan"), 1.0], [0.5, 0.5])
+    assert corollary_loss_bound(np.diag([1.0]), np.diag([1.0])).necessary_interval is None
+    with pytest.raises(ValueError, match="its formula would give nan"):
+        corollary_loss_bound(np.diag([1.5]), np.diag([1.5]), strict=True)
+    fam = np.array([0.5 * np.eye(2), 0.3 * np.eye(2)])
+    psi2 = 0.9 * np.eye(2)
+    np.testing.assert_array_equal(ms_operator(fam, psi2, 0.5), ms_operator(fam, psi2, 0.5, weights=[0.5, 0.5]))
+    with pytest.raises(ValueError, match="psi2"):
+        ms_loss_threshold(fam, np.eye(3))
