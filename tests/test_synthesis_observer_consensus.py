@@ -1028,3 +1028,20 @@ def test_condition15_reads_integer_P_as_float_and_default_forms() -> None:
                                   lmi45_schur_complement(A, B, H, S, 2.0, d, form="congruence"))  # fmt: skip
     assert not np.allclose(lmi45_schur_complement(A, B, H, S, 2.0, d),
                            lmi45_schur_complement(A, B, H, S, 2.0, d, form="printed"))  # fmt: skip
+
+
+def test_condition14_names_bad_matrices_and_theorem1_records_kappa() -> None:
+    with pytest.raises(ValueError, match="^L_ob must"):
+        condition14_matrix(AUV_A, AUV_C, AUV_H, np.ones((6, 2)), np.eye(6), np.eye(6), 1.0, 0.1)
+    with pytest.raises(ValueError, match="^Gamma must"):
+        condition14_matrix(AUV_A, AUV_C, AUV_H, np.ones((6, 3)), np.eye(5), np.eye(6), 1.0, 0.1)
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    zeta = graphs.left_null_vector(L, normalization="l2")
+    mu = 0.5 * graphs.mu_bound(L, zeta)
+    Lob = np.vstack([0.05 * I3, 0.05**2 / 4 * I3])
+    cert = check_theorem1(
+        AUV_A, AUV_B, AUV_C, AUV_H, laplacian=L, mu=mu, U=1e-4, L_ob=Lob, Gamma=np.eye(6),
+        Q=2 * np.eye(6), eps=1.0, P=np.eye(6), theta=0.1,
+    )  # fmt: skip
+    kappa = theorem1_constants(L, mu, Lob, AUV_C).kappa
+    assert [(n, v) for n, v, _, _ in cert.scalars if n == "kappa > 0"] == [("kappa > 0", kappa)]
