@@ -994,7 +994,6 @@ def claim_fig_10_12(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"strongly connected: {is_strongly_connected(adj)}, spanning tree: {has_spanning_tree(adj)}"
             + (f"; {', '.join(absent)} not a link of G*" if absent else "")
         )
-    later = bool(both) and t_f[eps] > t_n[eps] and eT_f > eT_n
     ev_n = int(sum((e < T).sum() for e in _events(n)))
     ev_f = int(sum(e.size for e in _events(f)))
     rob, rob_text = _sweep_robustness(ledger, study, {
@@ -1004,7 +1003,9 @@ def claim_fig_10_12(ledger: Ledger, ctx: Context, study: Any) -> None:
         "fig-10-12-link-failure",
         predicate=Predicate("after the last failure the error decays again (rate > 0) and consensus comes later "
                             "(larger error at the figure horizon, later threshold crossing); slack = min(rate, "
-                            "error(failure) - error(normal))", min(r_f, eT_f - eT_n) if later else min(-1e-12, eT_f - eT_n)),
+                            "error(failure) - error(normal), crossing time(failure) - crossing time(normal)) over the "
+                            "parts that can be computed (no common threshold: the crossing part is left out)",
+                            min(r_f, eT_f - eT_n, *([t_f[eps] - t_n[eps]] if both else []))),
         method="consensus_verify.sim.event_triggered.simulate (LinkFailure)",
         inputs={**SIM_INPUTS, "link failures (Sec. 4.2)": "verbatim"},
         robustness=rob,
@@ -1113,6 +1114,10 @@ def claim_fig_16(ledger: Ledger, ctx: Context, study: Any) -> None:
     mean_tau = np.nanmean(_study.window_mean_interval(ev, s.horizon, study.window), axis=1)
     cnt = _study.window_counts(ev, s.horizon, study.window).sum(axis=1)
     finite = mean_tau[np.isfinite(mean_tau)]
+    if finite.size < 2:
+        ledger.not_checked("fig-16-static-intervals-grow",
+                           reason=f"fewer than two {study.window:g}-s windows with intervals on {s.horizon:g} s: no trend")
+        return
     rel = study.relative
     rel_tau = np.nanmean(_study.window_mean_interval(rel.result.event_times(), rel.horizon, study.window), axis=1)
     rob, rob_text = _sweep_robustness(ledger, study, {
@@ -1122,7 +1127,7 @@ def claim_fig_16(ledger: Ledger, ctx: Context, study: Any) -> None:
     ledger.check(
         "fig-16-static-intervals-grow",
         predicate=Predicate("agent-averaged mean inter-event time: last window longer than the first; slack = last - first (s)",
-                            float(finite[-1] - finite[0]) if finite.size >= 2 else -1.0),
+                            float(finite[-1] - finite[0])),
         method="consensus_verify.sim.event_triggered.EventTriggeredResult.event_times",
         computed={"mean inter-event time per window, agent-average (s)": mean_tau.tolist()},
         inputs={**SIM_INPUTS, "static rule of refs. [11, 26, 31]": "guess", "static threshold": "guess"},
@@ -1388,8 +1393,9 @@ def claim_zeno_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
     ratios4 = [min_c, min_mix, tight_n, tight_m]
     ledger.check(
         "zeno-bound-49",
-        predicate=Predicate("every inter-event time >= the corrected bound (49) (ratio >= 1); slack = min ratio - 1",
-                            min_c - 1.0),
+        predicate=Predicate("every inter-event time >= the printed (49) (printed What_0) and >= the corrected (49) "
+                            "(ratio >= 1), with W(0) replaced by the measured sup W; slack = min ratio - 1",
+                            min(min_p, min_c) - 1.0),
         method=zeno_bound,
         computed={"min tau / bound: printed What_0, corrected What_0": [min_p, min_c], "mixed reading, corrected": min_mix,
                   "corrected with the tightest valid U (sigma-free, mixed)": [tight_n, tight_m]},
@@ -1398,7 +1404,8 @@ def claim_zeno_bound(ledger: Ledger, ctx: Context, study: Any) -> None:
         robustness=Robustness(_varied(ledger, "rule_reading", "v_region"), 4, sum(int(r >= 1) for r in ratios4),
                               "the corrected (49) bounds every inter-event time of the base run, under each reading, "
                               "with U of the region |v| <= 1.1 m/s and with the tightest U the run needs"),
-        headline=f"(49) holds along the runs (min ratio {min_c:.3g} sigma-free, {min_mix:.3g} mixed); its derivation (47) is flawed (step-47-what0)",
+        headline=(f"(49) holds along the runs (min ratio: printed {min_p:.3g}, corrected {min_c:.3g} sigma-free, {min_mix:.3g} "
+                  "mixed; W(0) = measured sup W); its derivation (47) is flawed (step-47-what0)"),
         explanation=(
             f"Along the dynamic run every inter-event time exceeds both bounds: min ratio "
             f"{min_p:.3g} (printed What_0) and {min_c:.3g} (corrected What_0). The printed derivation "
@@ -2598,8 +2605,9 @@ def claim_repaired(ledger: Ledger, ctx: Context, study: Any) -> None:
     ledger.check(
         "theorem-1-repaired",
         predicate=Predicate("W(t) <= exp(-phi t) W(0) with the corrected phi for t > 0 along the simulated feasible "
-                            "instance, inside the drag region; slack = min_{t > 0} (-ln(W(t)/W(0)) / t) - phi (1/s)",
-                            rate_slack if ok_region else min(-1e-12, rate_slack)),
+                            "instance, inside the drag region; slack = min(min_{t > 0} (-ln(W(t)/W(0)) / t) - phi (1/s), "
+                            "v_max - max |v| (m/s))",
+                            min(rate_slack, rp.v_max - rp.vmax_traj)),
         method="steps.repaired_instance (synthesize_controller, congruence form; simulate)",
         computed={"phi (1/s)": rp.phi, "terms of phi": rp.phi_terms, "fitted decay rate of W (1/s)": rp.w_rate,
                   "W(end) / W(0)": float(rp.result.W[-1] / rp.result.W[0]), "max |v| (m/s)": rp.vmax_traj,
