@@ -1045,3 +1045,18 @@ def test_condition14_names_bad_matrices_and_theorem1_records_kappa() -> None:
     )  # fmt: skip
     kappa = theorem1_constants(L, mu, Lob, AUV_C).kappa
     assert [(n, v) for n, v, _, _ in cert.scalars if n == "kappa > 0"] == [("kappa > 0", kappa)]
+
+
+def test_lmi44_and_constants_name_bad_input_and_accept_every_normalisation() -> None:
+    with pytest.raises(ValueError, match="^Gamma must"):
+        lmi44_matrix(AUV_A, AUV_C, AUV_H, np.eye(5), np.ones((6, 3)), np.eye(6), 1.0, 0.1)
+    with pytest.raises(ValueError, match="^Y must"):
+        lmi44_matrix(AUV_A, AUV_C, AUV_H, np.eye(6), np.ones((5, 3)), np.eye(6), 1.0, 0.1)
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    with pytest.raises(ValueError, match="^L_ob must"):
+        theorem1_constants(L, 0.1, np.ones((5, 3)), AUV_C)
+    Lob = np.vstack([0.5 * I3, 0.5 * I3])
+    for norm in ("sum", "max", "l2"):
+        c = theorem1_constants(L, 0.1, Lob, AUV_C, normalization=norm)  # type: ignore[arg-type]
+        z = c.zeta
+        assert {"sum": z.sum(), "max": z.max(), "l2": np.linalg.norm(z)}[norm] == pytest.approx(1.0, rel=1e-12)
