@@ -626,3 +626,14 @@ def test_ads_more_boundaries_and_messages() -> None:
     np.testing.assert_array_equal(ms_operator(fam, psi2, 0.5), ms_operator(fam, psi2, 0.5, weights=[0.5, 0.5]))
     with pytest.raises(ValueError, match="psi2"):
         ms_loss_threshold(fam, np.eye(3))
+
+
+def test_ads_remaining_messages() -> None:
+    with pytest.raises(ValueError, match="^modes must contain at least one mode"):
+        best_alphas([], np.eye(2))
+    with pytest.raises(ValueError, match="^psi2 must be a single matrix"):
+        corollary_loss_bound(np.eye(2), np.array([np.eye(2), np.eye(2)]))
+    with pytest.raises(ValueError, match="P must be"):
+        lyapunov_along([0.5 * np.eye(2)], np.eye(3), np.ones(2), np.array([0]))
+    with pytest.raises(ValueError, match="^n_scan must be >= 2, got 1"):
+        ms_loss_threshold(0.5 * np.eye(2), 1.1 * np.eye(2), n_scan=1)
