@@ -1748,13 +1748,39 @@ def claim_lmi45_printed(ledger: Ledger, ctx: Context, study: Any) -> None:
     expect = (data.zeta_max**2 - data.zeta_max) * study.H @ study.H.T + data.U**2 / data.zeta_min * (np.eye(6) - Sr @ Sr)
     resid = float(np.max(np.abs(diff - expect)) / np.max(np.abs(expect)))
     ok = printed.passed and not c15.passed
+    # on the AUV's (A, B, H): the printed (45) solved on the repaired instance's data (the example's own
+    # data make (45) infeasible in either form); does its S satisfy (15) at P = S^-1?
+    rp = study.repaired
+    nLr = float(np.linalg.norm(study.L, 2))
+    d_auv = ControllerLMIData(rp.kappa, float(rp.zeta.max()), float(rp.zeta.min()),
+                              nLr**2 * float(np.linalg.norm(study.L_ob @ study.C, 2)) ** 2, rp.U_eff)
+    auv: dict[str, Any] = {}
+    for obj in ("feasibility", "min_theta_bar"):
+        try:
+            dz = synthesize_controller(study.A, study.B, study.H, d_auv, rp.mu, form="printed", objective=obj)
+        except (InfeasibleError, SynthesisError) as exc:
+            auv[obj] = f"printed (45) not solved: {type(exc).__name__}"
+            continue
+        Pz = np.linalg.inv(dz.S)
+        lam15 = float(np.linalg.eigvalsh(condition15_matrix(study.A, study.B, study.H, Pz, d_auv)
+                                         + np.eye(6) / dz.theta_bar).max())
+        auv[obj] = {"(15) at P = S^-1: lambda_max": lam15, "theorem 1 holds": bool(dz.theorem1_holds)}
+    bad = [(o, v["(15) at P = S^-1: lambda_max"]) for o, v in auv.items()
+           if isinstance(v, dict) and v["(15) at P = S^-1: lambda_max"] > 0]
+    auv_w = max(bad, key=lambda t: t[1]) if bad else None
     ledger.check(
         "lmi45-printed-vs-congruence",
         predicate=Predicate("a solution of the printed (45) satisfies (15) at P = S^-1, theta = 1/thetabar; slack = "
-                            "-lambda_max of (15) at the witness", -c15.extreme_eigenvalue if ok else 0.0),
-        witness=Witness({"A": -1, "B": 0, "H": 1, "zeta_M = zeta_m": 0.5, "Lambda": 0, "U": 1, "kappa": 0, "S": 2,
-                         "thetabar": 4, "printed (45) lambda_max": printed.extreme_eigenvalue},
-                        "lambda_max((15) at P = S^-1) < 0", c15.extreme_eigenvalue, 0.0) if ok else None,
+                            "-lambda_max of (15) at the witness (the AUV one when found, else the scalar one)",
+                            -auv_w[1] if auv_w else (-c15.extreme_eigenvalue if ok else 0.0)),
+        witness=(Witness({"plant": "the AUV's (A, B, H)", "data": f"the repaired instance's kappa, zeta, Lambda, U (c = {rp.c:g})",
+                          "S, thetabar": f"the solver's solution of the printed (45) ({auv_w[0]})"},
+                         "lambda_max((15) at P = S^-1) < 0", auv_w[1], 0.0) if auv_w else
+                 Witness({"A": -1, "B": 0, "H": 1, "zeta_M = zeta_m": 0.5, "Lambda": 0, "U": 1, "kappa": 0, "S": 2,
+                          "thetabar": 4, "printed (45) lambda_max": printed.extreme_eigenvalue},
+                         "lambda_max((15) at P = S^-1) < 0", c15.extreme_eigenvalue, 0.0) if ok else None),
+        headline=(f"on the AUV plant (repaired instance's data) a solution of the printed (45) fails (15) at P = S^-1: "
+                  f"lambda_max {auv_w[1]:.3g} > 0; scalar witness {c15.extreme_eigenvalue:.3g}" if auv_w else ""),
         method="consensus_verify.synthesis.observer_consensus.lmi45_matrix (printed vs congruence)",
         computed={"printed (45): lambda_max": printed.extreme_eigenvalue, "(15): lambda_max": c15.extreme_eigenvalue},
         inputs={"(45) layout": "structure", "(15) signs": "reconstructed"},
@@ -1767,11 +1793,16 @@ def claim_lmi45_printed(ledger: Ledger, ctx: Context, study: Any) -> None:
             f"S (scalar: A = -1, B = 0, H = 1, zeta_M = zeta_m = 1/2, Lambda = 0, U = 1, kappa = 0, "
             f"S = 2, thetabar = 4): the printed (45) holds (lambda_max {printed.extreme_eigenvalue:.3g}) "
             f"while (15) fails at P = S^-1 (lambda_max {c15.extreme_eigenvalue:.3g}). So a solution of "
-            f"the printed LMI need not satisfy Theorem 1."
+            f"the printed LMI need not satisfy Theorem 1. On the paper's plant: with the AUV's (A, B, H) and the "
+            f"repaired instance's data (the example's own data make (45) infeasible in both forms), the solver's "
+            f"solution of the printed (45) gives (15) at P = S^-1 with lambda_max "
+            + ", ".join(f"{v['(15) at P = S^-1: lambda_max']:.3g} ({o_})" for o_, v in auv.items() if isinstance(v, dict))
+            + (" -- a printed-(45) solution on the AUV data that fails Theorem 1's (15) (the witness)." if auv_w else ".")
             if ok
             else "The witness did not separate the two forms."
         ),
-        evidence=Evidence(numbers={"Schur-difference identity, relative residual (AUV data)": resid}),
+        evidence=Evidence(numbers={"Schur-difference identity, relative residual (AUV data)": resid,
+                                   "AUV plant, repaired instance's data: printed (45) solved, then (15)": auv}),
     )
 
 
