@@ -395,3 +395,32 @@ def test_bad_input() -> None:
         generic_delta_bound(A, B, 0.1, (0.0, 0.05), n_grid=1)
     with pytest.raises(ValueError, match="zero_eigenvalues must be"):
         delay_uncertainty(A, B, 0.1, (0.0, 0.05), form="paper", zero_eigenvalues="ignore")  # type: ignore[arg-type]
+
+
+def test_compare_forms_numbers_are_the_definitions() -> None:
+    """compare_forms: variation, B0 size, envelope (plain and balanced) and centre distance equal
+    their definitions evaluated here on the same grid; a form that does not apply says why."""
+    A = np.array([[0.0, 1.0], [0.0, -2.0]])  # a zero eigenvalue: the paper form refuses it
+    B = np.array([[0.0], [1.0]])
+    T, rng, n = 0.1, (0.02, 0.08), 31
+    res = compare_forms(A, B, T, rng, n_grid=n)
+    taus = np.linspace(*rng, n)
+    B0s = [zoh_integral(A, B, T - t)[1] for t in taus]
+    b0c = zoh_integral(A, B, T - 0.05)[1]
+    variation = max(float(np.linalg.norm(b - b0c, 2)) for b in B0s)
+    size = max(float(np.linalg.norm(b, 2)) for b in B0s)
+    assert not res["paper"].ok and res["paper"].error and np.isnan(res["paper"].envelope)
+    assert res["paper"].variation == pytest.approx(variation, rel=1e-12)
+    for form in ("centred", "generic"):
+        r = res[form]
+        unc = delay_uncertainty(A, B, T, rng, form=form)  # type: ignore[arg-type]
+        bal = unc.balanced()
+        assert r.ok and r.error is None and r.form == form
+        assert r.variation == pytest.approx(variation, rel=1e-12)
+        assert r.B0_size == pytest.approx(size, rel=1e-12)
+        assert r.envelope == pytest.approx(np.linalg.norm(unc.D, 2) * np.linalg.norm(unc.E, 2), rel=1e-12)
+        assert r.envelope_balanced == pytest.approx(np.linalg.norm(bal.D, 2) * np.linalg.norm(bal.E, 2), rel=1e-12)
+        dist = min(float(np.linalg.norm(unc.B0bar - b, 2)) for b in B0s)
+        assert r.center_distance == pytest.approx(dist, rel=1e-9, abs=1e-15)
+        assert r.envelope >= r.variation * (1 - 1e-9)  # an envelope covers the variation
+    assert set(compare_forms(A, B, T, rng, forms=("generic",), n_grid=5)) == {"generic"}
