@@ -883,20 +883,25 @@ def claim_fig_8(ledger: Ledger, ctx: Context, study: Any) -> None:
         computed={f"agent-averaged mean inter-event time per {w:g}-s window, 0-{T:g} s (s)": mean_T.tolist()},
         inputs=SIM_INPUTS,
         robustness=rob,
-        headline=(f"mean interval per window {mean_T[0]:.4f} -> {mean_T[-1]:.4f} s over 0-{T:g} s ({rel_short:+.1%} "
-                  f"shorter; needs > {margin:.0%}); holds at {rob.holding}/{rob.points} sweep points x readings"),
+        headline=(f"mean interval per window {mean_T[0]:.4f} -> {mean_T[-1]:.4f} s over 0-{T:g} s ("
+                  + (f"{rel_short:.1%} shorter" if rel_short > 0 else f"{-rel_short:.1%} longer")
+                  + f"; the criterion needs > {margin:.0%} shorter); holds at {rob.holding}/{rob.points} sweep points x readings"),
         explanation=(
             f"(The aperiodic, piecewise-constant part of Fig. 8 is claim fig-8-aperiodic.) The agent-averaged mean "
             f"inter-event time per {w:g}-s window is "
             f"{', '.join(f'{x:.4f}' for x in mean_T)} s up to {T:g} s"
             + (f" ({', '.join(f'{x:.4f}' for x in mean_L)} s over the long run)" if TL > T else "")
             + (f": the intervals shorten by {rel_short:.1%} on the figure horizon" if shrinks else
-               f": on the figure horizon the intervals do not shorten by more than {margin:.0%} ({rel_short:+.1%}; "
+               f": on the figure horizon the intervals do not shorten by more than {margin:.0%} (relative change "
+               f"{-rel_short:+.1%}; "
                "the network count of events per window, "
                f"{cnt_T.tolist()}, rises only because the agents differ; the earlier criterion read that count)")
-            + f". Clear shortening appears later ({', '.join(f'{x:.3g}' for x in cnt_L)} network events per window "
-            f"over {TL:g} s): the onset of the densification examined under energy-efficiency -- the threshold "
-            f"pi_i h_i decays faster than the consensus error. Whether the figure horizon shows shorter intervals "
+            + (f". Clear shortening appears later ({', '.join(f'{x:.3g}' for x in cnt_L)} network events per window "
+               f"over {TL:g} s): the onset of the densification examined under energy-efficiency -- the threshold "
+               f"pi_i h_i decays faster than the consensus error"
+               if TL > T and mean_L[-1] < (1 - margin) * mean_L[0] else
+               f". Network events per window over the whole run ({TL:g} s): {', '.join(f'{x:.3g}' for x in cnt_L)}")
+            + ". Whether the figure horizon shows shorter intervals "
             f"depends on the guessed (pi, beta, nu, h0), the initial conditions and the reading of (16): "
             f"{rob_text} Candidate G* ({GUESS}); {PARAMS_GUESS}."
         ),
@@ -1079,8 +1084,9 @@ def claim_fig_13_15(ledger: Ledger, ctx: Context, study: Any) -> None:
         explanation=(
             "The paper gives neither its static rule nor a threshold (both guesses, varied in the sweep). The constant "
             "threshold ||Bhat|| ||e_i||^2 >= pi h(0) leaves an error band ||e_i|| ~ sqrt(pi h(0) / ||Bhat||) "
-            "asymptotically, but on the simulated horizons the static error has not reached that band and has not "
-            "stalled: the criterion decides (no 'fitted': the rule was not chosen from Figs. 13-15). Under the relative static rule (the "
+            "only asymptotically, so the criterion decides on the simulated horizon (no 'fitted': the rule was not "
+            f"chosen from Figs. 13-15); on this run the static error {'has stalled' if ok else 'has not stalled yet'} "
+            f"(e({TL:g})/e({TL / 2:g}) = {q_s:.2f}). Under the relative static rule (the "
             f"mixed rule with h excluded, sigma = {study.sigma:g}) the error at {rel.horizon:g} s is {eR:.3g} m "
             f"(e(T)/e(T/2) = {qR:.2f}; adaptive rule {eN_T:.3g} m): "
             + ("it too stalls. " if rel_ok else "no stall -- a relative static rule converges, so 'static triggering "
@@ -1138,7 +1144,7 @@ def claim_fig_16(ledger: Ledger, ctx: Context, study: Any) -> None:
         "makes the intervals grow once the error has settled near its band, which the simulated horizons do not "
         "always reach, so the outcome is measured, not built in. Under the relative static rule the mean interval per window is "
         f"{', '.join(f'{x:.3g}' for x in rel_tau)} s. {rob_text} " + (
-            f"Under the static threshold the intervals grow: mean inter-event time per "
+            f"Under the static threshold the intervals {'grow' if finite[-1] > finite[0] else 'do not grow'}: mean inter-event time per "
             f"{study.window:g}-s window {', '.join(f'{x:.3g}' for x in mean_tau)} s (network events per "
             f"window {cnt.tolist()}). Growing intervals go with the stalled error (fig-13-15): the "
             f"threshold does not shrink with the error. {PARAMS_GUESS.capitalize()}."
