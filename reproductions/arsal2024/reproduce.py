@@ -2773,8 +2773,8 @@ PREVIOUS: dict[str, tuple[str, str]] = {
 }
 
 
-#: The verdicts at the reviewed commit (the review of the converted reproduction, --quick) and why
-#: each one changed; these replace the older entry of PREVIOUS for the same claim.
+#: The verdicts at the reviewed commit (the review of the converted reproduction read a --quick run)
+#: and why each one changed; in a --quick run these replace the older entry of PREVIOUS.
 REVIEWED: dict[str, tuple[str, str]] = {
     "static-reduction": ("consistent", "the slack was a literal 0.0; now the reduced rule's inter-event time is computed per reading (sigma-free 0 s at every point, mixed from the sweep)"),
     "zeno-positive-dwell-time": ("deviates", "a literal slack -1.0 stood in for an impossible fit; the fitted trend now decides, and a run too short for the fit is not-checked"),
@@ -2796,7 +2796,8 @@ def reproduce(ledger: Ledger, ctx: Context) -> None:
     PER_READING.clear()
     for claim in CLAIMS:
         claim(ledger, ctx, study)
-    for cid, (prev, why) in {**PREVIOUS, **REVIEWED}.items():
+    # the review read a --quick run: its verdicts are the previous ones only for a --quick run
+    for cid, (prev, why) in ({**PREVIOUS, **REVIEWED} if ctx.quick else PREVIOUS).items():
         c = ledger.claims.get(cid)
         if c is not None and c.verdict.value != prev and why:
             ledger.change(cid, previous=prev, why=why)
