@@ -424,3 +424,40 @@ def test_compare_forms_numbers_are_the_definitions() -> None:
         assert r.center_distance == pytest.approx(dist, rel=1e-9, abs=1e-15)
         assert r.envelope >= r.variation * (1 - 1e-9)  # an envelope covers the variation
     assert set(compare_forms(A, B, T, rng, forms=("generic",), n_grid=5)) == {"generic"}
+
+
+@pytest.mark.parametrize("form", ["centred", "real_jordan", "generic", "paper"])
+def test_balanced_keeps_every_field_and_equalises_the_norms(form: str) -> None:
+    """balanced(): per block of F, D's columns and E's rows get equal Frobenius norms (D Sigma,
+    Sigma^-1 E); the decomposition (B0, B1, F at every delay) and every other field unchanged;
+    the generic form (one full block) is returned as is."""
+    A = np.array([[-1.0, 0.3], [0.0, -2.0]])
+    B = np.array([[0.0], [1.0]])
+    T, rng = 0.1, (0.01, 0.09)
+    unc = delay_uncertainty(A, B, T, rng, form=form)  # type: ignore[arg-type]
+    bal = unc.balanced()
+    if form == "generic":
+        assert bal is unc
+        return
+    i = 0
+    for size in unc._block_sizes:  # type: ignore[union-attr]
+        dn = np.linalg.norm(bal.D[:, i : i + size])
+        en = np.linalg.norm(bal.E[i : i + size, :])
+        if np.linalg.norm(unc.D[:, i : i + size]) > 0 and np.linalg.norm(unc.E[i : i + size, :]) > 0:
+            assert dn == pytest.approx(en, rel=1e-12)
+        i += size
+    np.testing.assert_allclose(bal.D @ bal.E, unc.D @ unc.E, rtol=1e-12, atol=1e-15)
+    for name in ("A", "B", "T", "form", "B0bar", "B1bar", "eigenvalues", "S", "a", "_block_sizes", "tau_range"):
+        a, b = getattr(unc, name), getattr(bal, name)
+        if a is None:
+            assert b is None, name
+            continue
+        assert (a == b) if isinstance(a, str | float | tuple | list) else np.array_equal(a, b), name
+    for tau in (0.01, 0.03, 0.05, 0.09):
+        np.testing.assert_allclose(bal.B0(tau), unc.B0(tau), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(bal.B1(tau), unc.B1(tau), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(bal.F(tau), unc.F(tau), rtol=0, atol=1e-14)
+    const = delay_uncertainty(A, B, T, (0.05, 0.05), form="centred")
+    cb = const.balanced()  # a block with D = 0 or E = 0 keeps scale 1
+    np.testing.assert_array_equal(cb.D, const.D)
+    np.testing.assert_array_equal(cb.E, const.E)
