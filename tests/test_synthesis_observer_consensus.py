@@ -1060,3 +1060,32 @@ def test_lmi44_and_constants_name_bad_input_and_accept_every_normalisation() -> 
         c = theorem1_constants(L, 0.1, Lob, AUV_C, normalization=norm)  # type: ignore[arg-type]
         z = c.zeta
         assert {"sum": z.sum(), "max": z.max(), "l2": np.linalg.norm(z)}[norm] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_more_condition_inputs_are_named() -> None:
+    """The remaining argument names in the (14)/(15)/(44) helpers' errors, and the row-sum tolerance
+    of the Laplacian check (1e-12 x max(1, max |L_ij|): 1.5e-12 on unit entries is refused)."""
+    d = ControllerLMIData(kappa=1.0, zeta_max=0.5, zeta_min=0.3, Lambda=0.1, U=0.2)
+    with pytest.raises(ValueError, match="^theta"):
+        check_condition15(-np.eye(2), np.eye(2), np.eye(2), np.eye(2), float("nan"), d)
+    with pytest.raises(ValueError, match="^L_ob must"):
+        condition14_matrix(AUV_A, AUV_C, AUV_H, np.ones((5, 3)), np.eye(6), np.eye(6), 1.0, 0.1)
+    with pytest.raises(ValueError, match="^P must"):
+        condition15_matrix(-np.eye(2), np.eye(2), np.eye(2), np.eye(3), d)
+    with pytest.raises(ValueError, match="^Q must"):
+        lmi44_matrix(AUV_A, AUV_C, AUV_H, np.eye(6), np.ones((6, 3)), np.eye(5), 1.0, 0.1)
+    with pytest.raises(ValueError, match="^U must"):
+        lmi44_matrix(AUV_A, AUV_C, AUV_H, np.eye(6), np.ones((6, 3)), np.eye(6), 1.0, -0.1)
+    with pytest.raises(ValueError, match="^Lambda must"):
+        ControllerLMIData(kappa=1.0, zeta_max=0.5, zeta_min=0.3, Lambda=-0.1, U=0.2)
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3)) / 2.0  # entries <= 1
+    Lob = np.vstack([0.5 * I3, 0.5 * I3])
+    with pytest.raises(ValueError, match="^mu.*Thm 1 needs 0 < mu < 2 a\\(L\\)"):
+        theorem1_constants(L, 100.0, Lob, AUV_C)
+    bad = L.copy()
+    bad[0, 0] += 1.5e-12
+    with pytest.raises(ValueError, match="laplacian must have zero row sums"):
+        theorem1_constants(bad, 0.1, Lob, AUV_C)
+    ok = L.copy()
+    ok[0, 0] += 0.5e-12
+    theorem1_constants(ok, 0.1, Lob, AUV_C)
