@@ -637,3 +637,36 @@ def test_ads_remaining_messages() -> None:
         lyapunov_along([0.5 * np.eye(2)], np.eye(3), np.ones(2), np.array([0]))
     with pytest.raises(ValueError, match="^n_scan must be >= 2, got 1"):
         ms_loss_threshold(0.5 * np.eye(2), 1.1 * np.eye(2), n_scan=1)
+
+
+def test_ads_seed2_survivors() -> None:
+    """Boundaries and messages found by a second mutation sample."""
+    import warnings
+    from fractions import Fraction
+
+    # rho_1 = 1 exactly with rho_2 > 1: no loss rate satisfies the necessary condition
+    assert corollary_loss_bound(np.diag([1.0]), np.diag([1.5])).necessary_interval is None
+    with pytest.raises(ValueError, match="^modes must be a sequence of modes"):
+        best_alphas(np.eye(2), np.eye(2))  # type: ignore[arg-type]
+    assert lemma2_rate([Fraction(3, 2), Fraction(9, 10)], [0.5, 0.5]) == pytest.approx(np.sqrt(1.35), rel=1e-15)
+    with pytest.raises(ValueError, match="^events must be a 1-D integer array"):
+        propagate([0.5 * np.eye(2)], np.ones(2), np.array([0.5]))
+    with pytest.raises(ValueError, match="^P must be symmetric"):
+        best_alphas([np.eye(2)], np.array([[1.0, 0.5], [0.0, 1.0]]))
+    with pytest.raises(ValueError, match="^P must be positive definite"):
+        best_alphas([np.eye(2)], -np.eye(2))
+    assert certified_rate([np.eye(2)], np.eye(2), [1.0]).rate == 1.0
+    assert not certified_rate([np.eye(2)], np.eye(2), [1.0]).holds  # rate 1 is not > 1
+    with pytest.raises(ValueError, match="^psi2"):
+        corollary_loss_bound(np.eye(2), np.eye(3))
+    with pytest.raises(ValueError, match="not a probability\\)$"):
+        corollary_loss_bound(np.diag([1.5]), np.diag([0.5]), strict=True)
+    with pytest.raises(ValueError, match="^x0"):
+        lyapunov_along([0.5 * np.eye(2)], np.eye(2), np.ones(3), np.array([0]))
+    with pytest.raises(ValueError, match="^psi2 must be a single matrix"):
+        ms_loss_threshold(0.5 * np.eye(2), np.array([np.eye(2), np.eye(2)]))
+    ev = sample_events([0.3, 0.7], 10, 0)
+    assert ev.dtype.kind == "i"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # 0 * log(inf) is masked without a warning
+        assert lemma2_rate([np.inf, 0.5], [0.0, 1.0]) == 0.5
