@@ -226,7 +226,7 @@ def test_lemma2_rate_and_eq16() -> None:
 @pytest.mark.properties
 @pytest.mark.paper("fan")
 def test_ms_operator_matches_monte_carlo_second_moments() -> None:
-    """Exact MS test (notes E1): vec E[x x^T] evolves by eta E_tau[Psi1 (x) Psi1] + (1-eta) Psi2 (x) Psi2 (Monte Carlo check)."""
+    """Exact MS test (Fan et al., Corollary; reproductions/fan/derivations.md, The Corollary): vec E[x x^T] evolves by eta E_tau[Psi1 (x) Psi1] + (1-eta) Psi2 (x) Psi2 (Monte Carlo check)."""
     rng = np.random.default_rng(42)
     fam = np.array([[[0.7, 0.4], [-0.3, 0.6]], [[0.5, 0.8], [-0.1, 0.4]], [[0.9, 0.0], [0.3, 0.2]]])
     w = np.array([0.5, 0.3, 0.2])

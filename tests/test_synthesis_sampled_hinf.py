@@ -7,7 +7,7 @@
 * the sound synthesis: certificates re-checked without the solver, a perturbed
   gain failing them, re-solve = rebuild, bad input.
 
-The robot-like plant below is example data (``fan_reconstruction.md`` section G,
+The robot-like plant below is example data (``reproductions/fan/derivations.md``, The example's robot:
 placeholder parameters), not library content.
 """
 
@@ -126,7 +126,7 @@ def test_pform_and_xform_both_outcomes_occur() -> None:
 @pytest.mark.paper("fan")
 @given(seed=st.integers(0, 2**32 - 1), spread=st.floats(0.0, 0.5))
 def test_dilated_form_implies_pform(seed: int, spread: float) -> None:
-    """Dilation (notes E1, T1R): [[a(G+G^T-X), ...]] > 0 implies (E.1) < 0 with P = X^-1, for any G."""
+    """Dilation (reproductions/fan/derivations.md, The corrected Theorem 1): [[a(G+G^T-X), ...]] > 0 implies (E.1) < 0 with P = X^-1, for any G."""
     rng, psi, Gt, Ct, P, a, gamma, s = _data(seed)
     psi, a, gamma = 0.7 * psi / max(1.0, float(np.abs(np.linalg.eigvals(psi)).max())), 1.5 + a, 3.0 + gamma
     X = np.linalg.inv(P)
@@ -203,7 +203,7 @@ def test_petersen_form_implies_inequality_for_every_F(seed: int, delta: float) -
 @pytest.mark.properties
 @given(seed=st.integers(0, 2**32 - 1), eta=st.floats(0.05, 0.95))
 def test_ms_inequality_is_the_weighted_sum(seed: int, eta: float) -> None:
-    """The mean-square inequality is eta Phi_1 + (1 - eta) Phi_2 with a common a (notes E1, MS variant)."""
+    """The mean-square inequality is eta Phi_1 + (1 - eta) Phi_2 with a common a (reproductions/fan/derivations.md, A gamma of the right kind)."""
     rng, psi, Gt, Ct, P, a, gamma, s = _data(seed)
     psi2 = psi + 0.1 * rng.standard_normal(psi.shape)
     lhs = ms_pform_inequality(psi, psi2, eta, Gt, Ct, P, a, gamma, s)

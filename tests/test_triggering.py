@@ -94,7 +94,7 @@ def test_dynamic_rule_rejects_inconsistent_and_2d_per_agent_parameters() -> None
 
 
 def test_unstated_decay_condition_is_flagged_not_rejected() -> None:
-    """beta_i > (1 - nu) pi_i (notes e.10) is reported by a warning, not an error."""
+    """beta_i > (1 - nu) pi_i (Arsal et al., Theorem 1; reproductions/arsal2024/derivations.md) is reported by a warning, not an error."""
     with pytest.warns(UnstatedConditionWarning, match=r"beta_i > \(1 - nu\) pi_i"):
         weak = DynamicTrigger(1.0, pi=2.0, beta=0.5, nu=0.5, h0=1.0)  # 0.5 <= 0.5 * 2
     assert not weak.satisfies_decay_condition

@@ -130,7 +130,7 @@ def test_paper_form_refuses_zero_eigenvalue(case) -> None:  # type: ignore[no-un
 @pytest.mark.paper("fan")
 @given(case=_case(max_states=4, stability="any", eigenvalues="real"))
 def test_centred_form_reconstructs_tightly(case) -> None:  # type: ignore[no-untyped-def]
-    """Centred form (notes B.3): valid with zero eigenvalues, F^T F <= I, and tight (f_i = +1 at tau_min, -1 at tau_max)."""
+    """Centred form (reproductions/fan/derivations.md, The delay decomposition): valid with zero eigenvalues, F^T F <= I, and tight (f_i = +1 at tau_min, -1 at tau_max)."""
     (A, B, _), T, rng, taus = case
     unc = delay_uncertainty(A, B, T, rng, form="centred")
     _check_reconstruction(unc, taus)
@@ -145,7 +145,7 @@ def test_centred_form_reconstructs_tightly(case) -> None:  # type: ignore[no-unt
 @pytest.mark.paper("fan")
 @given(case=_case(min_states=2, max_states=4, stability="any", eigenvalues="any"))
 def test_real_jordan_form_reconstructs(case) -> None:  # type: ignore[no-untyped-def]
-    """Real Jordan form (notes B.4): complex pairs via J = [[s, w], [-w, s]], F_j = e^{J(T-tau-a)}, F^T F <= I."""
+    """Real Jordan form (reproductions/fan/derivations.md, The delay decomposition): complex pairs via J = [[s, w], [-w, s]], F_j = e^{J(T-tau-a)}, F^T F <= I."""
     (A, B, _), T, rng, taus = case
     unc = delay_uncertainty(A, B, T, rng, form="real_jordan")
     _check_reconstruction(unc, taus)
@@ -167,7 +167,7 @@ def test_complex_eigenvalues_refused_by_paper_and_centred(case) -> None:  # type
 @pytest.mark.paper("fan")
 @given(case=_case(min_states=1, max_states=4, stability="any", eigenvalues="repeated"))
 def test_generic_form_any_A(case) -> None:  # type: ignore[no-untyped-def]
-    """Generic form (notes B.5): D = delta I, F = [B0(tau) - B0(tau_c)]/delta works for any A, including Jordan chains."""
+    """Generic form (reproductions/fan/derivations.md, The delay decomposition): D = delta I, F = [B0(tau) - B0(tau_c)]/delta works for any A, including Jordan chains."""
     (A, B, _), T, rng, taus = case
     unc = delay_uncertainty(A, B, T, rng, form="generic")
     _check_reconstruction(unc, taus)
@@ -244,7 +244,7 @@ def test_generic_delta_bound_under_fast_rotation(case) -> None:  # type: ignore[
 
 
 def test_notes_real_jordan_self_test() -> None:
-    """Notes B.4 self-test: A with eigenvalues -0.5 +- 2i and +0.3 reconstructs B0, B1 to round-off (~1e-16)."""
+    """Real Jordan form self-test: A with eigenvalues -0.5 +- 2i and +0.3 reconstructs B0, B1 to round-off (~1e-16)."""
     rng = np.random.default_rng(2024)
     J = np.array([[-0.5, 2.0, 0.0], [-2.0, -0.5, 0.0], [0.0, 0.0, 0.3]])
     M = rng.normal(size=(3, 3))
