@@ -101,7 +101,7 @@ OUTCOME_COLOURS: dict[str, str] = {
 }
 
 #: How many claims the "main numbers" table shows when published.toml flags none as main.
-MAIN_NUMBERS = 6
+MAIN_NUMBERS = 5
 
 _ENV: jinja2.Environment | None = None
 
