@@ -461,3 +461,18 @@ def test_balanced_keeps_every_field_and_equalises_the_norms(form: str) -> None:
     cb = const.balanced()  # a block with D = 0 or E = 0 keeps scale 1
     np.testing.assert_array_equal(cb.D, const.D)
     np.testing.assert_array_equal(cb.E, const.E)
+
+
+def test_generic_delta_bound_names_bad_input_and_accepts_two_points() -> None:
+    A, B = -np.eye(2), np.ones((2, 1))
+    with pytest.raises(ValueError, match="^A must"):
+        generic_delta_bound(np.ones((2, 3)), B, 0.1, (0.0, 0.05))
+    with pytest.raises(ValueError, match="^B must have 2 rows"):
+        generic_delta_bound(A, np.ones((3, 1)), 0.1, (0.0, 0.05))
+    with pytest.raises(ValueError, match="^T must be"):
+        generic_delta_bound(A, B, 0.0, (0.0, 0.05))
+    with pytest.raises(ValueError, match="n_grid must be >= 2, got 1"):
+        generic_delta_bound(A, B, 0.1, (0.0, 0.05), n_grid=1)
+    delta2, grid2 = generic_delta_bound(A, B, 0.1, (0.0, 0.05), n_grid=2)  # the two ends only
+    delta, _ = generic_delta_bound(A, B, 0.1, (0.0, 0.05))
+    assert delta2 >= delta > 0 and delta2 >= grid2
