@@ -171,10 +171,23 @@ def _function_of(mutant: str, module: str) -> str:
 
 
 def _diff(work: Path, mutant: str) -> str:
-    proc = subprocess.run(
-        [sys.executable, "-m", "mutmut", "show", mutant], cwd=work, capture_output=True, text=True
-    )
-    return "\n".join(proc.stdout.splitlines()[1:]).strip()
+    """The mutant's diff, from mutmut's own function in-process (fast), else ``mutmut show``."""
+    try:
+        from mutmut import configuration
+        from mutmut.mutation.diff_apply import get_diff_for_mutant
+
+        old = Path.cwd()
+        os.chdir(work)
+        try:
+            configuration.reset_config()
+            return str(get_diff_for_mutant(mutant)).strip()
+        finally:
+            os.chdir(old)
+    except Exception:  # noqa: BLE001 - an internal API that may move: fall back to the CLI
+        proc = subprocess.run(
+            [sys.executable, "-m", "mutmut", "show", mutant], cwd=work, capture_output=True, text=True
+        )
+        return "\n".join(proc.stdout.splitlines()[1:]).strip()
 
 
 def _changed(diff: str) -> tuple[str, str]:
