@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import textwrap
@@ -152,7 +153,10 @@ def test_reproduce_the_papers_quick_without_properties(
     assert "fan: reproducing" in captured.err and "s] " in captured.err  # progress with time
     fan = {c["id"]: c for c in read_claims(out / "fan" / "claims.json")}
     assert fan["reduced-laplacian-eigenvalues"]["verdict"] == "reproduced"
-    assert "<svg" in (out / "fan" / "index.html").read_text()
+    html = (out / "fan" / "index.html").read_text()
+    images = re.findall(r'<img src="(figures/[^"]+\.svg)"', html)
+    assert "<svg" in html or images  # figures inline or as files beside the page
+    assert all((out / "fan" / src).is_file() for src in images)
 
 
 def test_unknown_paper_exits_2_and_lists_known(
