@@ -469,6 +469,7 @@ def claim_observer_gain_lmi44(ledger: Ledger, ctx: Context, study: Any) -> None:
         fitted="U (and the region |v| <= v_max) is not in the paper: v_max = 1.1 m/s was chosen as the largest "
         "0.1-rounded region the printed L_ob tolerates, and the initial conditions to stay inside it",
         headline=f"(44) holds for the printed L_ob iff U < {U_sup:.4f} (|v| < {v_sup:.3f} m/s); U is not stated",
+        certificate=cert.certificate,  # the solver-free (14) certificate at U_design, with rigorous margins
         explanation="Not a reproduction: every Hurwitz L_ob satisfies (14) for a small enough U, and U was chosen "
         "to fit. The finding is the bound: " + (
             f"(14) with L_ob fixed holds for some Gamma, Q, eps iff A - L_ob C is Hurwitz and "
