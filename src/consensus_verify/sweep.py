@@ -44,7 +44,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import numpy as np
 
@@ -266,27 +266,36 @@ def run_sweep(
     )
 
 
-def _execute_batches(
-    batch: BatchFunc, batches: list[list[Task]], *, backend: str, n_jobs: int, scheduler: Any
-) -> Iterator[list[tuple[int, dict[str, Any]]]]:
-    """One task per batch, on the same backends as :func:`_execute`."""
-    if not batches:
+_T = TypeVar("_T")
+
+
+def _map_unordered(
+    worker: Callable[..., _T], args: list[tuple[Any, ...]], *, backend: str, n_jobs: int,
+    scheduler: Any,
+) -> Iterator[_T]:
+    """``worker(*a)`` for every ``a`` in ``args``, in completion order, on the chosen backend.
+
+    The one place that knows the backends: ``serial`` (in-process), ``joblib`` (local
+    processes) and ``dask`` (a ``distributed`` scheduler address or Client).  ``worker`` must be
+    a module-level function so that the workers can unpickle it.
+    """
+    if not args:
         return
     if backend == "serial":
-        for b in batches:
-            yield _run_batch(batch, b)
+        for a in args:
+            yield worker(*a)
     elif backend == "joblib":
         from joblib import Parallel, delayed
 
         parallel = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
-        yield from parallel(delayed(_run_batch)(batch, b) for b in batches)
+        yield from parallel(delayed(worker)(*a) for a in args)
     elif backend == "dask":
         from distributed import Client, as_completed
 
         own = not isinstance(scheduler, Client)
         client = Client(scheduler) if own else scheduler
         try:
-            futures = [client.submit(_run_batch, batch, b, pure=False) for b in batches]
+            futures = [client.submit(worker, *a, pure=False) for a in args]
             for fut in as_completed(futures):
                 yield fut.result()
         finally:
@@ -294,32 +303,19 @@ def _execute_batches(
                 client.close()
     else:
         raise ValueError(f"backend must be 'joblib', 'serial' or 'dask', got {backend!r}")
+
+
+def _execute_batches(
+    batch: BatchFunc, batches: list[list[Task]], *, backend: str, n_jobs: int, scheduler: Any
+) -> Iterator[list[tuple[int, dict[str, Any]]]]:
+    """One task per batch, on the same backends as :func:`_execute`."""
+    return _map_unordered(_run_batch, [(batch, b) for b in batches], backend=backend,
+                          n_jobs=n_jobs, scheduler=scheduler)
 
 
 def _execute(
     func: SweepFunc, tasks: list[Task], *, backend: str, n_jobs: int, scheduler: Any
 ) -> Iterator[tuple[int, dict[str, Any]]]:
-    if not tasks:
-        return
-    if backend == "serial":
-        for t in tasks:
-            yield _run_task(func, t)
-    elif backend == "joblib":
-        from joblib import Parallel, delayed
-
-        parallel = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
-        yield from parallel(delayed(_run_task)(func, t) for t in tasks)
-    elif backend == "dask":
-        from distributed import Client, as_completed
-
-        own = not isinstance(scheduler, Client)
-        client = Client(scheduler) if own else scheduler
-        try:
-            futures = [client.submit(_run_task, func, t, pure=False) for t in tasks]
-            for fut in as_completed(futures):
-                yield fut.result()
-        finally:
-            if own:
-                client.close()
-    else:
-        raise ValueError(f"backend must be 'joblib', 'serial' or 'dask', got {backend!r}")
+    """One task per point."""
+    return _map_unordered(_run_task, [(func, t) for t in tasks], backend=backend,
+                          n_jobs=n_jobs, scheduler=scheduler)
