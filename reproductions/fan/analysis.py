@@ -25,6 +25,22 @@ import scipy.linalg
 from consensus_verify.synthesis.sampled_hinf import SampledConsensusProblem
 
 
+def round_evidence(x: Any, d: int = 6) -> Any:
+    """Round floats (and arrays) to ``d`` significant digits for the evidence tables."""
+    if isinstance(x, dict):
+        return {k: round_evidence(v, d) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [round_evidence(v, d) for v in x]
+    if isinstance(x, np.ndarray):
+        return round_evidence(x.tolist(), d)
+    if isinstance(x, float | np.floating):
+        xf = float(x)
+        if not math.isfinite(xf) or xf == 0.0:
+            return xf
+        return float(f"{xf:.{d}g}")
+    return x
+
+
 def delay_levels(problem: SampledConsensusProblem, n_levels: int) -> np.ndarray:
     """Cell midpoints of the fractional delay range (the simulator's tabulation, uniform delays)."""
     lo, hi = problem.frac_range

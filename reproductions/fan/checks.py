@@ -33,20 +33,7 @@ analysis = import_paper_module(_HERE, "analysis")
 sweeps_mod = import_paper_module(_HERE, "sweeps")
 
 
-def _r(x: Any, d: int = 6) -> Any:
-    """Round floats (and arrays) to ``d`` significant digits for the evidence tables."""
-    if isinstance(x, dict):
-        return {k: _r(v, d) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_r(v, d) for v in x]
-    if isinstance(x, np.ndarray):
-        return _r(x.tolist(), d)
-    if isinstance(x, float | np.floating):
-        xf = float(x)
-        if not math.isfinite(xf) or xf == 0.0:
-            return xf
-        return float(f"{xf:.{d}g}")
-    return x
+_r = analysis.round_evidence
 
 
 def _expected_pulse_energy(problem: SampledConsensusProblem, K: np.ndarray, channel: int, n_levels: int = 8) -> float:

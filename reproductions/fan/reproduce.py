@@ -80,20 +80,7 @@ COORDS = ("v", "theta", "omega")
 FIGURE_CONFIG = {"fig6": ("A", "first"), "fig7": ("A", "second"), "fig8": ("B", "first"), "fig9": ("B", "second")}
 
 
-def _r(x: Any, d: int = 6) -> Any:
-    """Round floats (and arrays) to ``d`` significant digits for the evidence tables."""
-    if isinstance(x, dict):
-        return {k: _r(v, d) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_r(v, d) for v in x]
-    if isinstance(x, np.ndarray):
-        return _r(x.tolist(), d)
-    if isinstance(x, float | np.floating):
-        xf = float(x)
-        if not math.isfinite(xf) or xf == 0.0:
-            return xf
-        return float(f"{xf:.{d}g}")
-    return x
+_r = analysis.round_evidence
 
 
 class Shared:
