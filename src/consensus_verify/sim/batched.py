@@ -424,6 +424,23 @@ def _numba_ok(net: EventTriggeredNetwork) -> bool:
     return net.phi is None or (type(net.phi) is CubicDrag and net.phi.state_dim == net.n_states)
 
 
+def _trigger_arrays(setups: Sequence[_Setup], N: int) -> tuple[np.ndarray, ...]:
+    """Per-agent trigger coefficients of every network, stacked network by network.
+
+    Returns ``(||bhat||, pi, beta, nu pi, pi h0 / ||bhat||)``, each of length ``B N``.
+    """
+    NB = len(setups) * N
+    bn, pi, beta, rate, eta_init = (np.empty(NB) for _ in range(5))
+    for b, s in enumerate(setups):
+        c = s.coeffs
+        assert c is not None
+        sl = slice(b * N, (b + 1) * N)
+        bn[sl], pi[sl], beta[sl] = c.bhat_norm, c.pi, c.beta
+        rate[sl] = c.nu * c.pi
+        eta_init[sl] = c.pi * c.h0 / c.bhat_norm
+    return bn, pi, beta, rate, eta_init
+
+
 def _run_numba(
     nets: list[EventTriggeredNetwork], setups: list[_Setup], dt: float, xtol: float
 ) -> list[EventTriggeredResult]:
@@ -451,18 +468,7 @@ def _run_numba(
         kd = float(phi.k)  # type: ignore[attr-defined]
         idx = np.asarray(phi.indices, dtype=np.int64)  # type: ignore[attr-defined]
         HT = np.ascontiguousarray(H.T)
-    bn = np.empty(NB)
-    pi = np.empty(NB)
-    beta = np.empty(NB)
-    rate = np.empty(NB)
-    eta_init = np.empty(NB)
-    for b, s in enumerate(setups):
-        c = s.coeffs
-        assert c is not None
-        sl = slice(b * N, (b + 1) * N)
-        bn[sl], pi[sl], beta[sl] = c.bhat_norm, c.pi, c.beta
-        rate[sl] = c.nu * c.pi
-        eta_init[sl] = c.pi * c.h0 / c.bhat_norm
+    bn, pi, beta, rate, eta_init = _trigger_arrays(setups, N)
     h_scale = bn / pi
     # graph segments: one CSR (with diagonal) and its transpose per network and switch interval
     seg_off = [0]
@@ -584,18 +590,7 @@ def _run(nets: list[EventTriggeredNetwork], setups: list[_Setup], dt: float, xto
     H_T = H.T.copy()
 
     # --- per-agent trigger coefficients ------------------------------------------------------
-    bn = np.empty(NB)
-    pi = np.empty(NB)
-    beta = np.empty(NB)
-    rate = np.empty(NB)
-    eta_init = np.empty(NB)
-    for b, s in enumerate(setups):
-        c = s.coeffs
-        assert c is not None
-        sl = slice(b * N, (b + 1) * N)
-        bn[sl], pi[sl], beta[sl] = c.bhat_norm, c.pi, c.beta
-        rate[sl] = c.nu * c.pi
-        eta_init[sl] = c.pi * c.h0 / c.bhat_norm
+    bn, pi, beta, rate, eta_init = _trigger_arrays(setups, N)
     h_scale = bn / pi
     net_of = np.repeat(np.arange(Bn), N)
     max_events = np.array([s.max_events for s in setups])
