@@ -32,7 +32,9 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import hashlib
 import html
+import math
 import json
 import os
 import shutil
@@ -106,9 +108,26 @@ def _setup_cfg(files: list[str], tests: list[str], tool: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def source_digest(group: dict[str, Any]) -> str:
+    """SHA-256 over the group's source files (paths and bytes): a snapshot made from other
+    sources has other mutants, so it cannot be resumed or sampled."""
+    h = hashlib.sha256()
+    for p in sorted(q for pattern in group["source"] for q in ROOT.glob(pattern)):
+        h.update(str(p.relative_to(ROOT)).encode() + b"\0" + p.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
 def prepare(name: str, group: dict[str, Any], tool: dict[str, Any], resume: bool) -> Path:
-    """Snapshot the tree into .cache/mutants/<name> with the group's mutmut configuration."""
+    """Snapshot the tree into .cache/mutants/<name> with the group's mutmut configuration.
+
+    With ``resume`` an earlier snapshot is kept (its mutants and mutmut's results) unless the
+    group's sources changed since it was made; the tests are always the newest."""
     work = WORK / name
+    digest = source_digest(group)
+    stamp = work / "source.sha256"
+    if work.exists() and resume and (not stamp.is_file() or stamp.read_text().strip() != digest):
+        print(f"   {name}: the sources changed since the snapshot was made (or it is unstamped); starting afresh")
+        resume = False
     if work.exists() and not resume:
         shutil.rmtree(work)
     work.mkdir(parents=True, exist_ok=True)
@@ -128,7 +147,23 @@ def prepare(name: str, group: dict[str, Any], tool: dict[str, Any], resume: bool
     if not tests:
         raise SystemExit(f"group {name}: none of the test files {group['tests']} exists")
     (work / "setup.cfg").write_text(_setup_cfg(files, tests, tool), encoding="utf-8")
+    stamp.write_text(digest + "\n", encoding="utf-8")
     return work
+
+
+_NO_MUTANT = "__consensus_verify_generate_only__"
+
+
+def generate(work: Path) -> None:
+    """Generate the group's mutants and mutmut's test-to-function stats without running any
+    mutant (so that a sample can be drawn from all of them).
+
+    mutmut has no such command: ``mutmut run <pattern>`` generates the mutants and collects the
+    stats first, then stops because the pattern matches no mutant.  Success is judged by the
+    files it leaves (the mutants' meta files and ``mutmut-stats.json``), not its exit code."""
+    run_mutmut(work, 1, [_NO_MUTANT], quiet=True)
+    if not all_mutants(work) or not (work / "mutants" / "mutmut-stats.json").is_file():
+        raise SystemExit(f"mutant generation in {work} failed; see {work / 'mutmut.log'}")
 
 
 def all_mutants(work: Path) -> list[str]:
@@ -144,7 +179,7 @@ def all_mutants(work: Path) -> list[str]:
     return out
 
 
-def run_mutmut(work: Path, jobs: int, names: list[str] | None = None) -> float:
+def run_mutmut(work: Path, jobs: int, names: list[str] | None = None, quiet: bool = False) -> float:
     env = dict(os.environ)
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         env[var] = "1"
@@ -156,7 +191,7 @@ def run_mutmut(work: Path, jobs: int, names: list[str] | None = None) -> float:
             [sys.executable, "-m", "mutmut", "run", "--max-children", str(jobs), *(names or [])],
             cwd=work, env=env, stdout=out, stderr=subprocess.STDOUT,
         )  # fmt: skip
-    if proc.returncode != 0:
+    if proc.returncode != 0 and not quiet:
         tail = log.read_text(encoding="utf-8", errors="replace")[-3000:]
         print(f"mutmut run in {work} exited with {proc.returncode}; end of {log}:\n{tail}", file=sys.stderr)
     return time.monotonic() - t0
@@ -267,7 +302,57 @@ def _summarise(counts: dict[str, int]) -> dict[str, Any]:
     }
 
 
-def write_report(out: Path, groups: dict[str, Any], tool: str) -> None:
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson's 95 % score interval for a binomial proportion k/n (good at rates near 1,
+    where the normal interval overshoots)."""
+    if n <= 0:
+        return (0.0, 1.0)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _judged(g: dict[str, Any]) -> int:
+    """Mutants that count in a group's kill rate: run, and not equivalent."""
+    c = g["counts"]
+    skip = ("equivalent", "not checked", "interrupted", "skipped")
+    return sum(v for k, v in c.items() if k not in skip)
+
+
+def estimate(groups: dict[str, Any], names: list[str]) -> dict[str, Any] | None:
+    """The kill rate over several groups, each weighted by its size.
+
+    A group run whole contributes its exact rate; a sampled group its sample's rate, weighted
+    by the number of mutants it has (``sample.of``), so that a 100-mutant sample of a
+    1000-mutant module counts ten times a 100-mutant module run whole.  The 95 % interval is
+    the normal approximation of the stratified estimate (variance sum w^2 p(1-p)/n over the
+    sampled groups), clipped to [0, 1]; it is exact (zero width) when every group ran whole.
+    None if a group has no result yet."""
+    if any(n not in groups or groups[n].get("kill_rate") is None for n in names):
+        return None
+    W = 0.0
+    acc = 0.0
+    var = 0.0
+    for n in names:
+        g = groups[n]
+        smp = g.get("sample")
+        w = float(smp["of"]) if smp else float(g["mutants"])
+        p = float(g["kill_rate"])
+        W += w
+        acc += w * p
+        if smp:
+            var += w * w * p * (1 - p) / max(_judged(g), 1)
+    rate = acc / W
+    half = 1.96 * math.sqrt(var) / W
+    return {
+        "groups": names, "mutants": int(W), "kill_rate": rate,
+        "interval": [max(0.0, rate - half), min(1.0, rate + half)],
+        "sampled": [n for n in names if groups[n].get("sample")],
+    }  # fmt: skip
+
+
+def write_report(out: Path, groups: dict[str, Any], tool: str, targets: dict[str, Any] | None = None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     path = out / "mutants.json"
     old: dict[str, Any] = {}
@@ -281,7 +366,18 @@ def write_report(out: Path, groups: dict[str, Any], tool: str) -> None:
     for g in merged.values():
         for k, v in g["counts"].items():
             total[k] = total.get(k, 0) + v
-    doc = {"tool": tool, "profile": "mutants", "overall": _summarise(total), "groups": dict(sorted(merged.items()))}
+    for g in merged.values():
+        if g.get("sample") and g.get("kill_rate") is not None:
+            g["interval"] = list(wilson(g["detected"], _judged(g)))
+    areas = {}
+    for area, spec in (targets or {}).items():
+        est = estimate(merged, list(spec["groups"]))
+        areas[area] = {"target": float(spec["target"]), "estimate": est,
+                       "met": None if est is None else est["kill_rate"] >= float(spec["target"])}  # fmt: skip
+    doc = {
+        "tool": tool, "profile": "mutants", "overall": _summarise(total), "targets": areas,
+        "groups": dict(sorted(merged.items())),
+    }  # fmt: skip
     path.write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     (out / "mutants.html").write_text(render_html(doc), encoding="utf-8")
     print(f"wrote {path} and {out / 'mutants.html'}")
@@ -315,8 +411,30 @@ def render_html(doc: dict[str, Any]) -> str:
             + (f" (random sample of {g['sample']['sampled']} of {g['sample']['of']} mutants, seed {g['sample']['seed']})"
                if g.get("sample") else "")
             + f" ({e(g.get('commit', ''))[:10]}, "
-            f"{e(g.get('date', ''))}, {g.get('seconds', 0):.0f} s)</td><td><b>{_rate(g['kill_rate'])}</b></td></tr>"
+            f"{e(g.get('date', ''))}, {g.get('seconds', 0):.0f} s)</td><td><b>{_rate(g['kill_rate'])}</b>"
+            + (f" [{_rate(g['interval'][0])}, {_rate(g['interval'][1])}]" if g.get("interval") else "")
+            + "</td></tr>"
         )
+    trows = []
+    for area, t in doc.get("targets", {}).items():
+        est = t["estimate"]
+        if est is None:
+            trows.append(f"<tr><td>{e(area)}</td><td>{_rate(t['target'])}</td><td colspan='3'>not every group has run</td></tr>")
+            continue
+        how = f"sampled: {', '.join(est['sampled'])}" if est["sampled"] else "every group run whole"
+        trows.append(
+            f"<tr><td>{e(area)}</td><td>&ge; {_rate(t['target'])}</td><td><b>{_rate(est['kill_rate'])}</b> "
+            f"[{_rate(est['interval'][0])}, {_rate(est['interval'][1])}]</td>"
+            f"<td>{'met' if t['met'] else 'NOT met'}</td><td>{est['mutants']} mutants; {e(how)}</td></tr>"
+        )
+    ttable = (
+        "<h2>Targets</h2><table><tr><th>modules</th><th>target</th><th>kill rate [95 % interval]</th>"
+        "<th>verdict</th><th>basis</th></tr>" + "".join(trows) + "</table>"
+        "<p>Each group weighted by its number of mutants; a sampled group (a seeded uniform sample "
+        "of its mutants, re-run with the current tests) by its sample's rate, with Wilson's interval "
+        "per group and the stratified normal interval overall.</p>"
+        if trows else ""
+    )
     ov = doc["overall"]
     return (
         "<!doctype html><html><head><meta charset='utf-8'><title>Mutation testing</title>"
@@ -326,7 +444,8 @@ def render_html(doc: dict[str, Any]) -> str:
         f"<p>Overall kill rate <b>{_rate(ov['kill_rate'])}</b> over {ov['mutants']} mutants "
         "(kill rate = (killed + timeout) / (mutants - equivalent)); hypothesis profile "
         f"<code>{e(doc['profile'])}</code>. Regenerate with <code>nox -s mutants</code>.</p>"
-        "<table><tr><th>group</th><th>file</th><th>mutants</th><th>killed</th><th>timeout</th>"
+        + ttable
+        + "<h2>Per group and file</h2><table><tr><th>group</th><th>file</th><th>mutants</th><th>killed</th><th>timeout</th>"
         "<th>survived</th><th>no tests</th><th>equivalent</th><th>kill rate</th></tr>"
         + "".join(rows)
         + "</table><h2>Survivors and equivalent mutants</h2>"
@@ -344,8 +463,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report-only", action="store_true", help="only rebuild the report from earlier runs")
     ap.add_argument(
         "--sample", type=int, default=0,
-        help="with --resume: run only a seeded random sample of N of the group's mutants "
-        "(an estimate of the kill rate when the whole run does not fit; marked in the report)",
+        help="run only a seeded uniform random sample of N of each group's mutants, re-run with "
+        "the current tests (an estimate of the kill rate, with its 95 %% interval, when the whole "
+        "run does not fit; implies --resume; marked in the report)",
     )  # fmt: skip
     ap.add_argument("--seed", type=int, default=0, help="seed of --sample")
     ap.add_argument("--out", type=Path, default=ROOT / "reports")
@@ -370,15 +490,16 @@ def main(argv: list[str] | None = None) -> int:
         work = WORK / name
         seconds = 0.0
         if not args.report_only:
-            work = prepare(name, all_groups[name], tool, args.resume)
+            work = prepare(name, all_groups[name], tool, args.resume or bool(args.sample))
             print(f"== mutants: group {name} in {work}", flush=True)
             names_to_run: list[str] | None = None
             (work / "sample.json").unlink(missing_ok=True)
             if args.sample:
-                if not args.resume:
-                    ap.error("--sample needs --resume (the mutants of an earlier run are sampled)")
                 import random
 
+                if not all_mutants(work):
+                    print("   generating the mutants (none run yet)", flush=True)
+                    generate(work)
                 pend = all_mutants(work)
                 names_to_run = sorted(random.Random(args.seed).sample(pend, min(args.sample, len(pend))))
                 print(f"   sampling {len(names_to_run)} of {len(pend)} mutants (seed {args.seed})")
@@ -402,7 +523,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"   {name}: {res['mutants']} mutants, kill rate {_rate(res['kill_rate'])} {res['counts']}")
         for fname, f in res["files"].items():
             print(f"     {fname}: {_rate(f['kill_rate'])} {f['counts']}")
-    write_report(args.out, results, f"mutmut {cfg.get('tool', {}).get('mutmut', '?')}")
+    write_report(args.out, results, f"mutmut {cfg.get('tool', {}).get('mutmut', '?')}", cfg.get("targets"))
     return 0
 
 
