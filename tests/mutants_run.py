@@ -34,8 +34,8 @@ import argparse
 import datetime as _dt
 import hashlib
 import html
-import math
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -50,7 +50,9 @@ CONFIG = ROOT / "tests" / "mutants.toml"
 EQUIVALENT = ROOT / "tests" / "mutants_equivalent.toml"
 WORK = ROOT / ".cache" / "mutants"
 DETECTED = {"killed", "timeout", "caught by type check", "segfault"}
-_IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", ".hypothesis", ".pytest_cache", "*.egg-info")
+_IGNORE = shutil.ignore_patterns(
+    "__pycache__", "*.pyc", ".hypothesis", ".pytest_cache", "*.egg-info"
+)
 
 # mutmut's exit-code classification (mutmut.stats.status_by_exit_code, 3.10), repeated here
 # so the report can be rebuilt without importing mutmut
@@ -87,7 +89,9 @@ def load_equivalents() -> list[dict[str, str]]:
 
 def _git(*args: str) -> str:
     try:
-        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
+        return subprocess.run(
+            ["git", *args], cwd=ROOT, capture_output=True, text=True, check=True
+        ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return ""
 
@@ -126,14 +130,18 @@ def prepare(name: str, group: dict[str, Any], tool: dict[str, Any], resume: bool
     digest = source_digest(group)
     stamp = work / "source.sha256"
     if work.exists() and resume and (not stamp.is_file() or stamp.read_text().strip() != digest):
-        print(f"   {name}: the sources changed since the snapshot was made (or it is unstamped); starting afresh")
+        print(
+            f"   {name}: the sources changed since the snapshot was made (or it is unstamped); starting afresh"
+        )
         resume = False
     if work.exists() and not resume:
         shutil.rmtree(work)
     work.mkdir(parents=True, exist_ok=True)
     if not (work / "src").exists():  # on --resume the mutated sources (and mutant names) stay
         shutil.copytree(ROOT / "src", work / "src", ignore=_IGNORE)
-    shutil.copytree(ROOT / "tests", work / "tests", ignore=_IGNORE, dirs_exist_ok=True)  # newest tests
+    shutil.copytree(
+        ROOT / "tests", work / "tests", ignore=_IGNORE, dirs_exist_ok=True
+    )  # newest tests
     shutil.copy2(ROOT / "pyproject.toml", work / "pyproject.toml")
     files = sorted(
         str(p.relative_to(work))
@@ -193,7 +201,10 @@ def run_mutmut(work: Path, jobs: int, names: list[str] | None = None, quiet: boo
         )  # fmt: skip
     if proc.returncode != 0 and not quiet:
         tail = log.read_text(encoding="utf-8", errors="replace")[-3000:]
-        print(f"mutmut run in {work} exited with {proc.returncode}; end of {log}:\n{tail}", file=sys.stderr)
+        print(
+            f"mutmut run in {work} exited with {proc.returncode}; end of {log}:\n{tail}",
+            file=sys.stderr,
+        )
     return time.monotonic() - t0
 
 
@@ -220,14 +231,25 @@ def _diff(work: Path, mutant: str) -> str:
             os.chdir(old)
     except Exception:  # noqa: BLE001 - an internal API that may move: fall back to the CLI
         proc = subprocess.run(
-            [sys.executable, "-m", "mutmut", "show", mutant], cwd=work, capture_output=True, text=True
+            [sys.executable, "-m", "mutmut", "show", mutant],
+            cwd=work,
+            capture_output=True,
+            text=True,
         )
         return "\n".join(proc.stdout.splitlines()[1:]).strip()
 
 
 def _changed(diff: str) -> tuple[str, str]:
-    minus = [ln[1:].strip() for ln in diff.splitlines() if ln.startswith("-") and not ln.startswith("---")]
-    plus = [ln[1:].strip() for ln in diff.splitlines() if ln.startswith("+") and not ln.startswith("+++")]
+    minus = [
+        ln[1:].strip()
+        for ln in diff.splitlines()
+        if ln.startswith("-") and not ln.startswith("---")
+    ]
+    plus = [
+        ln[1:].strip()
+        for ln in diff.splitlines()
+        if ln.startswith("+") and not ln.startswith("+++")
+    ]
     return " ".join(minus), " ".join(plus)
 
 
@@ -242,7 +264,11 @@ def collect(name: str, work: Path, equivalents: list[dict[str, str]]) -> dict[st
     are counted: the estimate is then over a seeded uniform sample of the group's mutants."""
     mutants_src = work / "mutants"
     sample_file = work / "sample.json"
-    only = set(json.loads(sample_file.read_text(encoding="utf-8"))["mutants"]) if sample_file.is_file() else None
+    only = (
+        set(json.loads(sample_file.read_text(encoding="utf-8"))["mutants"])
+        if sample_file.is_file()
+        else None
+    )
     eq = [e for e in equivalents if e["group"] == name]
     files: dict[str, Any] = {}
     for meta in sorted(mutants_src.glob("src/**/*.py.meta")):
@@ -291,7 +317,9 @@ def _summarise(counts: dict[str, int]) -> dict[str, Any]:
     n = sum(counts.values())
     eqv = counts.get("equivalent", 0)
     detected = sum(v for k, v in counts.items() if k in DETECTED)
-    unchecked = counts.get("not checked", 0) + counts.get("interrupted", 0) + counts.get("skipped", 0)
+    unchecked = (
+        counts.get("not checked", 0) + counts.get("interrupted", 0) + counts.get("skipped", 0)
+    )
     denom = n - eqv - unchecked
     return {
         "counts": dict(sorted(counts.items())),
@@ -352,7 +380,9 @@ def estimate(groups: dict[str, Any], names: list[str]) -> dict[str, Any] | None:
     }  # fmt: skip
 
 
-def write_report(out: Path, groups: dict[str, Any], tool: str, targets: dict[str, Any] | None = None) -> None:
+def write_report(
+    out: Path, groups: dict[str, Any], tool: str, targets: dict[str, Any] | None = None
+) -> None:
     out.mkdir(parents=True, exist_ok=True)
     path = out / "mutants.json"
     old: dict[str, Any] = {}
@@ -401,25 +431,36 @@ def render_html(doc: dict[str, Any]) -> str:
                 f"<td><b>{_rate(f['kill_rate'])}</b>{'' if f['complete'] else ' (incomplete)'}</td></tr>"
             )
             for s in f["survivors"]:
-                details.append(f"<h4><code>{e(s['mutant'])}</code> ({e(s['status'])})</h4><pre>{e(s['diff'])}</pre>")
+                details.append(
+                    f"<h4><code>{e(s['mutant'])}</code> ({e(s['status'])})</h4><pre>{e(s['diff'])}</pre>"
+                )
             for s in f["equivalent"]:
                 details.append(
                     f"<h4><code>{e(s['mutant'])}</code> (equivalent: {e(s['reason'])})</h4><pre>{e(s['diff'])}</pre>"
                 )
         rows.append(
             f"<tr class='group'><td colspan='8'>{e(gname)} total"
-            + (f" (random sample of {g['sample']['sampled']} of {g['sample']['of']} mutants, seed {g['sample']['seed']})"
-               if g.get("sample") else "")
+            + (
+                f" (random sample of {g['sample']['sampled']} of {g['sample']['of']} mutants, seed {g['sample']['seed']})"
+                if g.get("sample")
+                else ""
+            )
             + f" ({e(g.get('commit', ''))[:10]}, "
             f"{e(g.get('date', ''))}, {g.get('seconds', 0):.0f} s)</td><td><b>{_rate(g['kill_rate'])}</b>"
-            + (f" [{_rate(g['interval'][0])}, {_rate(g['interval'][1])}]" if g.get("interval") else "")
+            + (
+                f" [{_rate(g['interval'][0])}, {_rate(g['interval'][1])}]"
+                if g.get("interval")
+                else ""
+            )
             + "</td></tr>"
         )
     trows = []
     for area, t in doc.get("targets", {}).items():
         est = t["estimate"]
         if est is None:
-            trows.append(f"<tr><td>{e(area)}</td><td>{_rate(t['target'])}</td><td colspan='3'>not every group has run</td></tr>")
+            trows.append(
+                f"<tr><td>{e(area)}</td><td>{_rate(t['target'])}</td><td colspan='3'>not every group has run</td></tr>"
+            )
             continue
         how = f"sampled: {', '.join(est['sampled'])}" if est["sampled"] else "every group run whole"
         trows.append(
@@ -433,7 +474,8 @@ def render_html(doc: dict[str, Any]) -> str:
         "<p>Each group weighted by its number of mutants; a sampled group (a seeded uniform sample "
         "of its mutants, re-run with the current tests) by its sample's rate, with Wilson's interval "
         "per group and the stratified normal interval overall.</p>"
-        if trows else ""
+        if trows
+        else ""
     )
     ov = doc["overall"]
     return (
@@ -456,11 +498,19 @@ def render_html(doc: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="only the groups marked quick (the CI subset)")
+    ap.add_argument(
+        "--quick", action="store_true", help="only the groups marked quick (the CI subset)"
+    )
     ap.add_argument("--group", action="append", default=[], help="run this group (repeatable)")
-    ap.add_argument("--jobs", type=int, default=1, help="mutmut --max-children (default 1: shared CPU)")
-    ap.add_argument("--resume", action="store_true", help="keep .cache/mutants/<group> and mutmut's results")
-    ap.add_argument("--report-only", action="store_true", help="only rebuild the report from earlier runs")
+    ap.add_argument(
+        "--jobs", type=int, default=1, help="mutmut --max-children (default 1: shared CPU)"
+    )
+    ap.add_argument(
+        "--resume", action="store_true", help="keep .cache/mutants/<group> and mutmut's results"
+    )
+    ap.add_argument(
+        "--report-only", action="store_true", help="only rebuild the report from earlier runs"
+    )
     ap.add_argument(
         "--sample", type=int, default=0,
         help="run only a seeded uniform random sample of N of each group's mutants, re-run with "
@@ -483,7 +533,9 @@ def main(argv: list[str] | None = None) -> int:
         names = list(all_groups)
     tool = cfg.get("tool", {})
     equivalents = load_equivalents()
-    commit = _git("rev-parse", "HEAD") + ("-dirty" if _git("status", "--porcelain", "src", "tests") else "")
+    commit = _git("rev-parse", "HEAD") + (
+        "-dirty" if _git("status", "--porcelain", "src", "tests") else ""
+    )
     results: dict[str, Any] = {}
     sampled: dict[str, dict[str, int]] = {}
     for name in names:
@@ -501,10 +553,13 @@ def main(argv: list[str] | None = None) -> int:
                     print("   generating the mutants (none run yet)", flush=True)
                     generate(work)
                 pend = all_mutants(work)
-                names_to_run = sorted(random.Random(args.seed).sample(pend, min(args.sample, len(pend))))
+                names_to_run = sorted(
+                    random.Random(args.seed).sample(pend, min(args.sample, len(pend)))
+                )
                 print(f"   sampling {len(names_to_run)} of {len(pend)} mutants (seed {args.seed})")
                 (work / "sample.json").write_text(
-                    json.dumps({"seed": args.seed, "of": len(pend), "mutants": names_to_run}), encoding="utf-8"
+                    json.dumps({"seed": args.seed, "of": len(pend), "mutants": names_to_run}),
+                    encoding="utf-8",
                 )
             seconds = run_mutmut(work, args.jobs, names_to_run)
             if names_to_run is not None:
@@ -520,14 +575,16 @@ def main(argv: list[str] | None = None) -> int:
             "sample": sampled.get(name) or _sample_info(work),
         }  # fmt: skip
         results[name] = res
-        print(f"   {name}: {res['mutants']} mutants, kill rate {_rate(res['kill_rate'])} {res['counts']}")
+        print(
+            f"   {name}: {res['mutants']} mutants, kill rate {_rate(res['kill_rate'])} {res['counts']}"
+        )
         for fname, f in res["files"].items():
             print(f"     {fname}: {_rate(f['kill_rate'])} {f['counts']}")
-    write_report(args.out, results, f"mutmut {cfg.get('tool', {}).get('mutmut', '?')}", cfg.get("targets"))
+    write_report(
+        args.out, results, f"mutmut {cfg.get('tool', {}).get('mutmut', '?')}", cfg.get("targets")
+    )
     return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
-
-

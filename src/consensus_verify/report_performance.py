@@ -10,6 +10,11 @@ Benchmark results (``pytest-benchmark --benchmark-json``) are shown on
 The page is never empty: without benchmark files next to the report it shows
 the ones of the repository's ``reports/`` folder (the last ``nox -s bench``), and
 without any it says so and how to run them.
+
+The page also shows the last mutation-testing run (``mutants.json``, written by
+``nox -s mutants``, found the same way): the kill rate of each module group, the
+issue's targets with their 95 % intervals, and a link to ``mutants.html`` (every
+survivor's diff) when that page sits beside it.
 """
 
 from __future__ import annotations
@@ -19,7 +24,14 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["find_benchmarks", "load_benchmarks", "render_performance", "write_performance"]
+__all__ = [
+    "find_benchmarks",
+    "find_mutants",
+    "load_benchmarks",
+    "load_mutants",
+    "render_performance",
+    "write_performance",
+]
 
 _PATTERN = "benchmark*.json"
 
@@ -32,14 +44,78 @@ def find_benchmarks(out_dir: str | Path, root: str | Path | None = None) -> list
     found = sorted(Path(out_dir).glob(_PATTERN))
     if found:
         return found
+    reports = _repo_reports(root)
+    return [] if reports is None else sorted(reports.glob(_PATTERN))
+
+
+def _repo_reports(root: str | Path | None) -> Path | None:
     if root is None:
         from .runner import find_root
 
         try:
             root = find_root()
         except ValueError:
-            return []
-    return sorted((Path(root) / "reports").glob(_PATTERN))
+            return None
+    return Path(root) / "reports"
+
+
+def find_mutants(out_dir: str | Path, root: str | Path | None = None) -> Path | None:
+    """The mutation-testing summary: ``<out_dir>/mutants.json``, else ``<root>/reports/mutants.json``."""
+    here = Path(out_dir) / "mutants.json"
+    if here.is_file():
+        return here
+    reports = _repo_reports(root)
+    if reports is not None and (reports / "mutants.json").is_file():
+        return reports / "mutants.json"
+    return None
+
+
+def load_mutants(path: str | Path | None) -> dict[str, Any] | None:
+    """The rows of the page's mutation-testing section from a ``mutants.json``, or None.
+
+    Raises ``ValueError`` naming the file if it is not the JSON ``tests/mutants_run.py`` writes.
+    """
+    if path is None:
+        return None
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{p} is not valid JSON: {exc}") from exc
+    if not isinstance(data, dict) or not isinstance(data.get("groups"), dict):
+        raise ValueError(f"{p} is not a mutation-testing summary (no 'groups' object)")
+    groups = []
+    for name, g in data["groups"].items():
+        counts = g.get("counts", {})
+        groups.append(
+            {
+                "name": name,
+                "files": len(g.get("files", {})),
+                "mutants": g.get("mutants"),
+                "killed": counts.get("killed", 0) + counts.get("timeout", 0),
+                "survived": counts.get("survived", 0) + counts.get("no tests", 0),
+                "equivalent": counts.get("equivalent", 0),
+                "kill_rate": g.get("kill_rate"),
+                "interval": g.get("interval"),
+                "sample": g.get("sample"),
+                "complete": g.get("complete"),
+                "commit": (g.get("commit") or "")[:10],
+                "date": g.get("date"),
+            }
+        )
+    targets = [
+        {"name": k, "target": v.get("target"), "estimate": v.get("estimate"), "met": v.get("met")}
+        for k, v in (data.get("targets") or {}).items()
+    ]
+    page = p.with_suffix(".html")
+    return {
+        "file": p.name,
+        "tool": data.get("tool"),
+        "profile": data.get("profile"),
+        "targets": targets,
+        "groups": groups,
+        "page": page.name if page.is_file() else None,
+    }
 
 
 def load_benchmarks(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
@@ -110,11 +186,14 @@ def load_benchmarks(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
     return runs
 
 
-def render_performance(runs: Sequence[Mapping[str, Any]]) -> str:
-    """The performance page (a string) for the output of :func:`load_benchmarks`."""
+def render_performance(
+    runs: Sequence[Mapping[str, Any]], mutants: Mapping[str, Any] | None = None
+) -> str:
+    """The performance page (a string) for the output of :func:`load_benchmarks` and
+    :func:`load_mutants`."""
     from .report import _env
 
-    return _env().get_template("performance.html.j2").render(runs=list(runs))
+    return _env().get_template("performance.html.j2").render(runs=list(runs), mutants=mutants)
 
 
 def write_performance(
@@ -123,11 +202,13 @@ def write_performance(
     """Write ``<out_dir>/performance.html``.
 
     Shows the benchmark JSON files ``bench``; without any, those :func:`find_benchmarks`
-    finds; with none, "no benchmark run yet" and how to run them.
+    finds; with none, "no benchmark run yet" and how to run them.  Below them, the last
+    mutation-testing run that :func:`find_mutants` finds (or how to run one).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = [Path(b) for b in bench] or find_benchmarks(out, root)
     page = out / "performance.html"
-    page.write_text(render_performance(load_benchmarks(paths)), encoding="utf-8")
+    mutants = load_mutants(find_mutants(out, root))
+    page.write_text(render_performance(load_benchmarks(paths), mutants), encoding="utf-8")
     return page
