@@ -36,8 +36,9 @@ def _phi_gamma(s: float) -> tuple[np.ndarray, np.ndarray]:
     return E[:n, :n], E[:n, n:]
 
 
-def _reference(tau: float, steps: int) -> np.ndarray:
-    """States at the samples, ``(steps + 1, N, n)``, held input and register starting at zero."""
+def _reference(tau: float, steps: int, held0: np.ndarray | None = None) -> np.ndarray:
+    """States at the samples, ``(steps + 1, N, n)``; the held input and every packet in flight
+    start at ``held0`` (default zero)."""
     m = 1 if tau <= T else int(np.ceil(tau / T - 1e-12))
     frac = tau - (m - 1) * T
     L = np.diag(ADJ.sum(axis=1)) - ADJ
@@ -45,8 +46,8 @@ def _reference(tau: float, steps: int) -> np.ndarray:
     Pb, Gb = _phi_gamma(T - frac)  # the arriving packet on [kT + frac, (k+1)T)
     N, n = X0.shape
     x = X0.copy()
-    held = np.zeros((N, 1))
-    sent: list[np.ndarray] = [np.zeros((N, 1))] * (m - 1)  # packets in flight, oldest first
+    held = np.zeros((N, 1)) if held0 is None else held0
+    sent: list[np.ndarray] = [held] * (m - 1)  # packets in flight, oldest first
     out = [x.copy()]
     for _ in range(steps):
         u = -(L @ x) @ K.T  # u_i = K sum_j a_ij (x_j - x_i)
@@ -61,12 +62,43 @@ def _reference(tau: float, steps: int) -> np.ndarray:
 
 @pytest.mark.parametrize("tau", [0.0, 0.03, T, 0.17, 0.2])
 def test_loss_free_fixed_delay_matches_the_exact_recursion(tau: float) -> None:
-    res = simulate_network(A, B, K, ADJ, X0, T=T, tau_range=(tau, tau), eta=1.0, steps=STEPS,
-                           runs=2, seed=4, store="all")
+    res = simulate_network(
+        A,
+        B,
+        K,
+        ADJ,
+        X0,
+        T=T,
+        tau_range=(tau, tau),
+        eta=1.0,
+        steps=STEPS,
+        runs=2,
+        seed=4,
+        store="all",
+    )
     ref = _reference(tau, STEPS)
     assert res.x is not None
     for r in range(2):
         assert np.abs(res.x[r] - ref).max() <= TOL
+
+
+@pytest.mark.parametrize("tau", [0.03, T, 0.17])
+def test_initial_held_input_is_the_protocol_at_x0(tau: float) -> None:
+    """h0="initial": the actuators hold u(x0) and the packets in flight carry it (delay cases 1 and 2)."""
+    L = np.diag(ADJ.sum(axis=1)) - ADJ
+    u0 = -(L @ X0) @ K.T  # u_i(x0) = K sum_j a_ij (x_j - x_i)
+    res = simulate_network(
+        A, B, K, ADJ, X0, T=T, tau_range=tau, eta=1.0, steps=STEPS, h0="initial", store="all"
+    )
+    ref = _reference(tau, STEPS, held0=u0)
+    assert res.x is not None
+    assert np.abs(res.x[0] - ref).max() <= TOL
+    zero = _reference(tau, STEPS)
+    assert np.abs(ref - zero).max() > 1e-3  # the initial held input matters at this delay
+    # case 2 (tau > T): after one step the actuator still holds u(x0) (the packet in flight)
+    one = simulate_network(A, B, K, ADJ, X0, T=T, tau_range=tau, eta=1.0, steps=1, h0="initial")
+    if tau > T:
+        np.testing.assert_allclose(one.held[0], u0, rtol=1e-14, atol=1e-15)
 
 
 def test_scalar_tau_range_is_a_fixed_delay_and_continuous_draws_agree() -> None:
@@ -78,14 +110,39 @@ def test_scalar_tau_range_is_a_fixed_delay_and_continuous_draws_agree() -> None:
 
 
 def test_loss_free_random_delay_receives_every_packet() -> None:
-    res = simulate_network(A, B, K, ADJ, X0, T=T, tau_range=(0.0, T), eta=1.0, steps=40, runs=3,
-                           seed=7, keep_events=True, events="independent")
+    res = simulate_network(
+        A,
+        B,
+        K,
+        ADJ,
+        X0,
+        T=T,
+        tau_range=(0.0, T),
+        eta=1.0,
+        steps=40,
+        runs=3,
+        seed=7,
+        keep_events=True,
+        events="independent",
+    )
     assert res.events is not None and res.events.received.all()
     ev = sample_events(40, 3, 4, T, (0.0, T), 1.0, kind="independent", seed=7)
     assert np.array_equal(ev.tau, res.events.tau)
     # a lossy network with the same seed does lose packets (the eta = 1 path is not a no-op)
-    lossy = simulate_network(A, B, K, ADJ, X0, T=T, tau_range=(0.0, T), eta=0.7, steps=40, runs=3,
-                             seed=7, keep_events=True)
+    lossy = simulate_network(
+        A,
+        B,
+        K,
+        ADJ,
+        X0,
+        T=T,
+        tau_range=(0.0, T),
+        eta=0.7,
+        steps=40,
+        runs=3,
+        seed=7,
+        keep_events=True,
+    )
     assert lossy.events is not None and not lossy.events.received.all()
 
 
