@@ -32,7 +32,11 @@ def _steps_solution(c: float, tau: float, t: np.ndarray) -> np.ndarray:
     out = np.zeros_like(t)
     for i, ti in enumerate(t):
         kmax = int(math.floor(ti / tau + 1e-12)) + 1
-        out[i] = sum((-c) ** k * (ti - (k - 1) * tau) ** k / math.factorial(k) for k in range(kmax + 1) if ti - (k - 1) * tau >= 0)
+        out[i] = sum(
+            (-c) ** k * (ti - (k - 1) * tau) ** k / math.factorial(k)
+            for k in range(kmax + 1)
+            if ti - (k - 1) * tau >= 0
+        )
     return out
 
 
@@ -49,7 +53,9 @@ def test_exact_against_the_closed_form(c, tau):
 
 
 def test_zero_input_history_starts_the_protocol_at_tau():
-    res = simulate([[0.0]], [[1.0]], [[1.0]], [[0, 1], [1, 0]], [[1.0], [0.0]], 0.5, 1.0, history="zero-input")
+    res = simulate(
+        [[0.0]], [[1.0]], [[1.0]], [[0, 1], [1, 0]], [[1.0], [0.0]], 0.5, 1.0, history="zero-input"
+    )
     before = res.t <= 0.5 + 1e-12
     assert np.allclose(res.x[before, 0, 0], 1.0) and np.allclose(res.x[before, 1, 0], 0.0)
     assert res.x[-1, 0, 0] < 1.0  # it acts after tau
@@ -127,12 +133,18 @@ def test_rate_and_frequency_match_the_rightmost_root():
     K = np.array([[1.0, 2.0]])
     lams = graphs.laplacian_eigenvalues(ring)
     tau = 0.9 * delay.delay_margin(DOUBLE_A, DOUBLE_B, K, lams)  # the oscillatory root is rightmost
-    roots = [delay.characteristic_roots(DOUBLE_A, DOUBLE_B, K, lam, tau, n_roots=1)[0] for lam in lams]
+    roots = [
+        delay.characteristic_roots(DOUBLE_A, DOUBLE_B, K, lam, tau, n_roots=1)[0] for lam in lams
+    ]
     s = max(roots, key=lambda r: r.real)
-    res = simulate(DOUBLE_A, DOUBLE_B, K, ring, [[1.0, 0.0], [0.0, 0.0], [-0.5, 0.3]], tau, 12.0 / -s.real)
+    res = simulate(
+        DOUBLE_A, DOUBLE_B, K, ring, [[1.0, 0.0], [0.0, 0.0], [-0.5, 0.3]], tau, 12.0 / -s.real
+    )
     dis = res.disagreement()
     assert fitted_decay_rate(res.t, dis, t_start=res.t[-1] / 2) == pytest.approx(-s.real, rel=0.02)
-    assert oscillation_frequency(res.t, dis, t_start=res.t[-1] / 2) == pytest.approx(abs(s.imag), rel=0.02)
+    assert oscillation_frequency(res.t, dis, t_start=res.t[-1] / 2) == pytest.approx(
+        abs(s.imag), rel=0.02
+    )
 
 
 def test_metrics_on_a_known_signal():
@@ -156,8 +168,181 @@ def test_metrics_on_a_known_signal():
     ],
 )
 def test_bad_input_is_named(kwargs, match):
-    args = {"A": [[0.0]], "B": [[1.0]], "K": [[1.0]], "adjacency": [[0, 1], [1, 0]],
-            "x0": [[1.0], [0.0]], "tau": 0.1, "horizon": 1.0}
+    args = {
+        "A": [[0.0]],
+        "B": [[1.0]],
+        "K": [[1.0]],
+        "adjacency": [[0, 1], [1, 0]],
+        "x0": [[1.0], [0.0]],
+        "tau": 0.1,
+        "horizon": 1.0,
+    }
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         simulate(**args)
+
+
+def test_zero_input_history_is_the_constant_history_solution_delayed_by_tau():
+    """Zero-input history: d' = 0 on [0, tau), then d' = -c d(t - tau) with d = d0 on [0, tau]; so
+    d(t) = d_const(t - tau) (the constant-history closed form, shifted by one delay)."""
+    c, tau = 2.0, 0.3
+    res = simulate(
+        [[0.0]],
+        [[1.0]],
+        [[1.0]],
+        [[0, c / 2], [c / 2, 0]],
+        [[1.0], [0.0]],
+        tau,
+        5 * tau,
+        history="zero-input",
+    )
+    d = res.x[:, 0, 0] - res.x[:, 1, 0]
+    late = res.t >= tau
+    exact = _steps_solution(c, tau, res.t[late] - tau)
+    tol = 50 * np.finfo(float).eps * math.exp(c * res.t[-1])  # as for the constant history
+    assert np.max(np.abs(d[late] - exact)) <= tol
+    assert np.all(d[~late] == 1.0)
+
+
+def test_grid_step_and_horizon():
+    """h = tau / M with M = max(steps_per_delay, ceil(2 ||G|| tau), ceil(tau / max_step)); the grid
+    ends at the first point at or past the horizon; tau = 0 steps with max_step (default horizon/1000)."""
+    adj = [[0, 1], [1, 0]]  # G = -L, ||G|| = 2
+    x0 = [[1.0], [0.0]]
+    one = [[0.0]], [[1.0]], [[1.0]]
+    assert simulate(*one, adj, x0, 0.5, 1.0).step == pytest.approx(0.5 / 20)  # steps_per_delay
+    assert simulate(*one, adj, x0, 0.5, 1.0, steps_per_delay=3).step == pytest.approx(0.5 / 3)
+    assert simulate(*one, adj, x0, 10.0, 12.0).step == pytest.approx(10.0 / 40)  # ceil(2 * 2 * 10)
+    assert simulate(*one, adj, x0, 10.1, 12.0).step == pytest.approx(10.1 / 41)  # ceil(40.4)
+    assert simulate(*one, adj, x0, 0.5, 1.0, max_step=0.01).step == pytest.approx(0.5 / 50)
+    assert simulate(*one, adj, x0, 0.5, 1.0, max_step=0.1).step == pytest.approx(
+        0.5 / 20
+    )  # not coarser
+    res = simulate(
+        *one, adj, x0, 0.3, 1.0, steps_per_delay=7
+    )  # h = 0.3/7: 1.0 / h = 23.33 -> 24 steps
+    assert res.t.size == 25 and res.t[-1] >= 1.0 > res.t[-2]
+    assert res.t[-1] == pytest.approx(24 * 0.3 / 7)
+    exact = simulate(
+        *one, adj, x0, 0.25, 1.0, steps_per_delay=4
+    )  # 1.0 / h = 16 exactly: no extra point
+    assert exact.t.size == 17 and exact.t[-1] == pytest.approx(1.0)
+    free = simulate(*one, adj, x0, 0.0, 2.0)
+    assert free.step == pytest.approx(2e-3) and free.t.size == 1001 and free.chain_terms == 0
+    # tau = 0 is x' = -L x: d(t) = e^{-2 t} d(0)
+    np.testing.assert_allclose(
+        free.x[:, 0, 0] - free.x[:, 1, 0], np.exp(-2 * free.t), rtol=1e-12, atol=0
+    )
+    stepped = simulate(*one, adj, x0, 0.0, 2.0, max_step=0.3)  # 2 / 0.3 = 6.67 -> 7 steps
+    assert stepped.step == 0.3 and stepped.t.size == 8
+
+
+def _expected_chain(F_norm_h: float, G_norm_h: float, cap: int) -> int:
+    """The smallest J with e^{|F| h} (|G| h)^{J+1} / (J+1)! < 1e-17 e^{-|F| h} (module docstring), at most cap."""
+    for J in range(cap):
+        if math.exp(F_norm_h) * G_norm_h ** (J + 1) / math.factorial(J + 1) < 1e-17 * math.exp(
+            -F_norm_h
+        ):
+            return J
+    return cap
+
+
+@pytest.mark.parametrize(("a", "horizon"), [(0.0, 5.0), (0.0, 2.0), (-0.4, 5.0)])
+def test_chain_length_is_the_documented_truncation(a, horizon):
+    """chain_terms J: the first neglected term E_{J+1} is below 1e-17 relative (or the chain covers the horizon)."""
+    tau = 0.5
+    res = simulate([[a]], [[1.0]], [[1.0]], [[0, 1], [1, 0]], [[1.0], [0.0]], tau, horizon)
+    h = res.step
+    intervals = int(math.ceil(horizon / h - 1e-9)) // int(round(tau / h)) + 1
+    assert res.chain_terms == _expected_chain(abs(a) * h, 2.0 * h, intervals)
+    assert 1 <= res.chain_terms <= intervals
+
+
+def test_stacked_x0_and_graphs_without_spanning_tree():
+    """x0 may be stacked (N n,); require_spanning_tree=False simulates a graph that cannot agree."""
+    K = np.array([[1.0, 2.0]])
+    x0 = np.array([[1.0, 0.0], [0.0, 0.5], [-0.5, 0.3]])
+    ring = np.roll(np.eye(3), 1, axis=1)
+    a = simulate(DOUBLE_A, DOUBLE_B, K, ring, x0, 0.2, 1.0)
+    b = simulate(DOUBLE_A, DOUBLE_B, K, ring, x0.ravel(), 0.2, 1.0)
+    assert np.array_equal(a.x, b.x) and a.x.shape == (a.t.size, 3, 2)
+    split = [[0, 0], [0, 0]]  # two isolated agents: no spanning tree
+    res = simulate(
+        [[0.0]], [[1.0]], [[1.0]], split, [[1.0], [0.0]], 0.1, 1.0, require_spanning_tree=False
+    )
+    assert np.all(res.x[:, 0, 0] == 1.0) and np.all(
+        res.x[:, 1, 0] == 0.0
+    )  # no coupling: nothing moves
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"steps_per_delay": 0}, "steps_per_delay must be a positive integer"),
+        ({"steps_per_delay": 2.0}, "steps_per_delay must be a positive integer"),
+        ({"max_step": 0.0}, "max_step must be > 0"),
+        ({"K": [[1.0, 1.0]]}, "K must have 1 columns"),
+        ({"A": [[0.0, 1.0]]}, "A must be square"),
+    ],
+)
+def test_more_bad_input_is_named(kwargs, match):
+    args = {
+        "A": [[0.0]],
+        "B": [[1.0]],
+        "K": [[1.0]],
+        "adjacency": [[0, 1], [1, 0]],
+        "x0": [[1.0], [0.0]],
+        "tau": 0.1,
+        "horizon": 1.0,
+    }
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        simulate(**args)
+
+
+def test_decay_rate_fit_windows_envelopes_and_refusals():
+    """Monotone signals are fitted on every point, oscillating ones on their peaks; windows cut the data."""
+    t = np.linspace(0.0, 10.0, 1001)
+    two_rates = np.where(t < 5.0, np.exp(-1.0 * t), np.exp(-5.0) * np.exp(-3.0 * (t - 5.0)))
+    assert fitted_decay_rate(t, two_rates, t_end=4.9) == pytest.approx(1.0, rel=1e-9)
+    assert fitted_decay_rate(t, two_rates, t_start=5.1) == pytest.approx(3.0, rel=1e-9)
+    assert fitted_decay_rate(t, np.exp(0.5 * t)) == pytest.approx(
+        -0.5, rel=1e-9
+    )  # growth: negative
+    # the norm over the other axes: (T, 2) with both components e^{-t}: norm sqrt(2) e^{-t}
+    assert fitted_decay_rate(t, np.stack([np.exp(-t), -np.exp(-t)], axis=1)) == pytest.approx(
+        1.0, rel=1e-9
+    )
+    # an oscillation's upper envelope: |e^{-0.2 t} cos(3 t)| peaks lie on e^{-0.2 t} (within the grid)
+    osc = np.exp(-0.2 * t) * np.cos(3.0 * t)
+    assert fitted_decay_rate(t, osc) == pytest.approx(0.2, rel=2e-3)
+    # a fit on every point of |cos| is 20x further off (the zeros pull log |y| down)
+    lv = np.log(np.abs(osc))
+    assert abs(-np.polyfit(t, lv, 1)[0] - 0.2) > 0.005
+    with pytest.raises(ValueError, match="at least 2 points"):
+        fitted_decay_rate(t, np.zeros_like(t))
+    with pytest.raises(ValueError, match="at least 2 points"):
+        fitted_decay_rate(t, np.exp(-t), t_start=4.999, t_end=5.001)  # one grid point in the window
+    assert fitted_decay_rate(t, np.exp(-t), t_start=4.99, t_end=5.0) == pytest.approx(1.0, rel=1e-9)
+    with pytest.raises(ValueError, match="same length"):
+        fitted_decay_rate(t, np.exp(-t[:-1]))
+    with pytest.raises(ValueError, match="same length"):
+        fitted_decay_rate(np.stack([t, t]), np.exp(-t))
+
+
+def test_oscillation_frequency_windows_components_and_refusals():
+    t = np.linspace(0.0, 20.0, 4001)
+    y = np.sin(2.0 * t)
+    assert oscillation_frequency(t, y, t_start=5.0, t_end=10.0) == pytest.approx(2.0, rel=1e-4)
+    # the component with the largest variance decides: (T, 2) with a small 5 rad/s and a large 2 rad/s one
+    both = np.stack([0.01 * np.sin(5.0 * t), np.sin(2.0 * t + 0.3)], axis=1)
+    assert oscillation_frequency(t, both) == pytest.approx(2.0, rel=1e-4)
+    assert oscillation_frequency(t, both[:, ::-1]) == pytest.approx(2.0, rel=1e-4)
+    # two crossings are not enough: nan; three are
+    assert math.isnan(oscillation_frequency(t, np.sin(2.0 * t), t_end=2.0))  # one crossing (pi/2)
+    assert oscillation_frequency(t, np.sin(2.0 * t + 0.1), t_end=4.8) == pytest.approx(
+        2.0, rel=1e-3
+    )
+    assert math.isnan(oscillation_frequency(t[:2], y[:2]))  # fewer than 3 points
+    with pytest.raises(ValueError, match="same length"):
+        oscillation_frequency(t, y[:-1])
