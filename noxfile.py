@@ -236,9 +236,13 @@ def mutants(session: nox.Session) -> None:
     observer_consensus, uncertainty, ads, sampled, closed_loop, triggering, sim) is mutated in
     a snapshot under .cache/mutants/ against its own test files; equivalent mutants are read
     from tests/mutants_equivalent.toml.  Writes reports/mutants.json and reports/mutants.html.
-    ``nox -s mutants -- --quick`` is the CI subset (the certificate module, a few minutes);
-    ``-- --group ads --group sampled`` runs chosen groups (merged into the report); without
-    arguments every group runs (hours on 2 cores: nightly/bench).
+    ``nox -s mutants -- --quick --fail-under`` is the CI guard (the certificate module, a few
+    minutes; fails if a mutant survives that tests/mutants.toml's ``fail_under`` does not
+    allow); ``-- --group ads --group sampled`` runs chosen groups (merged into the report);
+    ``-- --sample 100 --seed 1`` a seeded sample of each group (an estimate with its 95 %
+    interval); ``-- --record`` saves the result as tests/mutants_record.json (the committed
+    measurement the performance page shows); without arguments every group runs whole
+    (hours on 2 cores: the nightly run).
     """
     install_locked(session)
     session.install("mutmut==3.10.0")  # not in the lock: only this session needs it

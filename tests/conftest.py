@@ -6,7 +6,8 @@
 * ``thorough`` -- ``nox -s properties``: 10x the ``ci`` examples, for nightly runs;
 * ``mutants``  -- ``nox -s mutants``: derandomized like ``ci`` (a mutant is killed or not,
                  the same on every run) with 20 examples, because every mutant re-runs the
-                 tests that reach it; no example database (a mutant must not teach the next).
+                 tests that reach it; no example database (a mutant must not teach the next)
+                 and no shrinking (the first failing example kills the mutant).
 
 Select with ``pytest --hypothesis-profile=ci``.  Deadlines are disabled because
 LMI solves and simulations have heavy-tailed run times on shared CI machines;
@@ -22,7 +23,7 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from hypothesis import HealthCheck, settings  # noqa: E402
+from hypothesis import HealthCheck, Phase, settings  # noqa: E402
 
 _COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -31,5 +32,14 @@ settings.register_profile("dev", max_examples=20, **_COMMON)
 # reproducible; `thorough` (nightly) explores new random examples every run.
 settings.register_profile("ci", max_examples=50, print_blob=True, derandomize=True, **_COMMON)
 settings.register_profile("thorough", max_examples=500, print_blob=True, **_COMMON)
-settings.register_profile("mutants", max_examples=20, derandomize=True, database=None, **_COMMON)
+# no shrinking under `mutants`: a mutant is killed by the first failing example; shrinking it
+# (seconds to minutes of re-runs) only made killed mutants run into mutmut's timeout
+settings.register_profile(
+    "mutants",
+    max_examples=20,
+    derandomize=True,
+    database=None,
+    phases=[Phase.explicit, Phase.reuse, Phase.generate],
+    **_COMMON,
+)
 settings.load_profile("dev")

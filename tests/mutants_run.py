@@ -48,6 +48,9 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "tests" / "mutants.toml"
 EQUIVALENT = ROOT / "tests" / "mutants_equivalent.toml"
+# The last measurement of every group, committed (``--record``): the base that a partial run
+# (CI's ``--quick``) updates, and what the performance page shows before any run here.
+RECORD = ROOT / "tests" / "mutants_record.json"
 WORK = ROOT / ".cache" / "mutants"
 DETECTED = {"killed", "timeout", "caught by type check", "segfault"}
 _IGNORE = shutil.ignore_patterns(
@@ -381,16 +384,26 @@ def estimate(groups: dict[str, Any], names: list[str]) -> dict[str, Any] | None:
 
 
 def write_report(
-    out: Path, groups: dict[str, Any], tool: str, targets: dict[str, Any] | None = None
-) -> None:
+    out: Path,
+    groups: dict[str, Any],
+    tool: str,
+    targets: dict[str, Any] | None = None,
+    record: bool = False,
+    record_file: Path = RECORD,
+) -> dict[str, Any]:
+    """Write ``out/mutants.{json,html}``: ``groups`` (this run) merged over the earlier entries
+    of ``out/mutants.json`` (else of ``record_file``), the targets estimated; with ``record``
+    also copy the result to ``record_file``."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / "mutants.json"
     old: dict[str, Any] = {}
-    if path.is_file():
-        try:
-            old = json.loads(path.read_text(encoding="utf-8")).get("groups", {})
-        except json.JSONDecodeError:
-            old = {}
+    for base in (path, record_file):  # the last run here, else the committed record
+        if base.is_file():
+            try:
+                old = json.loads(base.read_text(encoding="utf-8")).get("groups", {})
+            except json.JSONDecodeError:
+                continue
+            break
     merged = {**old, **groups}
     total: dict[str, int] = {}
     for g in merged.values():
@@ -411,6 +424,10 @@ def write_report(
     path.write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     (out / "mutants.html").write_text(render_html(doc), encoding="utf-8")
     print(f"wrote {path} and {out / 'mutants.html'}")
+    if record:
+        shutil.copy2(path, record_file)
+        print(f"recorded it in {record_file} (commit it)")
+    return doc
 
 
 def _rate(x: float | None) -> str:
@@ -519,6 +536,13 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     ap.add_argument("--seed", type=int, default=0, help="seed of --sample")
     ap.add_argument("--out", type=Path, default=ROOT / "reports")
+    ap.add_argument(
+        "--record", action="store_true", help=f"also save the result as {RECORD.relative_to(ROOT)}"
+    )
+    ap.add_argument(
+        "--fail-under", action="store_true",
+        help="exit 1 if a group run now kills fewer than its `fail_under` (tests/mutants.toml): the CI guard",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     cfg = load_config()
     all_groups: dict[str, Any] = cfg["group"]
@@ -580,9 +604,20 @@ def main(argv: list[str] | None = None) -> int:
         )
         for fname, f in res["files"].items():
             print(f"     {fname}: {_rate(f['kill_rate'])} {f['counts']}")
-    write_report(
-        args.out, results, f"mutmut {cfg.get('tool', {}).get('mutmut', '?')}", cfg.get("targets")
-    )
+    tool_name = f"mutmut {cfg.get('tool', {}).get('mutmut', '?')}"
+    write_report(args.out, results, tool_name, cfg.get("targets"), args.record)
+    if args.fail_under:
+        low = [
+            f"{n}: kill rate {_rate(r['kill_rate'])} < {_rate(float(all_groups[n]['fail_under']))}"
+            for n, r in results.items()
+            if "fail_under" in all_groups[n]
+            and (r["kill_rate"] or 0.0) < float(all_groups[n]["fail_under"])
+        ]
+        missing = [n for n in names if n not in results]
+        for line in low + [f"{n}: no result" for n in missing]:
+            print(f"mutants: FAILED {line}", file=sys.stderr)
+        if low or missing:
+            return 1
     return 0
 
 

@@ -115,6 +115,29 @@ def test_performance_page_without_a_mutation_run_says_how_to_run_one(tmp_path: P
     assert 'id="no-mutants"' in html and "nox -s mutants" in html
 
 
+def test_a_partial_run_updates_the_record_and_keeps_its_other_groups(tmp_path: Path) -> None:
+    """CI's --quick run refreshes one group over the committed record; --record saves it."""
+    record = tmp_path / "record.json"
+    mr.write_report(
+        tmp_path / "first",
+        {"a": _group(1, 1), "b": _group(3, 1)},
+        "m",
+        record=True,
+        record_file=record,
+    )
+    doc = mr.write_report(tmp_path / "ci", {"a": _group(2, 0)}, "m", record_file=record)
+    assert doc["groups"]["a"]["kill_rate"] == 1.0  # refreshed
+    assert doc["groups"]["b"]["kill_rate"] == pytest.approx(0.75, rel=1e-12)  # kept from the record
+    assert (
+        json.loads(record.read_text(encoding="utf-8"))["groups"]["a"]["kill_rate"] == 0.5
+    )  # not recorded
+    # the page of a checkout without any run here shows the committed record
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "mutants_record.json").write_bytes(record.read_bytes())
+    html = write_performance(tmp_path / "elsewhere", root=tmp_path).read_text(encoding="utf-8")
+    assert "mutants_record.json" in html and "75.0 %" in html
+
+
 def test_a_malformed_mutants_json_is_refused_by_name(tmp_path: Path) -> None:
     out = tmp_path / "out"
     out.mkdir()

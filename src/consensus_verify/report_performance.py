@@ -60,13 +60,17 @@ def _repo_reports(root: str | Path | None) -> Path | None:
 
 
 def find_mutants(out_dir: str | Path, root: str | Path | None = None) -> Path | None:
-    """The mutation-testing summary: ``<out_dir>/mutants.json``, else ``<root>/reports/mutants.json``."""
+    """The mutation-testing summary: ``<out_dir>/mutants.json``, else ``<root>/reports/mutants.json``
+    (the last ``nox -s mutants`` here), else the committed ``<root>/tests/mutants_record.json``."""
     here = Path(out_dir) / "mutants.json"
     if here.is_file():
         return here
     reports = _repo_reports(root)
-    if reports is not None and (reports / "mutants.json").is_file():
-        return reports / "mutants.json"
+    if reports is None:
+        return None
+    for candidate in (reports / "mutants.json", reports.parent / "tests" / "mutants_record.json"):
+        if candidate.is_file():
+            return candidate
     return None
 
 
@@ -107,7 +111,7 @@ def load_mutants(path: str | Path | None) -> dict[str, Any] | None:
         {"name": k, "target": v.get("target"), "estimate": v.get("estimate"), "met": v.get("met")}
         for k, v in (data.get("targets") or {}).items()
     ]
-    page = p.with_suffix(".html")
+    page = p.parent / "mutants.html"
     return {
         "file": p.name,
         "tool": data.get("tool"),
