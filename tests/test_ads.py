@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
+import scipy.optimize
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -427,8 +428,12 @@ def test_lemma2_certificate_mode_inequality_boundary(rel: float, ok: bool) -> No
     cert = lemma2_certificate([psi1, psi2], P, [a1, 1.5], [0.5, 0.5], tol=L2_TOL)
     m = {c.name: c.margin for c in cert.checks}
     assert m["Psi^T P Psi - alpha^-2 P (mode 1)"] == pytest.approx(L2_TOL * rel, rel=1e-9)
-    assert m["Psi^T P Psi - alpha^-2 P (mode 1)"] == pytest.approx(_mode_margin(psi1, P, a1), rel=1e-12)
-    assert m["Psi^T P Psi - alpha^-2 P (mode 2)"] == pytest.approx(_mode_margin(psi2, P, 1.5), rel=1e-12)
+    assert m["Psi^T P Psi - alpha^-2 P (mode 1)"] == pytest.approx(
+        _mode_margin(psi1, P, a1), rel=1e-12
+    )
+    assert m["Psi^T P Psi - alpha^-2 P (mode 2)"] == pytest.approx(
+        _mode_margin(psi2, P, 1.5), rel=1e-12
+    )
     failing = [c.name for c in cert.checks if not c.passed]
     assert failing == ([] if ok else ["Psi^T P Psi - alpha^-2 P (mode 1)"])
     assert cert.valid is ok
@@ -439,9 +444,13 @@ def test_lemma2_certificate_reports_the_failing_family_member() -> None:
     P = np.eye(2)
     fam = np.array([0.5 * np.eye(2), np.diag([0.5, 0.95]), 0.6 * np.eye(2)])
     cert = lemma2_certificate([fam, 0.5 * np.eye(2)], P, [1 / 0.9, 1.5], [0.5, 0.5])
-    assert [c.name for c in cert.checks if not c.passed] == ["Psi^T P Psi - alpha^-2 P (mode 1 member 1)"]
+    assert [c.name for c in cert.checks if not c.passed] == [
+        "Psi^T P Psi - alpha^-2 P (mode 1 member 1)"
+    ]
     m = {c.name: c.margin for c in cert.checks}
-    assert m["Psi^T P Psi - alpha^-2 P (mode 1 member 1)"] == pytest.approx(0.81 - 0.95**2, rel=1e-12)
+    assert m["Psi^T P Psi - alpha^-2 P (mode 1 member 1)"] == pytest.approx(
+        0.81 - 0.95**2, rel=1e-12
+    )
     assert m["Psi^T P Psi - alpha^-2 P (mode 1 member 0)"] == pytest.approx(0.81 - 0.25, rel=1e-12)
 
 
@@ -452,14 +461,14 @@ def test_lemma2_certificate_rate_boundaries(rel: float, ok: bool) -> None:
     modes = [0.5 * np.eye(2), 0.5 * np.eye(2)]  # both far inside any alpha < 2
     r = [0.9, 0.1]
     a2 = 0.9
-    a1 = (rel * a2 ** -0.1) ** (1 / 0.9)  # rate a1^0.9 a2^0.1 = rel
+    a1 = (rel * a2**-0.1) ** (1 / 0.9)  # rate a1^0.9 a2^0.1 = rel
     c = lemma2_certificate(modes, P, [a1, a2], r)
     assert all(x.passed for x in c.checks)
-    (name, value, thr, passed), = c.scalars
+    ((name, value, thr, passed),) = c.scalars
     assert name == "prod alpha_s^r_s > 1" and thr == 1.0 and value == pytest.approx(rel, abs=1e-14)
     assert passed is ok and c.valid is ok
     # with a target alpha: rate = 1.01 rel against alpha = 1.01
-    a1b = (1.01 * rel * a2 ** -0.1) ** (1 / 0.9)
+    a1b = (1.01 * rel * a2**-0.1) ** (1 / 0.9)
     cb = lemma2_certificate(modes, P, [a1b, a2], r, alpha=1.01)
     got = {n: (v, t, p) for n, v, t, p in cb.scalars}
     assert got["prod alpha_s^r_s > alpha"][1] == 1.01
@@ -499,7 +508,9 @@ def test_lemma2_certificate_names_members_of_a_two_member_family() -> None:
     fam = np.array([0.5 * np.eye(2), 0.6 * np.eye(2)])
     cert = lemma2_certificate([fam], np.eye(2), [1.5], [1.0])
     assert [c.name for c in cert.checks] == [
-        "Psi^T P Psi - alpha^-2 P (mode 1 member 0)", "Psi^T P Psi - alpha^-2 P (mode 1 member 1)"]
+        "Psi^T P Psi - alpha^-2 P (mode 1 member 0)",
+        "Psi^T P Psi - alpha^-2 P (mode 1 member 1)",
+    ]
     single = lemma2_certificate([fam[:1]], np.eye(2), [1.5], [1.0])
     assert [c.name for c in single.checks] == ["Psi^T P Psi - alpha^-2 P (mode 1)"]
 
@@ -513,7 +524,9 @@ def test_lemma2_certificate_names_members_of_a_two_member_family() -> None:
     ],
 )
 def test_lemma2_certificate_bad_input(kw: dict, match: str) -> None:
-    args: dict = dict(modes=[0.5 * np.eye(2), 0.5 * np.eye(2)], P=np.eye(2), alphas=[1.5, 1.5], rates=[0.5, 0.5])
+    args: dict = dict(
+        modes=[0.5 * np.eye(2), 0.5 * np.eye(2)], P=np.eye(2), alphas=[1.5, 1.5], rates=[0.5, 0.5]
+    )
     args.update(kw)
     with pytest.raises(ValueError, match=match):
         lemma2_certificate(**args)
@@ -556,15 +569,21 @@ def test_ms_operator_bad_input_is_named() -> None:
         ms_operator(np.array([good, good]), good, 0.5, weights=[1.0])
     fam = np.array([good, 0.3 * np.eye(2)])
     M = ms_operator(fam, good, 0.5, weights=[0.25, 0.75])
-    ref = 0.5 * (0.25 * np.kron(fam[0], fam[0]) + 0.75 * np.kron(fam[1], fam[1])) + 0.5 * np.kron(good, good)
+    ref = 0.5 * (0.25 * np.kron(fam[0], fam[0]) + 0.75 * np.kron(fam[1], fam[1])) + 0.5 * np.kron(
+        good, good
+    )
     np.testing.assert_allclose(M, ref, rtol=1e-15)
 
 
-@pytest.mark.parametrize("events", [np.zeros((2, 2), dtype=int), np.array([0, -1]), np.array([0, 2])])
+@pytest.mark.parametrize(
+    "events", [np.zeros((2, 2), dtype=int), np.array([0, -1]), np.array([0, 2])]
+)
 def test_event_sequences_out_of_range_are_refused(events: np.ndarray) -> None:
     with pytest.raises(ValueError, match="events must be a 1-D array with entries in 0..1"):
         lemma2_log_bound_along([1.1, 0.9], events)
-    with pytest.raises(ValueError, match="events must be a non-empty 1-D array with entries in 0..1"):
+    with pytest.raises(
+        ValueError, match="events must be a non-empty 1-D array with entries in 0..1"
+    ):
         empirical_rate([1.1, 0.9], events)
     with pytest.raises(ValueError, match="non-empty"):
         empirical_rate([1.1, 0.9], np.array([], dtype=int))
@@ -604,8 +623,10 @@ def test_corollary_boundaries_of_the_critical_tolerance() -> None:
         (lambda: spectral_radius(np.full((2, 2), np.nan)), "mode"),
         (lambda: corollary_loss_bound(np.full((2, 2), np.nan), np.eye(2)), "psi1"),
         (lambda: corollary_loss_bound(np.eye(2), np.eye(3)), "psi2"),
-        (lambda: corollary_loss_bound(np.eye(2), np.array([np.eye(2), np.eye(2)])),
-         "psi2 must be a single matrix \\(the loss mode does not depend on tau\\)"),
+        (
+            lambda: corollary_loss_bound(np.eye(2), np.array([np.eye(2), np.eye(2)])),
+            "psi2 must be a single matrix \\(the loss mode does not depend on tau\\)",
+        ),
     ],
 )
 def test_ads_bad_input_names_the_argument(call: object, match: str) -> None:
@@ -623,7 +644,9 @@ def test_ads_more_boundaries_and_messages() -> None:
         corollary_loss_bound(np.diag([1.5]), np.diag([1.5]), strict=True)
     fam = np.array([0.5 * np.eye(2), 0.3 * np.eye(2)])
     psi2 = 0.9 * np.eye(2)
-    np.testing.assert_array_equal(ms_operator(fam, psi2, 0.5), ms_operator(fam, psi2, 0.5, weights=[0.5, 0.5]))
+    np.testing.assert_array_equal(
+        ms_operator(fam, psi2, 0.5), ms_operator(fam, psi2, 0.5, weights=[0.5, 0.5])
+    )
     with pytest.raises(ValueError, match="psi2"):
         ms_loss_threshold(fam, np.eye(3))
 
@@ -648,7 +671,9 @@ def test_ads_seed2_survivors() -> None:
     assert corollary_loss_bound(np.diag([1.0]), np.diag([1.5])).necessary_interval is None
     with pytest.raises(ValueError, match="^modes must be a sequence of modes"):
         best_alphas(np.eye(2), np.eye(2))  # type: ignore[arg-type]
-    assert lemma2_rate([Fraction(3, 2), Fraction(9, 10)], [0.5, 0.5]) == pytest.approx(np.sqrt(1.35), rel=1e-15)
+    assert lemma2_rate([Fraction(3, 2), Fraction(9, 10)], [0.5, 0.5]) == pytest.approx(
+        np.sqrt(1.35), rel=1e-15
+    )
     with pytest.raises(ValueError, match="^events must be a 1-D integer array"):
         propagate([0.5 * np.eye(2)], np.ones(2), np.array([0.5]))
     with pytest.raises(ValueError, match="^P must be symmetric"):
@@ -670,3 +695,170 @@ def test_ads_seed2_survivors() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # 0 * log(inf) is masked without a warning
         assert lemma2_rate([np.inf, 0.5], [0.0, 1.0]) == 0.5
+
+
+# ---------------------------------------------------------------------------------------------
+# ms_loss_threshold: every field, the bisection and its arguments
+# ---------------------------------------------------------------------------------------------
+
+
+def test_ms_loss_threshold_bad_input_names_the_argument() -> None:
+    """Each refused argument is named at the start of the message; tol = 0 is refused (tol > 0)."""
+    good = 0.5 * np.eye(2)
+    with pytest.raises(ValueError, match="^psi1_samples contains NaN"):
+        ms_loss_threshold(np.full((2, 2), np.nan), good)
+    with pytest.raises(ValueError, match="^psi2 must be 2x2"):
+        ms_loss_threshold(good, np.eye(3))
+    with pytest.raises(ValueError, match="^tol must be finite"):
+        ms_loss_threshold(good, good, tol=float("nan"))
+    with pytest.raises(ValueError, match="^tol must be > 0, got 0.0"):
+        ms_loss_threshold(good, good, tol=0.0)
+    with pytest.raises(ValueError, match="^tol must be > 0"):
+        ms_loss_threshold(good, good, tol=-1e-8)
+    with pytest.raises(ValueError, match="^weights must have one entry per mode"):
+        ms_loss_threshold(np.array([good, good]), good, weights=[1.0])
+    # the smallest admissible scan, n_scan = 2, is the two ends p = 0 and p = 1
+    th = ms_loss_threshold(good, good, n_scan=2)
+    assert th.scan_p.tolist() == [0.0, 1.0]
+
+
+def test_ms_loss_threshold_never_unstable_reports_the_scan() -> None:
+    """Scalar modes a = 0.5, b = 0.9: rho(p) = (1 - p) 0.25 + p 0.81 < 1 on [0, 1] (no threshold).
+
+    The scan has exactly n_scan points p_i = i/(n_scan-1) with the affine radius; float
+    rounding of (1-p) 0.25 + p 0.81 is ~1e-16."""
+    th = ms_loss_threshold(np.array([[0.5]]), np.array([[0.9]]), n_scan=5)
+    p = np.linspace(0.0, 1.0, 5)
+    assert th.p_star == 1.0
+    assert th.rho_no_loss == pytest.approx(0.25, rel=1e-14)
+    assert th.rho_all_loss == pytest.approx(0.81, rel=1e-14)
+    assert th.monotone_on_scan is True and th.restabilises is False
+    np.testing.assert_array_equal(th.scan_p, p)
+    np.testing.assert_allclose(th.scan_rho, (1 - p) * 0.25 + p * 0.81, rtol=1e-14)
+
+
+def test_ms_loss_threshold_unstable_without_loss() -> None:
+    """a = 1.1, b = 0.5: rho(0) = 1.21 >= 1, so p* = 0; rho(p) = 1.21 - 0.96 p < 1 for
+    p > 0.21875, so the loop restabilises and the radius decreases (not monotone)."""
+    th = ms_loss_threshold(np.array([[1.1]]), np.array([[0.5]]), n_scan=9)
+    assert th.p_star == 0.0
+    assert th.rho_no_loss == pytest.approx(1.21, rel=1e-14)
+    assert th.rho_all_loss == pytest.approx(0.25, rel=1e-14)
+    assert th.monotone_on_scan is False and th.restabilises is True
+    assert th.scan_p.size == 9 and th.scan_rho.size == 9
+    np.testing.assert_allclose(th.scan_rho, 1.21 - 0.96 * th.scan_p, rtol=1e-14)
+
+
+def test_ms_loss_threshold_crossing_in_the_first_scan_interval() -> None:
+    """a = 0.5, b = 10: p* = (1 - 0.25)/(100 - 0.25) = 0.00752 lies between the first two scan
+    points (0 and 1/64): the bisection bracket is [p_0, p_1]. Every field of the crossing branch."""
+    exact = 0.75 / 99.75
+    th = ms_loss_threshold(np.array([[0.5]]), np.array([[10.0]]), tol=1e-12)
+    assert th.p_star == pytest.approx(exact, abs=2e-12)  # bisection to tol = 1e-12
+    assert th.p_star >= exact - 1e-15  # the returned end is the unstable one (hi)
+    assert th.rho_no_loss == pytest.approx(0.25, rel=1e-14)
+    assert th.rho_all_loss == pytest.approx(100.0, rel=1e-14)
+    assert th.monotone_on_scan is True and th.restabilises is False
+    assert th.scan_p.size == 65 and th.scan_rho[1] > 1.0
+
+
+def test_ms_loss_threshold_bisection_stops_at_tol_and_returns_the_unstable_end() -> None:
+    """a = 0.5, b^2 = 0.25 + 0.75/0.501: p* = 0.501 in the scan bracket [32/64, 33/64] (n_scan = 65).
+
+    With tol = 2^-7 the bisection halves once (width 2^-6 > tol, then 2^-7 = tol stops it):
+    mid = 0.5 + 2^-7 is unstable (> p*), so the bracket is [0.5, 0.5078125] and p_star its
+    upper, unstable end; all numbers are dyadic, so the comparison is exact."""
+    b2 = 0.25 + 0.75 / 0.501
+    th = ms_loss_threshold(np.array([[0.5]]), np.array([[np.sqrt(b2)]]), tol=2.0**-7)
+    assert th.p_star == 0.5 + 2.0**-7
+    # a finer tol keeps halving: the bracket containing p* = 0.501 is then [0.5, 0.5 + 2^-9]
+    fine = ms_loss_threshold(np.array([[0.5]]), np.array([[np.sqrt(b2)]]), tol=2.0**-9)
+    assert fine.p_star == 0.5 + 2.0**-9
+
+
+@pytest.mark.parametrize("step, monotone", [(5e-13, True), (2e-12, False)])
+def test_ms_loss_threshold_monotone_tolerance(step: float, monotone: bool) -> None:
+    """The radius may fall by up to 1e-12 per scan step and still count as nondecreasing
+    (round-off of the eigenvalues, ~1e-16 here); a fall of 2e-12 per step does not.
+
+    Scalar modes: rho(p) = 0.25 - 2 step p, so with n_scan = 3 (p = 0, 1/2, 1) each step falls
+    by `step`."""
+    b = np.sqrt(0.25 - 2 * step)
+    th = ms_loss_threshold(np.array([[0.5]]), np.array([[b]]), n_scan=3)
+    assert th.monotone_on_scan is monotone
+    assert th.p_star == 1.0
+
+
+def test_ms_loss_threshold_restabilises_for_two_stable_modes() -> None:
+    """Psi_1 = [[0.5, 2], [0, 0.5]], Psi_2 = Psi_1^T: each is MS stable alone (rho = 0.25 at
+    p = 0 and p = 1), random switching between them is not. rho(p) = rho(1 - p) by symmetry
+    (transposition), so the unstable set is (p*, 1 - p*): not monotone, restabilises.
+
+    p* is compared with a root found by scipy's brentq on a radius assembled here (tol 1e-10)."""
+    a = np.array([[0.5, 2.0], [0.0, 0.5]])
+
+    def rho(p: float) -> float:
+        M = (1 - p) * np.kron(a, a) + p * np.kron(a.T, a.T)
+        return float(np.max(np.abs(np.linalg.eigvals(M))))
+
+    exact = scipy.optimize.brentq(lambda p: rho(p) - 1.0, 0.0, 0.125, xtol=1e-14)
+    th = ms_loss_threshold(a, a.T, n_scan=9, tol=1e-10)
+    assert th.p_star == pytest.approx(exact, abs=2e-10)
+    assert th.rho_no_loss == pytest.approx(0.25, rel=1e-12)
+    assert th.rho_all_loss == pytest.approx(0.25, rel=1e-12)
+    assert th.monotone_on_scan is False and th.restabilises is True
+    np.testing.assert_allclose(th.scan_rho, [rho(p) for p in np.linspace(0, 1, 9)], rtol=1e-12)
+
+
+def test_lemma2_certificate_rate_item_is_rigorously_verified() -> None:
+    """The scalar item prod alpha_s^r_s > 1 (alpha = None) carries a rigorous verification:
+    proved when the rate clears 1 (rate 1.5^0.5 0.9^0.5 = 1.162), not proved when it is below
+    1 (0.05/0.95 rates: 1.5^0.05 0.9^0.95 = 0.92); its rigorous margin never exceeds the float one."""
+    modes = [0.5 * np.eye(2), 0.5 * np.eye(2)]
+    ok = lemma2_certificate(modes, np.eye(2), [1.5, 0.9], [0.5, 0.5])
+    assert ok.valid and ok.proved
+    v = ok.scalar_verification(0)
+    assert v.status == "proved"
+    name, value, thr, _ = ok.scalars[0]
+    assert name == "prod alpha_s^r_s > 1" and value == pytest.approx(np.sqrt(1.35), rel=1e-15)
+    assert 0 < v.margin <= value - thr
+    slow = lemma2_certificate(modes, np.eye(2), [1.5, 0.9], [0.05, 0.95])
+    assert not slow.valid and not slow.proved
+    assert slow.scalar_verification(0).status != "proved"
+    # with a target alpha both scalar items are proved: the rate one by interval logarithms,
+    # alpha > 1 by exact comparison of the given float
+    tgt = lemma2_certificate(modes, np.eye(2), [1.5, 0.9], [0.5, 0.5], alpha=1.1)
+    assert [tgt.scalar_verification(i).status for i in range(2)] == ["proved", "proved"]
+    assert 0 < tgt.scalar_verification(0).margin <= np.sqrt(1.35) - 1.1
+
+
+def test_mode_family_messages_name_the_mode() -> None:
+    """_as_modes names the offending entry, modes[0] included."""
+    with pytest.raises(ValueError, match=r"^modes\[0\] must be square"):
+        best_alphas([np.ones((2, 3))], np.eye(2))
+    with pytest.raises(ValueError, match=r"^modes\[0\] contains NaN"):
+        lemma2_certificate([np.full((2, 2), np.nan)], np.eye(2), [1.5], [1.0])
+    with pytest.raises(ValueError, match=r"^modes\[1\] must be 2x2, got 3x3"):
+        best_alphas([np.eye(2), np.eye(3)], np.eye(2))
+
+
+def test_ms_loss_threshold_tol_below_the_float_spacing_terminates() -> None:
+    """A positive tol below the float spacing at p* (here ~1e-18) used to loop forever (the
+    midpoint of two adjacent floats is one of them); the bisection now stops at adjacent ends.
+
+    a = 0.5, b = 10: p* = 0.75/99.75 = 0.00752 (closed form); the radius is evaluated with
+    ~1e-16 relative round-off, so the computed crossing is within ~1e-15 of it."""
+    exact = 0.75 / 99.75
+    th = ms_loss_threshold(np.array([[0.5]]), np.array([[10.0]]), tol=1e-300)
+    assert th.p_star == pytest.approx(exact, abs=1e-15)
+    coarse = ms_loss_threshold(np.array([[0.5]]), np.array([[10.0]]), tol=1e-13)
+    assert abs(th.p_star - coarse.p_star) <= 1e-13
+
+
+def test_p_symmetry_check_boundary() -> None:
+    """P is accepted with an asymmetry of exactly 1e-10 relative (the check is strict >) and
+    refused with 2e-10; scale = max |P_ij| = 1 here, so the numbers are exact."""
+    at = np.array([[1.0, 1e-10], [0.0, 1.0]])
+    assert best_alphas([0.5 * np.eye(2)], at)[0] == pytest.approx(2.0, rel=1e-9)
+    with pytest.raises(ValueError, match="^P must be symmetric"):
+        best_alphas([0.5 * np.eye(2)], np.array([[1.0, 2e-10], [0.0, 1.0]]))

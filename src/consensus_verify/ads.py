@@ -549,7 +549,8 @@ def ms_loss_threshold(
 
     ``rho(p) = rho((1 - p) E[Psi_1 (x) Psi_1] + p Psi_2 (x) Psi_2)`` is evaluated
     on ``n_scan`` equally spaced ``p in [0, 1]``; the first bracket where it
-    crosses 1 is refined by bisection to ``tol``.
+    crosses 1 is refined by bisection to ``tol`` (or, for a ``tol`` below the float spacing
+    at ``p*``, until the bracket's ends are adjacent floats).
 
     Monotonicity caveat: ``rho(p)`` need not be monotone (the spectral radius of
     a convex combination of two cone-preserving maps is not convex in general),
@@ -590,6 +591,8 @@ def ms_loss_threshold(
         lo, hi = float(ps[j - 1]), float(ps[j])
         while hi - lo > t:
             mid = 0.5 * (lo + hi)
+            if not lo < mid < hi:  # a tol below the float spacing at p*: the bracket is final
+                break
             if rho(mid) < 1.0:
                 lo = mid
             else:
