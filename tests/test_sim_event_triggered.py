@@ -106,7 +106,9 @@ def _et_setups(draw: st.DrawFn) -> tuple[EventTriggeredNetwork, np.ndarray, np.n
     if draw(st.booleans()):
         x0, xh0 = _initial(adj.shape[0], seed)
         return _network(adj), x0, xh0, BHAT
-    A, B, C = draw(plants(min_states=2, max_states=4, max_inputs=2, max_outputs=2, stability="stable"))
+    A, B, C = draw(
+        plants(min_states=2, max_states=4, max_inputs=2, max_outputs=2, stability="stable")
+    )
     rng = np.random.default_rng(seed)
     n, p, r = A.shape[0], B.shape[1], C.shape[0]
     K = rng.standard_normal((p, n))
@@ -263,9 +265,7 @@ def test_h_stays_above_eq18_lower_bound(setup: tuple, tp: TriggerParameters) -> 
     # and the bound is tight only where ||Bhat|| ||e||^2 = pi h (at events)
     lb = rule.h_lower_bound(res.t, N)
     assert np.all(res.h >= lb * (1 - 1e-9))
-    ev_lb = rule.h_lower_bound(res.event_time, N)[
-        np.arange(res.event_time.size), res.event_agent
-    ]
+    ev_lb = rule.h_lower_bound(res.event_time, N)[np.arange(res.event_time.size), res.event_agent]
     assert np.all(res.event_h >= ev_lb * (1 - 1e-9))
     assert np.all(res.h > 0)
 
@@ -629,3 +629,398 @@ def test_link_failure_object_round_trip_and_cubic_drag_from_nonlinear() -> None:
     # event sequence amplifies (an event moves by ~ulp / |g'|): compare at the
     # fast-vs-reference state tolerance
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-8)
+
+
+# ---------------------------------------------------------------------------
+# the polynomial machinery, checked against direct evaluation
+# ---------------------------------------------------------------------------
+
+
+def _bernstein(b: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """sum_k b_k C(n, k) x^k (1 - x)^(n - k), evaluated term by term."""
+    from math import comb
+
+    n = len(b) - 1
+    return sum(b[k] * comb(n, k) * x**k * (1 - x) ** (n - k) for k in range(n + 1))
+
+
+X01 = np.linspace(0.0, 1.0, 9)
+
+
+def test_split_gives_the_halves_of_the_bernstein_polynomial() -> None:
+    """de Casteljau at 1/2: the left (right) coefficients are the polynomial on [0, 1/2] ([1/2, 1])."""
+    from consensus_verify.sim.et_polynomials import _split
+
+    b = np.random.default_rng(0).standard_normal(7)
+    left, right = _split(b.tolist())
+    assert len(left) == len(right) == 7
+    np.testing.assert_allclose(
+        _bernstein(np.array(left), X01), _bernstein(b, X01 / 2), rtol=0, atol=1e-13
+    )
+    np.testing.assert_allclose(
+        _bernstein(np.array(right), X01), _bernstein(b, (1 + X01) / 2), rtol=0, atol=1e-13
+    )
+
+
+def test_hermite_basis_and_quartic_maps_reproduce_polynomials() -> None:
+    """The cubic Hermite basis reproduces a cubic, the quartic maps a quartic (values and derivatives),
+    from the end values/derivatives and (quartic) the derivative at c = 1/4 of the step."""
+    from consensus_verify.sim.et_polynomials import _hermite_basis, _quartic_row_maps
+
+    rng = np.random.default_rng(1)
+    hs = 0.37
+    cubic = np.polynomial.Polynomial(rng.standard_normal(4))
+    data = np.array([cubic(0.0), cubic.deriv()(0.0), cubic(hs), cubic.deriv()(hs)])
+    np.testing.assert_allclose(_hermite_basis(X01, hs) @ data, cubic(X01 * hs), rtol=0, atol=1e-13)
+    quart = np.polynomial.Polynomial(rng.standard_normal(5))
+    dq = quart.deriv()
+    # rows of the RK buffer: w0, f0, f(c), k3, k4, w1, f1 (k3, k4 must carry no weight)
+    rows = np.array([quart(0.0), dq(0.0), dq(0.25 * hs), 1e3, -1e3, quart(hs), dq(hs)])
+    VQ, VE = _quartic_row_maps(hs)
+    for th in X01:
+        pw = np.array([1.0, th, th**2, th**3, th**4])
+        dpw = np.array([0.0, 1.0, 2 * th, 3 * th**2, 4 * th**3])
+        assert pw @ VQ[0] @ rows == pytest.approx(quart(th * hs), abs=1e-12)
+        assert dpw @ VQ[1] @ rows == pytest.approx(dq(th * hs), abs=1e-11)
+        # eta rows: eta0, eta0', eta1, eta1', eta'(c)
+        erows = np.array([quart(0.0), dq(0.0), quart(hs), dq(hs), dq(0.25 * hs)])
+        assert pw @ VE @ erows == pytest.approx(quart(th * hs), abs=1e-12)
+
+
+def test_step_constants_give_the_bernstein_form_of_the_trigger_and_eta() -> None:
+    """_StepConstants: ||S_held - S(theta)||^2 on the cubic Hermite S, the cubic Hermite eta elevated to
+    degree 6, and the exponential quadrature weights rate hs int_0^1 e^{-beta hs (1 - th)} B_k^6(th) dth."""
+    from scipy.integrate import quad
+
+    from consensus_verify.sim.et_polynomials import _hermite_basis, _StepConstants
+
+    rng = np.random.default_rng(2)
+    hs, p = 0.01, 3
+    beta = np.array([0.6, 2.0])
+    rate = np.array([0.5, 0.1])
+    cst = _StepConstants(hs, beta, rate, True)
+    assert not cst.uniform and cst.T.shape == (25, 7)
+    Sb = rng.standard_normal((5, p))  # S_held, S0, S0', S1, S1'
+    bern = (Sb @ Sb.T).reshape(25) @ cst.T
+    S_theta = _hermite_basis(X01, hs) @ Sb[1:]
+    e2 = np.sum((Sb[0] - S_theta) ** 2, axis=1)
+    np.testing.assert_allclose(_bernstein(bern, X01), e2, rtol=1e-12, atol=1e-13)
+    Hs = np.array([1.3, -0.4, 0.9, 0.2])  # eta0, eta0', eta1, eta1'
+    np.testing.assert_allclose(
+        _bernstein(Hs @ cst.GhT, X01), _hermite_basis(X01, hs) @ Hs, rtol=0, atol=1e-13
+    )
+    np.testing.assert_allclose(cst.decay, np.exp(-beta * hs), rtol=1e-15)
+    from math import comb
+
+    for i in range(2):
+        for k in range(7):
+            ref, _ = quad(
+                lambda th, i=i, k=k: (
+                    np.exp(-beta[i] * hs * (1 - th)) * comb(6, k) * th**k * (1 - th) ** (6 - k)
+                ),
+                0,
+                1,
+            )
+            assert cst.Wq[i, k] == pytest.approx(rate[i] * hs * ref, rel=1e-12)
+    # shared beta and rate: one extra column carries the quadrature term
+    uni = _StepConstants(hs, np.full(2, 0.6), np.full(2, 0.5), True)
+    assert uni.uniform and uni.T.shape == (25, 8)
+    np.testing.assert_allclose(uni.T[:, 7], uni.T[:, :7] @ uni.Wq[0], rtol=1e-14)
+    # a static rule: no decay, no quadrature
+    st_ = _StepConstants(hs, np.zeros(2), np.zeros(2), False)
+    assert np.all(st_.decay == 1.0) and np.all(st_.Wq == 0.0) and st_.T.shape == (25, 7)
+
+
+def test_polish_and_earliest_root_on_a_known_polynomial() -> None:
+    """(x - 0.3)(x - 0.8)(x + 2): earliest root 0.3 to the tolerance; the power basis is optional."""
+    from consensus_verify.sim.et_polynomials import _BERN_TO_POW, _polish
+
+    poly = -np.polynomial.Polynomial.fromroots(
+        [0.3, 0.8, -2.0]
+    )  # p(0) = -0.48 < 0, as after a reset
+    rc = poly.coef[::-1].tolist()  # highest degree first
+    r = _polish(rc, 0.0, 0.5, float(poly(0.0)), float(poly(0.5)), 1e-13)
+    assert abs(r - 0.3) <= 1e-12
+    pw = np.zeros(7)
+    pw[: poly.coef.size] = poly.coef
+    bern = np.linalg.solve(_BERN_TO_POW, pw)
+    for power in (None, pw.tolist()):
+        got = _earliest_root(bern.tolist(), 1e-12, power)
+        assert got is not None and abs(got - 0.3) <= 1e-11
+    # nonnegative at 0: the root is the start; all coefficients negative: none
+    assert _earliest_root((-bern).tolist(), 1e-12) == 0.0
+    assert _earliest_root([-1.0, -0.5, -2.0, -1e-3, -1.0, -3.0, -0.1], 1e-12) is None
+    # two roots 2e-5 apart (0.5 -+ 1e-5, no single sign change on coarse intervals): the earlier one
+    twin = np.linalg.solve(_BERN_TO_POW, np.r_[-(0.5**2) + 1e-10, 2 * 0.5, -1.0, np.zeros(4)])
+    got = _earliest_root(twin.tolist(), 1e-9)
+    assert got is not None and abs(got - (0.5 - 1e-5)) <= 1e-8
+
+
+# ---------------------------------------------------------------------------
+# the network description and the result's accessors
+# ---------------------------------------------------------------------------
+
+
+def test_switch_times_and_half_open_failures() -> None:
+    """Switch times are the distinct failure ends inside (0, t_final); a failure holds on [t_start, t_end)."""
+    fails = [(0.0, 0.5, [(1, 0)]), (0.25, 2.0, [(2, 3), (4, 5)]), (0.5, 0.75, [(0, 5)])]
+    net = _network(A_STAR, link_failures=fails)
+    np.testing.assert_array_equal(net.switch_times(1.0), [0.25, 0.5, 0.75])
+    np.testing.assert_array_equal(net.switch_times(0.75), [0.25, 0.5])  # t_final itself excluded
+    np.testing.assert_array_equal(net.switch_times(), [0.25, 0.5, 0.75, 2.0])
+    assert net.n_agents == 6 and net.n_states == 6 and net.n_inputs == 3
+    assert net.adjacency_at(0.0)[1, 0] == 0.0 and net.adjacency_at(0.5)[1, 0] == A_STAR[1, 0]
+    assert net.adjacency_at(0.2499)[2, 3] == A_STAR[2, 3] and net.adjacency_at(0.25)[2, 3] == 0.0
+    assert net.adjacency_at(0.5)[0, 5] == 0.0 and net.adjacency_at(0.75)[0, 5] == A_STAR[0, 5]
+    L = net.laplacian_at(0.3)
+    adj = net.adjacency_at(0.3)
+    np.testing.assert_array_equal(L, np.diag(adj.sum(axis=1)) - adj)
+    assert np.array_equal(net.adjacency, A_STAR)  # the failures do not change the stored graph
+
+
+@pytest.mark.parametrize(
+    ("failure", "match"),
+    [
+        ((0.0, 1.0, [(-1, 0)]), "out of range"),
+        ((0.0, 1.0, [(6, 0)]), "out of range"),
+        ((0.0, 1.0, [(0, -1)]), "out of range"),
+        ((0.0, 1.0, "ab"), "sequence of pairs"),
+        ((0.0, 1.0, 5), "sequence of pairs"),
+        ((0.0, 1.0, [(1, 0, 2)]), "pair"),
+        ((0.0, 1.0, [1]), "pair"),
+        ((-0.1, 1.0, [(1, 0)]), "t_start must be >= 0"),
+        ((0.5, 0.5, [(1, 0)]), "t_end > t_start"),
+        ((0.0, 0.0, [(1, 0)]), "t_end must be > 0"),
+        (5, "a link failure must be"),
+    ],
+)
+def test_link_failure_refusals_name_the_problem(failure: object, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        LinkFailure.coerce(failure, 6)  # type: ignore[arg-type]
+
+
+def test_link_failure_boundaries_are_accepted() -> None:
+    """Agent indices 0 and N - 1, t_start = 0 and numpy pairs are valid."""
+    f = LinkFailure.coerce((0, 1e-9, np.array([[5, 0], [0, 5]])), 6)
+    assert f == LinkFailure(0.0, 1e-9, ((5, 0), (0, 5)))
+    assert isinstance(f.t_start, float) and all(isinstance(v, int) for v in f.links[0])
+
+
+def _hand_result() -> object:
+    """A 2-agent result with a known event list (times, agents, causes)."""
+    from consensus_verify.sim.event_triggered import EventTriggeredResult
+
+    t = np.array([0.0, 0.1, 0.1, 0.2, 0.3, 0.35, 0.5])
+    i = np.array([0, 1, 0, 0, 1, 0, 1])
+    c = np.array(
+        [0, 0, 1, 3, 2, 1, 1]
+    )  # initial, initial, trigger, periodic, switch, trigger, trigger
+    z = np.zeros((1, 2, 1))
+    return EventTriggeredResult(
+        t=np.zeros(1), x=z, xhat=z, u=z, h=np.zeros((1, 2)), g=np.zeros((1, 2)), W=None, event_time=t,
+        event_agent=i, event_cause=c, event_g=np.zeros(7), event_h=np.zeros(7), stop_times=np.zeros(0),
+        switch_times=np.zeros(0), n_agents=2, method="hand", xtol=0.0,
+    )  # fmt: skip
+
+
+def test_result_accessors_split_events_by_agent_and_cause() -> None:
+    res = _hand_result()
+    t0, t1 = res.event_times()  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(t0, [0.0, 0.1, 0.2, 0.35])
+    np.testing.assert_array_equal(t1, [0.1, 0.3, 0.5])
+    a, b = res.event_times(("trigger",))  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(a, [0.1, 0.35])
+    np.testing.assert_array_equal(b, [0.5])
+    np.testing.assert_array_equal(res.events_per_agent(), [3, 2])  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(res.events_per_agent(None), [4, 3])  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(res.events_per_agent(("switch", "periodic")), [1, 1])  # type: ignore[attr-defined]
+    d0, d1 = res.inter_event_times()  # type: ignore[attr-defined]
+    np.testing.assert_allclose(d0, [0.1, 0.1, 0.15], rtol=1e-12)
+    np.testing.assert_allclose(d1, [0.2, 0.2], rtol=1e-12)
+    f0, f1 = res.forced_mask()  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(f0, [True, False, True, False])
+    np.testing.assert_array_equal(f1, [True, True, False])
+    with pytest.raises(ValueError, match=r"unknown causes \['late'\]"):
+        res.event_times(("trigger", "late"))  # type: ignore[attr-defined]
+
+
+# ---------------------------------------------------------------------------
+# recorded outputs, counts and refusals of the simulators
+# ---------------------------------------------------------------------------
+
+
+def test_recorded_W_u_and_g_follow_their_definitions() -> None:
+    """On the grid: W = lyapunov_value of the stored x, xhat, h and the graph in force; u = K s_held
+    (periodic sampler: s sampled at the grid's sample times); g = ||Bhat|| ||e||^2 - pi h <= 0."""
+    fails = [(0.2, 0.4, [(1, 0)])]
+    net = _network(A_STAR, link_failures=fails)
+    x0, xh0 = _auv_initial()
+    zeta = left_null_vector(laplacian(A_STAR), "l2")
+    spec = LyapunovSpec(P_AUV, 2.0 * np.eye(6), zeta)
+    rule = _rule()
+    for res in (
+        simulate(net, rule, x0, xh0, 0.5, dt=DT, n_eval=11, lyapunov=spec),
+        simulate_reference(net, rule, x0, xh0, 0.5, n_eval=11, lyapunov=spec),
+    ):
+        assert res.W is not None
+        for k, tk in enumerate(res.t):
+            adj = net.adjacency_at(float(tk))
+            want = lyapunov_value(
+                res.x[k], res.xhat[k], res.h[k], adj, P_AUV, 2.0 * np.eye(6), zeta
+            )
+            assert res.W[k] == pytest.approx(want, rel=1e-12), (res.method, k)
+        assert res.stats["W_initial"] == pytest.approx(
+            lyapunov_value(x0, xh0, np.ones(6), A_STAR, P_AUV, 2.0 * np.eye(6), zeta), rel=1e-14
+        )
+        assert np.all(res.g <= 1e-12 * res.h)  # pi = 1
+        assert res.g.min() < -1e-6  # and not identically zero
+    period = 0.05
+    t = period * np.arange(11)
+    per = simulate(_linear_network(A_STAR), PeriodicSampler(period), x0, xh0, 0.5, dt=DT, t_eval=t)
+    L = laplacian(A_STAR)
+    for k in range(10):  # u(kT) = K s(kT), right-continuous; t_final applies no new sample
+        np.testing.assert_allclose(per.u[k], -(L @ per.xhat[k]) @ K_AUV.T, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(per.u[10], per.u[9])  # still the sample taken at 9 T
+    assert np.all(per.g == 0.0) and per.W is None
+
+
+def test_periodic_sampling_counts_steps_and_lands_on_per_agent_periods() -> None:
+    """Per-agent periods: agent i samples at k T_i exactly; RK4 steps are cut at every sample time."""
+    x0, xh0 = _auv_initial()
+    periods = [0.04, 0.04, 0.07, 0.04, 0.09, 0.04]  # no two sample times coincide before 0.22
+    res = simulate(
+        _linear_network(A_STAR), PeriodicSampler(periods), x0, xh0, 0.22, dt=0.02, n_eval=5
+    )
+    for i, Ti in enumerate(periods):
+        k = np.arange(1, int(np.floor(0.22 / Ti - 1e-9)) + 1)
+        np.testing.assert_array_equal(res.event_times(("periodic",))[i], k * Ti)
+    stops = sorted({k * Ti for Ti in set(periods) for k in range(1, 8) if k * Ti < 0.22} | {0.22})
+    np.testing.assert_allclose(res.stop_times, stops, rtol=0, atol=1e-15)
+    # steps: each gap between stops is covered by ceil(gap / dt) steps of at most dt
+    gaps = np.diff([0.0, *stops])
+    assert res.stats["n_steps"] == float(np.sum(np.ceil(gaps / 0.02 - 1e-9)))
+    # right-hand sides: 4 per step, plus one restart at t = 0 and at every stop before t_final
+    assert res.stats["n_rhs"] == 4 * res.stats["n_steps"] + len(stops)
+    assert res.stats["n_candidates"] == 0.0 and res.stats["dt"] == 0.02
+    assert res.method == "rk4-hermite-quartic" and res.xtol == 1e-10
+
+
+def test_per_agent_trigger_parameters_agree_with_the_reference() -> None:
+    """Different pi_i, beta_i, h_i(0) per agent (the non-uniform quadrature path): same events as solve_ivp."""
+    x0, xh0 = _initial(4, 3)
+    adj = np.array([[0, 1, 0, 1], [1, 0, 1, 0], [0, 1, 0, 1], [1, 0, 1, 0]], dtype=float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnstatedConditionWarning)
+        rule = DynamicTrigger(
+            BHAT,
+            pi=[0.5, 1.0, 2.0, 1.5],
+            beta=[0.3, 0.6, 1.2, 2.0],
+            nu=0.4,
+            h0=[0.2, 0.5, 0.3, 0.4],
+        )
+    fast = simulate(_network(adj), rule, x0, xh0, 0.6, dt=DT)
+    ref = simulate_reference(_network(adj), rule, x0, xh0, 0.6)
+    assert fast.events_per_agent().sum() >= 8  # the comparison is about triggered events
+    _assert_same_events(fast, ref, EVENT_TOL)
+    np.testing.assert_allclose(fast.h, ref.h, rtol=0, atol=1e-9)
+    assert ref.method == "solve_ivp-DOP853" and ref.xtol == 4 * np.finfo(float).eps
+    assert ref.stats["rtol"] == 1e-12 and ref.stats["atol"] == 1e-12
+
+
+@pytest.mark.parametrize("simulator", ["fast", "reference"])
+def test_max_events_is_exact_at_its_boundary(simulator: str) -> None:
+    """max_events = the run's event count passes (initial events included); one less raises."""
+    x0, xh0 = _auv_initial()
+    sim = simulate if simulator == "fast" else simulate_reference
+    full = sim(_network(A_STAR), _rule(), x0, xh0, 0.4)
+    n = int(full.event_time.size)
+    assert n > 6
+    assert sim(_network(A_STAR), _rule(), x0, xh0, 0.4, max_events=n).event_time.size == n
+    with pytest.raises(TooManyEventsError, match=f"more than max_events = {n - 1} events"):
+        sim(_network(A_STAR), _rule(), x0, xh0, 0.4, max_events=n - 1)
+
+
+def _unstable() -> tuple[EventTriggeredNetwork, np.ndarray, np.ndarray]:
+    """x' = -1000 x with dt = 0.1: RK4's amplification |R(-100)| ~ 4e6 per step overflows in ~50 steps."""
+    net = EventTriggeredNetwork([[-1000.0]], [[1.0]], [[1.0]], [[0.1]], [[0.0]], [[0, 1], [1, 0]])
+    return net, np.array([[1.0], [-1.0]]), np.array([[1.0], [-1.0]])
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the overflow itself
+def test_a_diverging_integration_is_reported() -> None:
+    """A non-finite state raises FloatingPointError naming the cause (state rule and periodic sampler)."""
+    net, x0, xh0 = _unstable()
+    with pytest.raises(FloatingPointError, match="non-finite"):
+        simulate(net, StaticTrigger(1.0, pi=1.0, h0=1e300), x0, xh0, 10.0, dt=0.1)
+    with pytest.raises(FloatingPointError, match="non-finite"):
+        simulate(net, PeriodicSampler(5.0), x0, xh0, 10.0, dt=0.1)
+
+
+def test_simulator_option_boundaries_and_refusals() -> None:
+    """xtol must be below dt (equal is refused); engine='local' refuses a Lyapunov spec and restep."""
+    x0, xh0 = _auv_initial()
+    net = _network(A_STAR)
+    with pytest.raises(ValueError, match="xtol = 0.005 must be smaller than dt = 0.005"):
+        simulate(net, _rule(), x0, xh0, 0.1, xtol=5e-3)
+    simulate(net, _rule(), x0, xh0, 0.1, xtol=4.9e-3, n_eval=2)  # just below: runs
+    spec = LyapunovSpec(P_AUV, np.eye(6), np.ones(6))
+    for kw in (dict(lyapunov=spec), dict(event_state="restep")):
+        with pytest.raises(ValueError, match="engine='local' supports"):
+            simulate(net, _rule(), x0, xh0, 0.1, engine="local", **kw)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="max_step must be > 0"):
+        simulate_reference(net, _rule(), x0, xh0, 0.1, max_step=0.0)
+    with pytest.raises(ValueError, match="max_step must be > 0"):
+        simulate_reference(net, _rule(), x0, xh0, 0.1, max_step=float("nan"))
+    with pytest.raises(ValueError, match="atol"):
+        simulate_reference(net, _rule(), x0, xh0, 0.1, atol=0.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(network="net"), "network must be an EventTriggeredNetwork, got str"),
+        (dict(t_eval=[]), "t_eval must not be empty"),
+        (dict(t_eval=[-0.1, 0.5]), r"t_eval must lie in \[0, t_final\]"),
+        (dict(t_eval=[0.0, 0.5, 0.5]), "strictly increasing"),
+        (dict(n_eval=2.5), "n_eval must be an integer >= 2"),
+        (dict(max_events=1.5), "max_events must be a positive integer"),
+        (dict(lyapunov=LyapunovSpec(P_AUV, np.eye(5), np.ones(6))), "Gamma"),
+        (dict(lyapunov=LyapunovSpec(P_AUV, np.eye(6), np.ones(5))), "zeta must have length 6"),
+        (dict(rule=StaticTrigger(BHAT, pi=[1.0, 2.0], h0=1.0)), "6 agents"),
+        (dict(rule=PeriodicSampler([0.1, 0.2])), "6 agents"),
+    ],
+)
+def test_shared_input_checks_name_the_problem(kwargs: dict[str, object], match: str) -> None:
+    """_prepare's checks, through both simulators."""
+    x0, xh0 = _auv_initial()
+    args: dict[str, object] = dict(
+        network=_network(A_STAR), rule=_rule(), x0=x0, xhat0=xh0, t_final=1.0
+    )
+    args.update(kwargs)
+    for sim in (simulate, simulate_reference):
+        with pytest.raises(ValueError, match=match):
+            sim(**args)  # type: ignore[arg-type]
+
+
+def test_output_grid_boundaries() -> None:
+    """t_eval may start at 0 and end at t_final (the final state); n_eval = 2 is [0, t_final]."""
+    x0, xh0 = _auv_initial()
+    net = _network(A_STAR)
+    a = simulate(net, _rule(), x0, xh0, 0.3, t_eval=[0.0, 0.3])
+    b = simulate(net, _rule(), x0, xh0, 0.3, n_eval=2)
+    np.testing.assert_array_equal(a.t, [0.0, 0.3])
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.x[0], x0)
+    np.testing.assert_array_equal(a.xhat[0], xh0)
+    c = simulate(net, _rule(), x0, xh0, 0.3, t_eval=[0.1, 0.2])  # a grid inside the horizon
+    d = simulate(net, _rule(), x0, xh0, 0.3, n_eval=4)
+    np.testing.assert_allclose(c.x, d.x[1:3], rtol=0, atol=1e-12)
+
+
+def test_simulate_batch_is_reachable_from_the_module() -> None:
+    import consensus_verify.sim.event_triggered as et
+    from consensus_verify.sim.batched import simulate_batch
+
+    assert et.simulate_batch is simulate_batch
+    with pytest.raises(AttributeError, match="no attribute 'simulate_bunch'"):
+        et.simulate_bunch  # noqa: B018
