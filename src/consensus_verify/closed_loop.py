@@ -72,6 +72,7 @@ from ._validation import (
     FloatArray,
     as_matrix,
     as_square_matrix,
+    as_vector,
     check_finite_scalar,
     check_positive,
 )
@@ -498,17 +499,16 @@ def iterate_modes(
     """Iterate ``zeta(k+1) = Psi_{s(k)}(tau_k) zeta(k) + Gtil w(k)`` (Fan et al., the ADS form after eq. (11)).
 
     ``modes_seq[k]`` are the maps at the delay of step ``k`` and ``events[k]`` is
-    1 (received) or 2 (lost).  ``w`` (steps, q) is the discrete noise sequence.
+    1 (received) or 2 (lost).  ``zeta0`` is a 1-D vector of length ``dim``; ``w`` (steps, q)
+    is the discrete noise sequence (``ValueError`` naming the argument otherwise).
     Returns the trajectory, shape ``(steps + 1, dim)``.
     """
     if len(modes_seq) != len(events):
         raise ValueError(
             f"modes_seq and events must have the same length, got {len(modes_seq)} and {len(events)}"
         )
-    z = np.asarray(zeta0, dtype=float).ravel()
-    if modes_seq and z.shape[0] != modes_seq[0].dim:
-        raise ValueError(f"zeta0 must have length {modes_seq[0].dim}, got {z.shape[0]}")
-    wa = None if w is None else np.asarray(w, dtype=float)
+    z = as_vector(zeta0, "zeta0", size=modes_seq[0].dim if modes_seq else None)
+    wa = None if w is None else as_matrix(w, "w", rows=len(events))
     out = [z]
     for k, (md, s) in enumerate(zip(modes_seq, events, strict=True)):
         z = md.psi(int(s)) @ z

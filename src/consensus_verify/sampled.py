@@ -75,7 +75,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from ._validation import FloatArray, as_matrix, as_square_matrix, check_positive
+from ._validation import FloatArray, as_matrix, as_square_matrix, as_vector, check_positive
 
 __all__ = [
     "DelayedDiscretization",
@@ -145,16 +145,17 @@ class DelayedDiscretization:
         """One step ``Ad x + B0 u_new + B1 u_old (+ Gd w)``.
 
         ``u_new`` is ``u(k-(m-1))`` and ``u_old`` is ``u(k-m)`` (for ``m = 1``:
-        ``u(k)`` and ``u(k-1)``).  Vectors are 1-D.
+        ``u(k)`` and ``u(k-1)``).  Vectors are 1-D and finite (``ValueError`` naming the
+        argument otherwise).
         """
-        xv = np.asarray(x, dtype=float)
-        out = self.Ad @ xv + self.B0 @ np.asarray(u_new, dtype=float)
-        out = out + self.B1 @ np.asarray(u_old, dtype=float)
+        n, p = self.n_states, self.n_inputs
+        out = self.Ad @ as_vector(x, "x", size=n) + self.B0 @ as_vector(u_new, "u_new", size=p)
+        out = out + self.B1 @ as_vector(u_old, "u_old", size=p)
         if w is not None:
             if self.Gd is None:
                 raise ValueError("w given but the discretisation was built without G")
-            out = out + self.Gd @ np.asarray(w, dtype=float)
-        return np.asarray(out, dtype=float)
+            out = out + self.Gd @ as_vector(w, "w", size=self.Gd.shape[1])
+        return out
 
 
 def _check_plant(A: ArrayLike, B: ArrayLike) -> tuple[FloatArray, FloatArray]:
