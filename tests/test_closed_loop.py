@@ -129,7 +129,9 @@ def test_paper_and_minimal_coordinates_agree_via_map(data: st.DataObject) -> Non
     scale = max(1.0, float(np.abs(mn.psi1).max()))
     for s in (1, 2):
         assert np.abs(mn.psi(s) @ M - M @ pp.psi(s)).max() <= RTOL * scale
-    assert mn.Gtil is not None and pp.Gtil is not None and mn.Ctil is not None and pp.Ctil is not None
+    assert (
+        mn.Gtil is not None and pp.Gtil is not None and mn.Ctil is not None and pp.Ctil is not None
+    )
     assert np.abs(mn.Gtil - M @ pp.Gtil).max() == 0.0
     assert np.abs(mn.Ctil @ M - pp.Ctil).max() == 0.0
     # along a random event sequence: M Z(k) = zeta(k) with zeta(0) = M Z(0)
@@ -239,7 +241,9 @@ def test_case_b_paper_coordinates_agree_exactly_without_loss(data: st.DataObject
 @pytest.mark.properties
 @pytest.mark.paper("fan")
 @settings(max_examples=max(5, settings().max_examples // 2))
-@given(data=st.data(), m=st.sampled_from([1, 2, 3]), form=st.sampled_from(["generic", "real_jordan"]))
+@given(
+    data=st.data(), m=st.sampled_from([1, 2, 3]), form=st.sampled_from(["generic", "real_jordan"])
+)
 def test_uncertain_form_reproduces_the_event_maps(data: st.DataObject, m: int, form: str) -> None:
     """Psi_1 = H + Dbar F(tau') Ebar(K) + Bbar K S and Psi_2 = H2 + B2bar K S reproduce the exact maps (eq. (14))."""
     A, B, lam, K, taus, _, _, rng = _random_setting(data, m)
@@ -289,7 +293,11 @@ def test_paper_coordinates_only_for_case_a() -> None:
 
 @pytest.mark.parametrize(
     "K, match",
-    [([[1.0, 2.0, 3.0]], "K must have 2 columns"), ([[np.nan, 1.0]], "K contains NaN"), ([1.0, 1.0], "2-D")],
+    [
+        ([[1.0, 2.0, 3.0]], "K must have 2 columns"),
+        ([[np.nan, 1.0]], "K contains NaN"),
+        ([1.0, 1.0], "2-D"),
+    ],
 )
 def test_bad_gain(K: object, match: str) -> None:
     with pytest.raises(ValueError, match=match):
@@ -309,7 +317,11 @@ def test_bad_eigenvalue(lam: object) -> None:
 
 @pytest.mark.parametrize(
     "rng_, match",
-    [((0.05, 0.15), "spans two delay cases"), ((0.05, 0.05), "tau_min < tau_max"), ((-0.1, 0.05), "tau_min")],
+    [
+        ((0.05, 0.15), "spans two delay cases"),
+        ((0.05, 0.05), "tau_min < tau_max"),
+        ((-0.1, 0.05), "tau_min"),
+    ],
 )
 def test_delay_range_outside_one_case(rng_: tuple[float, float], match: str) -> None:
     with pytest.raises(ValueError, match=match):
@@ -324,3 +336,212 @@ def test_iterate_modes_checks_lengths() -> None:
         iterate_modes([md], [1], np.zeros(2))
     with pytest.raises(ValueError, match="event must be 1"):
         iterate_modes([md], [3], np.zeros(3))
+
+
+# ---------------------------------------------------------------------------------------------
+# deterministic structure checks (every field, every delay case up to m = 4, every message)
+# ---------------------------------------------------------------------------------------------
+
+#: a 2-state, 1-input plant with distinct real eigenvalues (-1, -2): diagonalisable, so the
+#: "centred" decomposition applies; lam = 2 (an eigenvalue of the reduced Laplacian)
+A2 = np.array([[0.0, 1.0], [-2.0, -3.0]])
+B2 = np.array([[0.0], [1.0]])
+K2 = np.array([[0.4, -0.3]])
+LAM = 2.0
+
+
+@pytest.mark.parametrize("m", [2, 3, 4])
+def test_case_b_register_model_deterministic(m: int) -> None:
+    """Case B for m = 2, 3, 4 (a register of m - 1 inputs): the register model reproduces the
+    timing recursion with losses, and its two maps have the hand-written block structure."""
+    Bl = subsystem_input_matrix(B2, LAM)
+    rng = np.random.default_rng(m)
+    taus = list(rng.uniform((m - 1) * T + 1e-6, m * T, 10))
+    events = [1, 2, 2, 1, 1, 2, 1, 2, 1, 1]
+    z0 = np.array([1.0, -0.5])
+    h0 = np.array([0.3])
+    reg0 = [np.array([0.1 * (j + 1)]) for j in range(m - 1)]
+    ref = _direct_recursion(A2, Bl, K2, z0, taus, events, h0, reg0)
+    modes = [case_b_modes(discretize_delayed(A2, Bl, T, t), K2) for t in taus]
+    traj = iterate_modes(modes, events, np.concatenate([z0, *reg0, h0]))
+    assert np.abs(traj[:, :2] - ref).max() <= RTOL * max(1.0, float(np.abs(ref).max()))
+    # structure (n = 2, p = 1): z at 0:2, r_j at 1 + j (j = 1..m-1), h at 1 + m
+    d = discretize_delayed(A2, Bl, T, taus[0])
+    md = case_b_modes(d, K2)
+    dim = 2 + m
+    P1 = np.zeros((dim, dim))
+    P2 = np.zeros((dim, dim))
+    for P in (P1, P2):
+        P[:2, :2] = d.Ad
+        P[2, :2] = K2  # r_1+ = K z
+        for j in range(2, m):  # r_j+ = r_{j-1}
+            P[1 + j, j] = 1.0
+    P1[:2, [m]] = d.B0  # the arriving packet r_{m-1}
+    P1[:2, [m + 1]] = d.B1  # the held input
+    P1[m + 1, m] = 1.0  # h+ = r_{m-1}
+    P2[:2, [m + 1]] = d.BT
+    P2[m + 1, m + 1] = 1.0  # h+ = h
+    np.testing.assert_array_equal(md.psi1, P1)
+    np.testing.assert_array_equal(md.psi2, P2)
+    assert (md.coords, md.m, md.n_states, md.n_inputs, md.dim) == ("minimal", m, 2, 1, dim)
+    assert md.tau == d.tau and md.Gtil is None and md.Ctil is None
+    np.testing.assert_array_equal(case_b_paper_psi1(d, K2), P1)
+
+
+@pytest.mark.parametrize("m", [1, 2, 3, 4])
+def test_uncertain_form_deterministic(m: int) -> None:
+    """The uncertain form equals the exact maps for m = 1..4 at three fractional delays, and
+    its parts have the documented structure (S = [I, 0], EK = E for case A and 0 for case B)."""
+    Bl = subsystem_input_matrix(B2, LAM)
+    G = np.array([[1.0], [0.5]])
+    C = np.array([[1.0, 2.0]])
+    unc = delay_uncertainty(A2, Bl, T, (0.0, T))
+    ucl = uncertain_closed_loop(unc, m, G=G, C=C)
+    dim = 2 + m
+    assert (ucl.dim, ucl.m, ucl.n_states, ucl.n_inputs) == (dim, m, 2, 1) and ucl.unc is unc
+    np.testing.assert_array_equal(ucl.S, np.eye(2, dim))
+    np.testing.assert_array_equal(ucl.EK, unc.E if m == 1 else np.zeros((unc.E.shape[0], 1)))
+    for frac in (1e-9, 0.37 * T, T):
+        total = frac if m == 1 else (m - 1) * T + frac
+        md = closed_loop_modes(discretize_delayed(A2, Bl, T, total, G), K2, C)
+        sc = max(1.0, float(np.abs(md.psi1).max()))
+        # the decomposition reconstructs B0 to its RECONSTRUCTION_TOL = 1e-9 (relative)
+        assert np.abs(ucl.psi1_at(K2, frac) - md.psi1).max() <= 1e-8 * sc
+        np.testing.assert_allclose(ucl.psi2(K2), md.psi2, rtol=0, atol=RTOL * sc)
+        assert md.Gtil is not None and md.Ctil is not None
+        np.testing.assert_allclose(ucl.Gtil, md.Gtil, rtol=0, atol=RTOL)
+        np.testing.assert_array_equal(ucl.Ctil, md.Ctil)
+    F = unc.F(0.37 * T)
+    np.testing.assert_allclose(
+        ucl.psi1(K2, F), ucl.psi1_nominal(K2) + ucl.Dbar @ F @ ucl.Ebar_of(K2), rtol=1e-15
+    )
+    bare = uncertain_closed_loop(unc, m)
+    assert bare.Gtil is None and bare.Ctil is None
+
+
+def test_uncertain_closed_loop_bad_input_is_named() -> None:
+    Bl = subsystem_input_matrix(B2, LAM)
+    unc = delay_uncertainty(A2, Bl, T, (0.0, T))
+    with pytest.raises(ValueError, match="^unc must be a DelayUncertainty, got dict"):
+        uncertain_closed_loop({}, 1)  # type: ignore[arg-type]
+    for bad in (0, 1.5, "2"):
+        with pytest.raises(ValueError, match="^m must be an integer >= 1"):
+            uncertain_closed_loop(unc, bad)  # type: ignore[arg-type]
+    assert uncertain_closed_loop(unc, np.int64(2)).m == 2  # a numpy integer is an integer
+    with pytest.raises(ValueError, match="^C must have 2 columns"):
+        uncertain_closed_loop(unc, 1, C=np.ones((1, 3)))
+    ucl = uncertain_closed_loop(unc, 1)
+    q, r = unc.D.shape[1], unc.E.shape[0]
+    with pytest.raises(ValueError, match=f"^F must have {r} columns"):
+        ucl.psi1(K2, np.zeros((q, r + 1)))
+    with pytest.raises(ValueError, match=f"^F must have {q} rows"):
+        ucl.psi1(K2, np.zeros((q + 1, r)))
+    for call in (ucl.psi1_nominal, ucl.psi2, ucl.Ebar_of):
+        with pytest.raises(ValueError, match="^K must have 2 columns"):
+            call(np.ones((1, 3)))
+        with pytest.raises(ValueError, match="^K must have 1 rows"):
+            call(np.ones((2, 2)))
+
+
+def test_case_a_fields_and_coordinates() -> None:
+    """Case A in the three coordinates: dimensions, names and the noise/output maps; the
+    dispatcher passes the coordinates on."""
+    Bl = subsystem_input_matrix(B2, LAM)
+    G = np.array([[1.0], [0.5]])
+    C = np.array([[1.0, 2.0]])
+    d = discretize_delayed(A2, Bl, T, 0.04, G)
+    for coords, dim in (("minimal", 3), ("paper", 4), ("paper_literal", 4)):
+        md = closed_loop_modes(d, K2, C, coords=coords)  # type: ignore[arg-type]
+        assert (md.coords, md.m, md.n_states, md.n_inputs, md.dim) == (coords, 1, 2, 1, dim)
+        assert md.tau == d.tau
+        Gt = np.zeros((dim, 1))
+        Gt[:2] = d.Gd
+        Ct = np.zeros((1, dim))
+        Ct[:, :2] = C
+        np.testing.assert_array_equal(md.Gtil, Gt)
+        np.testing.assert_array_equal(md.Ctil, Ct)
+    with pytest.raises(ValueError, match="^C must have 2 columns"):
+        case_a_modes(d, K2, np.ones((1, 3)))
+    bare = case_a_modes(discretize_delayed(A2, Bl, T, 0.04), K2)
+    assert bare.Gtil is None and bare.Ctil is None
+    with pytest.raises(ValueError, match="^disc must be a DelayedDiscretization"):
+        case_a_modes(object(), K2)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="^K must be a 2-D matrix"):
+        case_a_coordinate_map([1.0, 2.0])
+    with pytest.raises(
+        ValueError, match=r"^eq. \(14\) is the long-delay model \(m >= 2\); got m = 1"
+    ):
+        case_b_paper_psi1(d, K2)
+
+
+def test_subsystem_matrices_and_messages() -> None:
+    """B_lambda = -lambda B (eq. (7)) and discretize_subsystem = discretize_delayed(A, -lam B);
+    every refused argument is named."""
+    np.testing.assert_array_equal(subsystem_input_matrix(B2, 2.5), -2.5 * B2)
+    d = discretize_subsystem(A2, B2, 2.5, T, 0.03)
+    ref = discretize_delayed(A2, -2.5 * B2, T, 0.03)
+    np.testing.assert_array_equal(d.B0, ref.B0)
+    np.testing.assert_array_equal(d.B1, ref.B1)
+    with pytest.raises(ValueError, match="^lam must be a real eigenvalue"):
+        subsystem_input_matrix(B2, 1 + 0j)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="^lam = 0.0 must be > 0"):
+        subsystem_input_matrix(B2, 0.0)
+    with pytest.raises(ValueError, match="^lam must be finite"):
+        subsystem_input_matrix(B2, float("inf"))
+    with pytest.raises(ValueError, match="^B must be a 2-D matrix"):
+        subsystem_input_matrix([1.0, 2.0], 1.0)
+    with pytest.raises(ValueError, match="^A must be square"):
+        discretize_subsystem(np.ones((2, 3)), B2, 1.0, T, 0.0)
+    with pytest.raises(ValueError, match="^B must have 2 rows"):
+        discretize_subsystem(A2, np.ones((3, 1)), 1.0, T, 0.0)
+
+
+def test_delay_case_of_range_values_and_boundaries() -> None:
+    """Case and fractional range; tau_min may be 0 or sit on the case's lower end (m-1)T, or a
+    round-off (<= 1e-12 T) below it; 2e-12 T below it spans two cases."""
+    assert delay_case_of_range((0.0, 0.05), T) == (1, (0.0, 0.05))
+    assert delay_case_of_range([0.02, 0.1], T) == (1, (0.02, 0.1))
+    m, (lo, hi) = delay_case_of_range((0.1, 0.2), T)
+    assert m == 2 and lo == 0.0 and hi == pytest.approx(T, rel=1e-15)
+    # T = 1: the numbers are exact in binary up to the 1e-12 offsets (rounding ~1e-16)
+    assert delay_case_of_range((1.0 - 5e-13, 1.5), 1.0) == (2, (0.0, 0.5))
+    with pytest.raises(ValueError, match="spans two delay cases"):
+        delay_case_of_range((1.0 - 2e-12, 1.5), 1.0)
+    with pytest.raises(ValueError, match=r"^tau_range must be a pair \(tau_min, tau_max\)"):
+        delay_case_of_range((0.0, 0.05, 0.1), T)
+    with pytest.raises(ValueError, match="^tau_min must be >= 0"):
+        delay_case_of_range((-0.01, 0.05), T)
+    with pytest.raises(ValueError, match="^tau_max must be finite"):
+        delay_case_of_range((0.0, float("inf")), T)
+    with pytest.raises(ValueError, match="^T must be > 0"):
+        delay_case_of_range((0.0, 0.05), 0.0)
+    with pytest.raises(
+        ValueError, match=r"^tau_range = \(0.05, 0.05\) must have tau_min < tau_max"
+    ):
+        delay_case_of_range((0.05, 0.05), T)
+
+
+def test_iterate_modes_noise_and_messages() -> None:
+    """zeta(k+1) = Psi_s zeta(k) + Gtil w(k), checked step by step; bad vectors are named."""
+    Bl = subsystem_input_matrix(B2, LAM)
+    G = np.array([[1.0], [0.5]])
+    md = case_a_modes(discretize_delayed(A2, Bl, T, 0.04, G), K2)
+    w = np.array([[1.0], [-2.0]])
+    z0 = [1, 0, 0]  # integers are accepted and converted
+    traj = iterate_modes([md, md], [1, 2], z0, w)
+    assert traj.dtype == np.float64 and traj.shape == (3, 3)
+    z1 = md.psi1 @ np.array([1.0, 0.0, 0.0]) + md.Gtil @ w[0]
+    np.testing.assert_array_equal(traj[1], z1)
+    np.testing.assert_array_equal(traj[2], md.psi2 @ z1 + md.Gtil @ w[1])
+    assert iterate_modes([], [], [1.0, 2.0]).tolist() == [[1.0, 2.0]]
+    with pytest.raises(ValueError, match="^w must have 2 rows"):
+        iterate_modes([md, md], [1, 2], z0, np.ones((1, 1)))
+    with pytest.raises(ValueError, match="^zeta0 contains NaN"):
+        iterate_modes([md], [1], [np.nan, 0.0, 0.0])
+    with pytest.raises(ValueError, match="^zeta0 must be a 1-D vector"):
+        iterate_modes([md], [1], np.zeros((3, 1)))
+    bare = case_a_modes(discretize_delayed(A2, Bl, T, 0.04), K2)
+    with pytest.raises(ValueError, match="^w given but the modes were built without G"):
+        iterate_modes([bare], [1], z0, np.ones((1, 1)))
+    with pytest.raises(ValueError, match="^event must be 1 \\(received\\) or 2 \\(lost\\), got 0"):
+        md.psi(0)
