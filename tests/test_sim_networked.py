@@ -835,6 +835,12 @@ def test_settling_times_follow_the_definition_on_hand_made_histories() -> None:
     np.testing.assert_allclose(got, [[0.3, 0.0], [np.inf, 0.1], [0.1, 0.2]], rtol=1e-15, atol=0)
     with pytest.raises(ValueError, match="spread must have shape"):
         settling_times(S[0], 0.1)
+    # the same definition for any fraction: with 0, k* is the last sample with a positive spread,
+    # as in the simulator's online count (it once returned 0 here: sample 0 was dropped for fraction 0)
+    S0 = np.array([[[1.0], [0.0], [0.0]], [[1.0], [0.5], [0.0]]])
+    np.testing.assert_allclose(settling_times(S0, 0.1, 0.0)[:, 0], [0.1, 0.2], rtol=1e-15, atol=0)
+    # fraction 1: the spread never exceeds its initial value, k* = -1
+    np.testing.assert_array_equal(settling_times(S0, 0.1, 1.0)[:, 0], [0.0, 0.0])
 
 
 def test_reduced_model_with_an_initial_held_difference() -> None:

@@ -439,7 +439,6 @@ def settling_times(spread: ArrayLike, T: float, fraction: float = 0.02) -> Float
         raise ValueError(f"spread must have shape (runs, steps + 1, n), got {S.shape}")
     thr = fraction * S[:, :1, :]
     above = S > thr
-    above[:, 0, :] &= thr[:, 0, :] > 0
     K = S.shape[1]
     idx = np.where(above.any(axis=1), K - 1 - np.argmax(above[:, ::-1, :], axis=1), -1)
     out = (idx + 1) * float(T)
