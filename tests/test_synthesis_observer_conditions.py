@@ -216,3 +216,31 @@ def test_check_condition14_and_15_list_their_checks() -> None:
     assert [x.name for x in c15.checks] == ["(15) LHS + theta I", "P > 0"]
     assert [x.margin for x in c15.checks] == pytest.approx([1.75, 0.5], rel=REL)
     assert [tuple(s) for s in c15.scalars] == [("theta > 0", 0.25, 0.0, True)]
+
+
+def test_check_theorem1_uses_the_given_a() -> None:
+    """check_theorem1 passes a given a(L) on: the recorded kappa is 2 mu a - mu^2 zeta_M ||L||^2 with
+    that a (K3: zeta_M = 1/sqrt 3, ||L||_2 = 3; computed a = 3, given 1.5), and mu is checked
+    against the bound 2a/(zeta_M ||L||^2) of the given a (0.577 for a = 1.5, 1.155 for a = 3)."""
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    Lob = np.vstack([0.05 * I3, 0.05**2 / 4 * I3])
+    kw = dict(U=1e-4, L_ob=Lob, Gamma=np.eye(6), Q=2 * np.eye(6), eps=1.0, P=np.eye(6), theta=0.1)
+    cert = check_theorem1(DI_A, DI_B, DI_C, DI_B, laplacian=L, mu=0.2, a=1.5, **kw)
+    (kap,) = [s for s in cert.scalars if s[0] == "kappa > 0"]
+    assert kap[1] == pytest.approx(2 * 0.2 * 1.5 - 0.04 * 9 / math.sqrt(3), rel=1e-10)
+    check_theorem1(DI_A, DI_B, DI_C, DI_B, laplacian=L, mu=0.7, **kw)  # inside the bound of a = 3
+    with pytest.raises(ValueError, match="^mu = 0.7 lies outside"):
+        check_theorem1(DI_A, DI_B, DI_C, DI_B, laplacian=L, mu=0.7, a=1.5, **kw)
+
+
+def test_check_condition14_reads_integer_gamma_and_q_as_float() -> None:
+    """Gamma, Q given as int8 (100 I) are read as floats for the side checks: in int8 the
+    symmetrisation 100 + 100 would wrap to -56 and report Gamma, Q indefinite.
+    By hand (A_c = -3 I, H = 0.1 I, eps = 1, U = 0.1): top = -600 + 0.01 + 100, so (14) holds."""
+    G8 = np.diag([100, 100]).astype(np.int8)
+    c = check_condition14(
+        -3.0 * np.eye(2), np.eye(2), 0.1 * np.eye(2), np.zeros((2, 2)), G8, G8, 1.0, 0.1
+    )
+    assert c.valid, c.failures()
+    m = {x.name: x.margin for x in c.checks}
+    assert (m["Gamma > 0"], m["Q > 0"]) == (100.0, 100.0)
