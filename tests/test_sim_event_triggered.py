@@ -1024,3 +1024,17 @@ def test_simulate_batch_is_reachable_from_the_module() -> None:
     assert et.simulate_batch is simulate_batch
     with pytest.raises(AttributeError, match="no attribute 'simulate_bunch'"):
         et.simulate_bunch  # noqa: B018
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the overflow itself
+def test_a_finite_time_blow_up_is_reported_by_both_simulators() -> None:
+    """x' = x^3 from x(0) = 2 blows up at t = 1/8: both simulators raise FloatingPointError."""
+    net = EventTriggeredNetwork(
+        [[0.0]], [[1.0]], [[1.0]], [[0.1]], [[0.0]], [[0, 1], [1, 0]], H=[[1.0]], phi=lambda X: X**3
+    )
+    x0 = np.array([[2.0], [2.0]])
+    rule = StaticTrigger(1.0, pi=1.0, h0=1.0)
+    with pytest.raises(FloatingPointError, match="solve_ivp failed"):
+        simulate_reference(net, rule, x0, x0, 1.0)
+    with pytest.raises(FloatingPointError, match="non-finite"):
+        simulate(net, rule, x0, x0, 1.0, dt=1e-3)

@@ -993,3 +993,19 @@ def test_replay_models_refuse_bad_events_and_eigenvalues() -> None:
     # the reduced model of a diagonal Lbar is the decoupled model with its diagonal
     c = simulate_reduced(A1, B1, K1, np.diag([1.0, 2.0]), np.ones((2, 1)), events=ev, **kw)  # type: ignore[arg-type]
     assert np.array_equal(c.final, b.final)
+
+
+def test_online_settling_time_of_a_deadbeat_pair_is_one_period() -> None:
+    """x_i' = u_i, u_i = K (x_j - x_i), no delay, T K = 1/2: the two agents meet after one sample, so
+    k* = 0 (only sample 0 is above 2 %) and the settling time is T; the last-sample rule gives inf."""
+    pair = np.array([[0.0, 1.0], [1.0, 0.0]])
+    x0 = np.array([[1.0], [-1.0]])
+    kw = dict(T=0.1, tau_range=0.0, eta=1.0, store="spread")
+    res = simulate_network([[0.0]], [[1.0]], [[5.0]], pair, x0, steps=4, **kw)  # type: ignore[arg-type]
+    assert res.spread is not None and res.spread[0, 1, 0] <= 1e-15  # d(1) = (1 - 2 T K) d(0) = 0
+    assert res.settling_time[0, 0] == pytest.approx(0.1)
+    # half the gain: d(k) = 0.5^k d(0) drops below 2 % after sample 5 (0.5^5 = 3.1 %, 0.5^6 = 1.6 %)
+    slow = simulate_network([[0.0]], [[1.0]], [[2.5]], pair, x0, steps=8, **kw)  # type: ignore[arg-type]
+    assert slow.settling_time[0, 0] == pytest.approx(0.6)
+    short = simulate_network([[0.0]], [[1.0]], [[2.5]], pair, x0, steps=5, **kw)  # type: ignore[arg-type]
+    assert np.isinf(short.settling_time[0, 0])  # sample 5 (the last) is still above
