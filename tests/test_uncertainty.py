@@ -231,7 +231,9 @@ def test_generic_delta_bound_under_fast_rotation(case) -> None:  # type: ignore[
     # M_k = e^{||A|| Delta} ||e^{A h} B|| <= e^{||A|| Delta} max_h ||e^{A h} B||  (h in [T-hi, T-lo])
     cell = (hi - lo) / (n_grid - 1)
     slope = max(float(np.linalg.norm(zoh_integral(A, B, T - t)[0] @ B, 2)) for t in fine)
-    allowance = cell / 2 * np.exp(np.linalg.norm(A, 2) * cell) * slope * (1 + 1e-9) + 1e-9 * (1 + np.abs(b0c).max())
+    allowance = cell / 2 * np.exp(np.linalg.norm(A, 2) * cell) * slope * (1 + 1e-9) + 1e-9 * (
+        1 + np.abs(b0c).max()
+    )
     assert delta <= grid_max + allowance, (delta, grid_max, allowance)
     unc = delay_uncertainty(A, B, T, rng, form="generic", n_grid=n_grid)
     assert unc.max_F_norm(fine) <= 1.0
@@ -397,11 +399,14 @@ def test_bad_input() -> None:
         delay_uncertainty(A, B, 0.1, (0.0, 0.05), form="paper", zero_eigenvalues="ignore")  # type: ignore[arg-type]
 
 
-def test_compare_forms_numbers_are_the_definitions() -> None:
-    """compare_forms: variation, B0 size, envelope (plain and balanced) and centre distance equal
-    their definitions evaluated here on the same grid; a form that does not apply says why."""
+@pytest.mark.parametrize("B", [[[0.0], [1.0]], [[1.0, 0.0], [0.5, 1.0]]])
+def test_compare_forms_numbers_are_the_definitions(B: list[list[float]]) -> None:
+    """compare_forms: variation, B0 size, envelope (plain and balanced: spectral norms, which a
+    2-input B tells from Frobenius norms), centre distance and envelope ratio equal their
+    definitions evaluated here on the same grid; a form that does not apply says why and has
+    NaN for the numbers that need a decomposition."""
     A = np.array([[0.0, 1.0], [0.0, -2.0]])  # a zero eigenvalue: the paper form refuses it
-    B = np.array([[0.0], [1.0]])
+    B = np.array(B)
     T, rng, n = 0.1, (0.02, 0.08), 31
     res = compare_forms(A, B, T, rng, n_grid=n)
     taus = np.linspace(*rng, n)
@@ -409,8 +414,11 @@ def test_compare_forms_numbers_are_the_definitions() -> None:
     b0c = zoh_integral(A, B, T - 0.05)[1]
     variation = max(float(np.linalg.norm(b - b0c, 2)) for b in B0s)
     size = max(float(np.linalg.norm(b, 2)) for b in B0s)
-    assert not res["paper"].ok and res["paper"].error and np.isnan(res["paper"].envelope)
-    assert res["paper"].variation == pytest.approx(variation, rel=1e-12)
+    p = res["paper"]
+    assert not p.ok and p.form == "paper" and "divides by the eigenvalue" in (p.error or "")
+    assert np.isnan(p.envelope) and np.isnan(p.envelope_balanced) and np.isnan(p.center_distance)
+    assert p.variation == pytest.approx(variation, rel=1e-12)
+    assert p.B0_size == pytest.approx(size, rel=1e-12)
     for form in ("centred", "generic"):
         r = res[form]
         unc = delay_uncertainty(A, B, T, rng, form=form)  # type: ignore[arg-type]
@@ -418,12 +426,20 @@ def test_compare_forms_numbers_are_the_definitions() -> None:
         assert r.ok and r.error is None and r.form == form
         assert r.variation == pytest.approx(variation, rel=1e-12)
         assert r.B0_size == pytest.approx(size, rel=1e-12)
-        assert r.envelope == pytest.approx(np.linalg.norm(unc.D, 2) * np.linalg.norm(unc.E, 2), rel=1e-12)
-        assert r.envelope_balanced == pytest.approx(np.linalg.norm(bal.D, 2) * np.linalg.norm(bal.E, 2), rel=1e-12)
+        assert r.envelope == pytest.approx(
+            np.linalg.norm(unc.D, 2) * np.linalg.norm(unc.E, 2), rel=1e-12
+        )
+        assert r.envelope_balanced == pytest.approx(
+            np.linalg.norm(bal.D, 2) * np.linalg.norm(bal.E, 2), rel=1e-12
+        )
         dist = min(float(np.linalg.norm(unc.B0bar - b, 2)) for b in B0s)
         assert r.center_distance == pytest.approx(dist, rel=1e-9, abs=1e-15)
         assert r.envelope >= r.variation * (1 - 1e-9)  # an envelope covers the variation
+        assert r.envelope_ratio == pytest.approx(r.envelope / variation, rel=1e-12)
     assert set(compare_forms(A, B, T, rng, forms=("generic",), n_grid=5)) == {"generic"}
+    # a constant delay: no variation, so the ratio is undefined (NaN, not a division by zero)
+    const = compare_forms(A, B, T, (0.05, 0.05), forms=("centred",), n_grid=3)["centred"]
+    assert const.variation == 0.0 and np.isnan(const.envelope_ratio)
 
 
 @pytest.mark.parametrize("form", ["centred", "real_jordan", "generic", "paper"])
@@ -443,11 +459,26 @@ def test_balanced_keeps_every_field_and_equalises_the_norms(form: str) -> None:
     for size in unc._block_sizes:  # type: ignore[union-attr]
         dn = np.linalg.norm(bal.D[:, i : i + size])
         en = np.linalg.norm(bal.E[i : i + size, :])
-        if np.linalg.norm(unc.D[:, i : i + size]) > 0 and np.linalg.norm(unc.E[i : i + size, :]) > 0:
+        if (
+            np.linalg.norm(unc.D[:, i : i + size]) > 0
+            and np.linalg.norm(unc.E[i : i + size, :]) > 0
+        ):
             assert dn == pytest.approx(en, rel=1e-12)
         i += size
     np.testing.assert_allclose(bal.D @ bal.E, unc.D @ unc.E, rtol=1e-12, atol=1e-15)
-    for name in ("A", "B", "T", "form", "B0bar", "B1bar", "eigenvalues", "S", "a", "_block_sizes", "tau_range"):
+    for name in (
+        "A",
+        "B",
+        "T",
+        "form",
+        "B0bar",
+        "B1bar",
+        "eigenvalues",
+        "S",
+        "a",
+        "_block_sizes",
+        "tau_range",
+    ):
         a, b = getattr(unc, name), getattr(bal, name)
         if a is None:
             assert b is None, name
@@ -476,3 +507,453 @@ def test_generic_delta_bound_names_bad_input_and_accepts_two_points() -> None:
     delta2, grid2 = generic_delta_bound(A, B, 0.1, (0.0, 0.05), n_grid=2)  # the two ends only
     delta, _ = generic_delta_bound(A, B, 0.1, (0.0, 0.05))
     assert delta2 >= delta > 0 and delta2 >= grid2
+
+
+# ---------------------------------------------------------------------------------------------
+# fields of the decomposition, thresholds and messages (mutation-testing round 2)
+# ---------------------------------------------------------------------------------------------
+
+EPS = float(np.finfo(float).eps)
+
+
+def _nonnormal(spectrum: list[float], seed: int) -> np.ndarray:
+    """``A = M diag(spectrum) M^-1`` with a seeded Gaussian ``M`` (a non-normal A)."""
+    M = np.random.default_rng(seed).normal(size=(len(spectrum), len(spectrum)))
+    return M @ np.diag(spectrum) @ np.linalg.inv(M)
+
+
+@pytest.mark.parametrize("form", ["paper", "centred"])
+def test_diagonal_forms_report_their_eigenbasis(form: str) -> None:
+    """paper/centred: ``eigenvalues`` ascending, ``S`` a unit-column eigenvector basis
+    (``A S = S diag(lambda)``), block sizes one per eigenvalue; generic has none of them."""
+    A = _nonnormal([-0.5, -3.0, -1.0], seed=1)
+    B = np.array([[1.0, 0.0], [0.5, 1.0], [0.0, 2.0]])
+    unc = delay_uncertainty(A, B, 0.5, (0.1, 0.3), form=form)  # type: ignore[arg-type]
+    lam, S = unc.eigenvalues, unc.S
+    assert lam is not None and S is not None
+    # eigenvalues of a cond(M) ~ 10 matrix: round-off ~1e-14
+    np.testing.assert_allclose(lam, [-3.0, -1.0, -0.5], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(S, axis=0), 1.0, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(A @ S, S @ np.diag(lam), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(unc.E, np.linalg.solve(S, B), rtol=0, atol=1e-12)
+    assert unc._block_sizes == (1, 1, 1)
+    gen = delay_uncertainty(A, B, 0.5, (0.1, 0.3), form="generic")
+    assert gen.eigenvalues is None and gen.S is None and gen.a is None
+    assert gen._block_sizes is None
+    # generic: D = delta I_n (n x n), E = I_m (m x m), delta the guaranteed bound
+    delta, _ = generic_delta_bound(A, B, 0.5, (0.1, 0.3))
+    np.testing.assert_array_equal(gen.D, delta * np.eye(3))
+    np.testing.assert_array_equal(gen.E, np.eye(2))
+
+
+def test_repeated_eigenvalue_split_by_round_off_is_one_real_cluster() -> None:
+    """A diagonalisable non-normal A with eigenvalue -1 of multiplicity 3: LAPACK returns
+    -1 +- 2.6e-16 i for two of them (seed 3); the centred and real_jordan forms treat the three
+    as one real cluster (equal eigenvalues, no complex pair) and reconstruct B0, B1."""
+    A = _nonnormal([-1.0, -1.0, -1.0, -2.0], seed=3)
+    assert np.any(np.linalg.eigvals(A).imag != 0)  # the round-off split this test is about
+    B = np.array([[1.0], [0.0], [2.0], [-1.0]])
+    T, rng = 0.5, (0.1, 0.3)
+    for form in ("centred", "real_jordan"):
+        unc = delay_uncertainty(A, B, T, rng, form=form)  # type: ignore[arg-type]
+        lam = np.asarray(unc.eigenvalues)
+        assert lam.shape == (4,) and np.all(lam.imag == 0)
+        # the cluster's value is one Rayleigh quotient, shared exactly by its members
+        assert lam[1] == lam[2] == lam[3]
+        np.testing.assert_allclose(lam.real, [-2.0, -1.0, -1.0, -1.0], rtol=0, atol=1e-12)
+        S = unc.S
+        assert S is not None
+        np.testing.assert_allclose(A @ S, S @ np.diag(lam.real), rtol=0, atol=1e-12)
+        assert unc.a is None  # real_jordan without complex pairs has no constants a_j
+        _check_reconstruction(unc, [0.1, 0.17, 0.3])
+
+
+def _two_pair_plant() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eigenvalues 0 (real), -0.5 +- 2i and 0.4 +- 1i, built as ``M J M^-1`` (J the real
+    Jordan form in the library's order: real first, pairs sorted by (sigma, omega))."""
+    J = np.zeros((5, 5))
+    J[1:3, 1:3] = [[-0.5, 2.0], [-2.0, -0.5]]
+    J[3:5, 3:5] = [[0.4, 1.0], [-1.0, 0.4]]
+    M = np.random.default_rng(7).normal(size=(5, 5))
+    A = M @ J @ np.linalg.inv(M)
+    B = np.random.default_rng(8).normal(size=(5, 2))
+    return A, B, J
+
+
+def test_real_jordan_two_complex_pairs() -> None:
+    """real_jordan with two complex pairs after a real eigenvalue: eigenvalue order, the real
+    similarity ``S^-1 A S = J``, the default a_j (T - tau_max for sigma < 0, T - tau_min for
+    sigma > 0), each 2x2 block ``F_j = e^{J_j (T - tau - a_j)}`` (scipy's expm as reference)
+    and the reconstruction."""
+    from scipy.linalg import expm
+
+    A, B, J = _two_pair_plant()
+    T, (lo, hi) = 0.5, (0.1, 0.4)
+    unc = delay_uncertainty(A, B, T, (lo, hi), form="real_jordan")
+    expected = np.array([0.0, -0.5 + 2j, -0.5 - 2j, 0.4 + 1j, 0.4 - 1j])
+    lam = np.asarray(unc.eigenvalues)
+    assert lam.shape == (5,)
+    np.testing.assert_allclose(lam, expected, rtol=0, atol=1e-12)
+    assert unc.a is not None
+    np.testing.assert_allclose(unc.a, [T - hi, T - lo], rtol=0, atol=1e-15)
+    assert unc._block_sizes == (1, 2, 2)
+    S = unc.S
+    assert S is not None
+    np.testing.assert_allclose(np.linalg.solve(S, A @ S), J, rtol=0, atol=1e-10)
+    for tau in (lo, 0.25, hi):
+        F = unc.F(tau)
+        assert F.shape == (5, 5)
+        for k, j in ((1, 0), (3, 1)):
+            Jj = J[k : k + 2, k : k + 2]
+            np.testing.assert_allclose(
+                F[k : k + 2, k : k + 2], expm(Jj * (T - tau - unc.a[j])), rtol=0, atol=1e-14
+            )
+        off = F.copy()
+        off[1:3, 1:3] = off[3:5, 3:5] = 0.0
+        off[0, 0] = 0.0
+        assert np.all(off == 0.0)  # block diagonal
+        assert F[0, 0] == pytest.approx(1.0 - 2.0 * (tau - lo) / (hi - lo), abs=1e-12)
+    _check_reconstruction(unc, [lo, 0.13, 0.25, hi])
+    _check_balanced(unc)
+
+
+def test_real_jordan_user_constants() -> None:
+    """real_jordan with the caller's a_j: admissible ones reconstruct, a_j on the wrong side of
+    T - tau_max / T - tau_min is refused naming the complex pair, and a for a real-only A is refused."""
+    A, B, _ = _two_pair_plant()
+    T, (lo, hi) = 0.5, (0.1, 0.4)
+    ok = delay_uncertainty(A, B, T, (lo, hi), form="real_jordan", a=[0.0, 0.45])
+    assert ok.a is not None and np.array_equal(ok.a, [0.0, 0.45])
+    _check_reconstruction(ok, [lo, 0.2, hi])
+    with pytest.raises(
+        ValueError, match=r"a\[0\] = 0.2 breaks .* complex pair with real part -0.5 < 0"
+    ):
+        delay_uncertainty(A, B, T, (lo, hi), form="real_jordan", a=[0.2, 0.45])
+    with pytest.raises(
+        ValueError, match=r"a\[1\] = 0.3 breaks .* complex pair with real part 0.4 > 0"
+    ):
+        delay_uncertainty(A, B, T, (lo, hi), form="real_jordan", a=[0.0, 0.3])
+    with pytest.raises(ValueError, match=r"length 2 \(one per complex pair\)"):
+        delay_uncertainty(A, B, T, (lo, hi), form="real_jordan", a=[0.0])
+    with pytest.raises(ValueError, match="no complex eigenvalue pairs"):
+        delay_uncertainty(np.diag([-1.0, -2.0]), np.ones((2, 1)), T, (lo, hi), "real_jordan", a=0.0)
+    real = delay_uncertainty(np.diag([-1.0, -2.0]), np.ones((2, 1)), T, (lo, hi), "real_jordan")
+    assert real.a is None
+    assert np.asarray(real.eigenvalues).shape == (2,)
+
+
+def test_paper_form_constants_scalar_nan_and_slack() -> None:
+    """paper form: a scalar a is used for every eigenvalue; NaN is refused by name; the
+    admissibility test has a slack of 1e-12 T (accepted inside, refused just past it)."""
+    A = np.diag([-2.0, 1.0])
+    B = np.array([[1.0], [1.0]])
+    T, (lo, hi) = 0.5, (0.1, 0.3)
+    slack = 1e-12 * T
+    neg = delay_uncertainty(np.diag([-2.0, -1.0]), B, T, (lo, hi), form="paper", a=0.15)
+    assert neg.a is not None and np.array_equal(neg.a, [0.15, 0.15])
+    _check_reconstruction(neg, [lo, 0.2, hi])
+    with pytest.raises(ValueError, match="a contains NaN or inf"):
+        delay_uncertainty(A, B, T, (lo, hi), form="paper", a=[np.nan, 0.4])
+    inside = delay_uncertainty(
+        A, B, T, (lo, hi), form="paper", a=[T - hi + 0.5 * slack, T - lo - 0.5 * slack]
+    )
+    assert inside.max_F_norm([lo, hi]) <= 1.0 + 1e-12
+    with pytest.raises(
+        ValueError,
+        match=r"a\[0\] = .* for the eigenvalue with real part -2 < 0: need a_i <= T - tau_max = 0.2",
+    ):
+        delay_uncertainty(A, B, T, (lo, hi), form="paper", a=[T - hi + 2 * slack, T - lo])
+    with pytest.raises(
+        ValueError,
+        match=r"a\[1\] = .* for the eigenvalue with real part 1 > 0: need a_i >= T - tau_min = 0.4",
+    ):
+        delay_uncertainty(A, B, T, (lo, hi), form="paper", a=[T - hi, T - lo - 2 * slack])
+
+
+def test_paper_form_zero_threshold_and_unreliable_message() -> None:
+    """paper form: |lambda| <= 64 eps max(1, ||A||) counts as zero (refused, or centred in the
+    hybrid); just above it the -1/lambda cancellation is caught by the self-check, whose
+    message names the form, the error, the tolerance and cond(S)."""
+    B = np.ones((2, 1))
+    T, rng = 0.5, (0.1, 0.3)
+    below = np.diag([-1.0, 63 * EPS])  # ||A||_2 = 1
+    above = np.diag([-1.0, 65 * EPS])
+    with pytest.raises(ValueError, match=r"eigenvalue\(s\) \[.*\] ~ 0; use form='centred'"):
+        delay_uncertainty(below, B, T, rng, form="paper")
+    hyb = delay_uncertainty(below, B, T, rng, form="paper", zero_eigenvalues="centred")
+    _check_reconstruction(hyb, [0.1, 0.2, 0.3])
+    # the threshold scales with ||A||: with ||A||_2 = 4 it is 256 eps, so 65 eps is zero again
+    hyb4 = delay_uncertainty(
+        np.diag([-4.0, 65 * EPS]), B, T, rng, "paper", zero_eigenvalues="centred"
+    )
+    _check_reconstruction(hyb4, [0.1, 0.3])
+    for ze in ("raise", "centred"):
+        with pytest.raises(
+            ValueError,
+            match=r"^form='paper' is numerically unreliable for this A: relative reconstruction "
+            r"error \S+ > 1e-09 \(cond\(S\) = 1\.00e\+00\); use form='generic'",
+        ):
+            delay_uncertainty(above, B, T, rng, form="paper", zero_eigenvalues=ze)  # type: ignore[arg-type]
+
+
+def test_paper_hybrid_zero_entries_are_centred() -> None:
+    """paper form with zero_eigenvalues='centred': the zero eigenvalue's entry follows the
+    centred rule exactly -- f = +1 at tau_min, -1 at tau_max, 0 at the midpoint, its D column
+    S e_i (tau_max - tau_min)/2 -- its a_i is unused (NaN); a constant delay gives f = 0."""
+    A = np.array([[0.0, 1.0], [0.0, -2.0]])  # eigenvalues (-2, 0) ascending
+    B = np.array([[0.0], [1.0]])
+    T, (lo, hi) = 0.1, (0.02, 0.08)
+    unc = delay_uncertainty(A, B, T, (lo, hi), form="paper", zero_eigenvalues="centred")
+    assert unc.eigenvalues is not None and unc.S is not None and unc.a is not None
+    np.testing.assert_allclose(unc.eigenvalues, [-2.0, 0.0], rtol=0, atol=1e-15)
+    assert unc.F(lo)[1, 1] == pytest.approx(1.0, abs=1e-12)
+    assert unc.F(hi)[1, 1] == pytest.approx(-1.0, abs=1e-12)
+    assert unc.F(0.05)[1, 1] == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(unc.D[:, 1], unc.S[:, 1] * 0.03, rtol=1e-12, atol=1e-16)
+    assert np.isnan(unc.a[1]) and unc.a[0] == pytest.approx(T - hi, abs=1e-15)
+    # the nonzero entry keeps the paper's F = e^{lambda (T - tau - a)} with a = T - tau_max
+    assert unc.F(lo)[0, 0] == pytest.approx(np.exp(-2.0 * (hi - lo)), rel=1e-12)
+    _check_reconstruction(unc, [lo, 0.05, hi])
+    const = delay_uncertainty(A, B, T, (0.05, 0.05), form="paper", zero_eigenvalues="centred")
+    assert const.F(0.05)[1, 1] == 0.0
+    _check_reconstruction(const, [0.05])
+
+
+def _check_balanced(unc: DelayUncertainty) -> None:
+    """balanced(): per block of F equal Frobenius norms of D's columns and E's rows (blocks with
+    a zero side keep scale 1), the same D E product, B0, B1, F, and every other field."""
+    bal = unc.balanced()
+    i = 0
+    assert unc._block_sizes is not None
+    for size in unc._block_sizes:
+        d0 = np.linalg.norm(unc.D[:, i : i + size])
+        e0 = np.linalg.norm(unc.E[i : i + size, :])
+        dn = np.linalg.norm(bal.D[:, i : i + size])
+        en = np.linalg.norm(bal.E[i : i + size, :])
+        if d0 > 0 and e0 > 0:
+            assert dn == pytest.approx(en, rel=1e-12)
+            # the scale is a positive scalar per block: D's block is a positive multiple
+            s = np.sqrt(e0 / d0)
+            np.testing.assert_allclose(
+                bal.D[:, i : i + size], s * unc.D[:, i : i + size], rtol=1e-14
+            )
+        else:
+            np.testing.assert_array_equal(bal.D[:, i : i + size], unc.D[:, i : i + size])
+            np.testing.assert_array_equal(bal.E[i : i + size, :], unc.E[i : i + size, :])
+        i += size
+    np.testing.assert_allclose(bal.D @ bal.E, unc.D @ unc.E, rtol=1e-12, atol=1e-15)
+    for name in ("A", "B", "B0bar", "B1bar", "eigenvalues", "S", "a"):
+        a, b = getattr(unc, name), getattr(bal, name)
+        assert (b is None) if a is None else np.array_equal(a, b, equal_nan=True), name
+    assert (bal.form, bal.T, bal.tau_range, bal._block_sizes) == (
+        unc.form,
+        unc.T,
+        unc.tau_range,
+        unc._block_sizes,
+    )
+    lo, hi = unc.tau_range
+    for tau in np.linspace(lo, hi, 5):
+        np.testing.assert_allclose(bal.F(tau), unc.F(tau), rtol=0, atol=1e-14)
+        scale = max(1.0, float(np.linalg.norm(unc.B0bar + unc.B1bar, 2)))
+        np.testing.assert_allclose(bal.B0(tau), unc.B0(tau), rtol=0, atol=1e-13 * scale)
+        np.testing.assert_allclose(bal.B1(tau), unc.B1(tau), rtol=0, atol=1e-13 * scale)
+
+
+def test_balanced_block_with_zero_input_direction() -> None:
+    """A mode the input does not excite (a zero row of E) keeps scale 1 in balanced() (no
+    division by zero); the other block is balanced."""
+    A = np.array([[-1.0, 0.0], [0.0, -3.0]])
+    B = np.array([[0.0], [2.0]])  # only the -3 mode is driven: E = [[2], [0]] in ascending order
+    unc = delay_uncertainty(A, B, 0.5, (0.1, 0.3), form="centred")
+    assert np.linalg.norm(unc.E[1]) == 0.0 and np.linalg.norm(unc.D[:, 1]) > 0
+    _check_balanced(unc)
+    bal = unc.balanced()
+    assert np.all(np.isfinite(bal.D)) and np.all(np.isfinite(bal.E))
+
+
+def test_reconstruction_error_is_the_relative_2_norm_error() -> None:
+    """reconstruction_error: ``max(||B0rec - B0||_2, ||B1rec - B1||_2) / scale`` with
+    ``scale = max(||B0bar + B1bar||_2, max_tau ||B0(tau)||_2)`` -- checked with known rank-2
+    perturbations of B0bar / B1bar (2-norm != Frobenius) on two plants: one where B_T
+    dominates the scale, and a rotation with omega T = 2 pi where B_T ~ 0 and max ||B0|| sets it."""
+    from dataclasses import replace
+
+    P = np.array([[3e-3, 0.0], [0.0, 1e-3]])  # ||P||_2 = 3e-3, ||P||_F = 3.16e-3
+    w = 2 * np.pi / 0.5
+    cases = [
+        (np.diag([-1.0, -2.0]), np.eye(2)),  # ||B_T|| > ||B0(tau)|| for every tau
+        (np.array([[0.0, w], [-w, 0.0]]), np.eye(2)),  # a full turn: B_T = 0
+    ]
+    taus = [0.1, 0.2, 0.3]
+    for A, B in cases:
+        unc = delay_uncertainty(A, B, 0.5, (0.1, 0.3), form="generic")
+        BT = zoh_integral(A, B, 0.5)[1]
+        b0max = max(float(np.linalg.norm(zoh_integral(A, B, 0.5 - t)[1], 2)) for t in taus)
+        for field_name, other in (("B0bar", 0.5 * P), ("B1bar", 0.5 * P)):
+            # perturb one part by P (and the other by P/2 on the other side of the check)
+            bad = replace(unc, **{field_name: getattr(unc, field_name) + P})
+            other_name = "B1bar" if field_name == "B0bar" else "B0bar"
+            bad = replace(bad, **{other_name: getattr(bad, other_name) + other})
+            scale = max(float(np.linalg.norm(BT + 1.5 * P, 2)), b0max)
+            # exact decomposition error (~1e-16) plus the planted one, relative 1e-9
+            assert bad.reconstruction_error(taus) == pytest.approx(3e-3 / scale, rel=1e-9)
+        assert unc.reconstruction_error(taus) <= 1e-13
+
+
+def test_max_F_norm_is_the_spectral_norm_maximum() -> None:
+    """max_F_norm is the max of ||F(tau)||_2: the centred F(tau_min) = I (3x3) has norm exactly
+    1 (Frobenius would be sqrt 3), the midpoint less; the order of the delays does not matter."""
+    A = _nonnormal([-0.5, -3.0, -1.0], seed=1)
+    unc = delay_uncertainty(A, np.ones((3, 1)), 0.5, (0.1, 0.3), form="centred")
+    assert unc.max_F_norm([0.2, 0.1]) == pytest.approx(1.0, abs=1e-12)
+    assert unc.max_F_norm([0.2]) < 0.9
+
+
+def test_delay_slack_and_exact_clamp() -> None:
+    """F(tau) accepts delays up to 1e-12 T outside the range and refuses beyond it, naming tau and
+    the range; exact() clamps such a delay into [0, T] (B0(T) and B1(0) are exactly zero)."""
+    A, B = np.diag([-1.0, -2.0]), np.ones((2, 1))
+    T = 0.1
+    slack = 1e-12 * T
+    unc = delay_uncertainty(A, B, T, (0.02, 0.05))
+    unc.F(0.05 + 0.5 * slack)
+    unc.F(0.02 - 0.5 * slack)
+    for tau in (0.05 + 2 * slack, 0.02 - 2 * slack):
+        with pytest.raises(
+            ValueError, match=r"tau = \S+ lies outside the decomposition's range \[0.02, 0.05\]"
+        ):
+            unc.F(tau)
+    with pytest.raises(ValueError, match="tau must be finite"):
+        unc.F(float("nan"))
+    full = delay_uncertainty(A, B, T, (0.0, T))
+    b0, b1 = full.exact(T + 0.5 * slack)
+    assert np.all(b0 == 0.0)
+    np.testing.assert_allclose(b1, zoh_integral(A, B, T)[1], rtol=1e-14)
+    b0, b1 = full.exact(-0.5 * slack)
+    assert np.all(b1 == 0.0)
+    np.testing.assert_allclose(b0, zoh_integral(A, B, T)[1], rtol=1e-14)
+
+
+def test_range_names_its_bad_end() -> None:
+    """tau_range: a NaN end is refused naming tau_min / tau_max; the range message explains it
+    must be a fractional delay range in [0, T]."""
+    A, B = np.diag([-1.0, -2.0]), np.ones((2, 1))
+    with pytest.raises(ValueError, match="tau_min must be finite"):
+        delay_uncertainty(A, B, 0.1, (float("nan"), 0.05))
+    with pytest.raises(ValueError, match="tau_max must be finite"):
+        delay_uncertainty(A, B, 0.1, (0.0, float("nan")))
+    with pytest.raises(
+        ValueError,
+        match=r"must satisfy 0 <= tau_min <= tau_max <= T = 0.1 \(a fractional delay range; "
+        r"for a long delay pass tau' = tau - \(m-1\)T\)",
+    ):
+        delay_uncertainty(A, B, 0.1, (0.0, 0.2))
+    with pytest.raises(
+        ValueError, match=r"tau_range must be a pair \(tau_min, tau_max\), got \(0.1,\)"
+    ):
+        delay_uncertainty(A, B, 0.1, (0.1,))
+    # both ends of [0, T] and a zero-width range are admissible
+    _check_reconstruction(delay_uncertainty(A, B, 0.1, (0.0, 0.1)), [0.0, 0.1])
+    with pytest.raises(ValueError, match="has no constants a_i; pass a=None"):
+        delay_uncertainty(A, B, 0.1, (0.0, 0.05), form="generic", a=[0.0, 0.0])
+
+
+# --------------------------------------------------------------------------- generic_delta_bound
+
+
+def _documented_grid_bound(
+    A: np.ndarray, B: np.ndarray, T: float, lo: float, hi: float, n_grid: int
+) -> tuple[float, float]:
+    """The documented construction of generic_delta_bound, evaluated independently (one
+    zoh_integral per grid point, no recurrence): cells [h_j, h_{j+1}] of h = T - tau,
+    ``M_j = e^{||A|| Delta} ||e^{A h_j} B||``, ``delta = max_j (L_j + R_j + Delta M_j)/2``
+    ``+ 2 ulp(T) max M + 1e-12 max ||B0||``; and the grid maximum of ``||B0 - B0(tau_c)||``."""
+    width = (hi - lo) / (n_grid - 1)
+    hs = [(T - hi) + j * width for j in range(n_grid - 1)] + [T - lo]
+    b0c = zoh_integral(A, B, T - 0.5 * (lo + hi))[1]
+    pts = [zoh_integral(A, B, h) for h in hs]
+    dist = np.array([np.linalg.norm(g - b0c, 2) for _, g in pts])
+    M = np.exp(np.linalg.norm(A, 2) * width) * np.array(
+        [np.linalg.norm(P @ B, 2) for P, _ in pts[:-1]]
+    )
+    cell = 0.5 * (dist[:-1] + dist[1:] + width * M)
+    size = max(float(np.linalg.norm(g, 2)) for _, g in pts)
+    return float(cell.max() + 2 * np.spacing(T) * M.max() + 1e-12 * size), float(dist.max())
+
+
+def test_generic_delta_bound_is_the_documented_grid_construction() -> None:
+    """generic_delta_bound's grid branch equals its documented per-cell bound (an independent
+    evaluation, no recurrence; relative 1e-12: the library's recurrence re-anchors every 32
+    steps, so it carries ~32 ulps), for a 2-input B (2-norm != Frobenius) and a grid longer
+    than one re-anchoring interval; and it covers a brute-force maximum on a fine grid."""
+    A = np.array([[-0.3, 4.0, 0.0], [-4.0, -0.3, 1.0], [0.0, 0.0, 0.8]])
+    B = np.array([[1.0, 0.0], [0.0, 2.0], [1.0, 1.0]])
+    T, (lo, hi) = 0.5, (0.05, 0.45)
+    for n_grid in (2, 9, 40):
+        delta, grid_max = generic_delta_bound(A, B, T, (lo, hi), n_grid=n_grid)
+        ref_delta, ref_max = _documented_grid_bound(A, B, T, lo, hi, n_grid)
+        assert delta == pytest.approx(ref_delta, rel=1e-12), n_grid
+        assert grid_max == pytest.approx(ref_max, rel=1e-12), n_grid
+    b0c = zoh_integral(A, B, T - 0.5 * (lo + hi))[1]
+    fine = np.linspace(lo, hi, 401)
+    true_max = max(float(np.linalg.norm(zoh_integral(A, B, T - t)[1] - b0c, 2)) for t in fine)
+    delta, _ = generic_delta_bound(A, B, T, (lo, hi), n_grid=40)
+    # sound, and within the O(1/n_grid) documented over-estimate (here < 10 %)
+    assert true_max <= delta <= 1.1 * true_max
+
+
+def test_generic_delta_bound_constant_delay_is_the_rounding_allowance() -> None:
+    """A constant delay (width <= 1e-9 T): delta = reach M0 + 1e-12 ||B0(tau_c)|| with reach the
+    distance to the range ends plus 2 ulp(T) (rounding of h = T - tau) and
+    ``M0 = e^{||A|| w} ||e^{A (T - tau_max)} B||_2``; at tau = T, B0 = 0 exactly, so delta is the
+    rounding allowance 2 ulp(T) ||B||_2 alone.  The grid maximum of this branch is 0 (no grid)."""
+    A = np.diag([-1.0, -2.0])
+    B = np.diag([3.0, 1.0])  # ||B||_2 = 3, ||B||_F = sqrt(10)
+    T = 0.5
+    delta, grid_max = generic_delta_bound(A, B, T, (T, T))
+    assert grid_max == 0.0
+    assert delta == pytest.approx(2 * np.spacing(T) * 3.0, rel=1e-12)
+    # tau = 0.2: h = 0.3, e^{A h} B = diag(3 e^{-0.3}, e^{-0.6}), B0c = diag(3(1 - e^{-0.3}), (1 - e^{-0.6})/2)
+    delta, grid_max = generic_delta_bound(A, B, T, (0.2, 0.2))
+    expected = 2 * np.spacing(T) * 3 * np.exp(-0.3) + 1e-12 * 3 * -np.expm1(-0.3)
+    assert grid_max == 0.0 and delta == pytest.approx(expected, rel=1e-12)
+
+
+def test_generic_delta_bound_tiny_range_is_tight() -> None:
+    """Scalar plant, range of width 1e-10 T (the constant-delay branch): delta covers the exact
+    variation ``|b| e^{a (T - tau_max)} |expm1(a w/2)| / |a|`` and exceeds it by no more than the
+    documented allowances (relative 1e-4 for the float midpoint, ~ulp(0.3)/w, plus
+    1e-12 ||B0c|| and 2 ulp(T) M0)."""
+    a, b, T = -1.0, 100.0, 1.0
+    lo = 0.3
+    hi = lo + 1e-10 * T
+    w = hi - lo
+    delta, grid_max = generic_delta_bound([[a]], [[b]], T, (lo, hi))
+    assert grid_max == 0.0
+    true_max = abs(b) * np.exp(a * (T - hi)) * abs(np.expm1(a * w / 2)) / abs(a)
+    b0c = b * np.expm1(a * (T - 0.5 * (lo + hi))) / a
+    slack = 1e-12 * abs(b0c) + 2 * np.spacing(T) * abs(b) * 1.01
+    assert true_max <= delta <= true_max * (1 + 1e-4) + slack
+
+
+def test_generic_delta_bound_branch_boundary() -> None:
+    """The constant-delay branch is taken for width <= 1e-9 T (grid maximum 0) and not beyond."""
+    A, B, T = np.diag([-1.0, -2.0]), np.ones((2, 1)), 0.5
+    _, at = generic_delta_bound(A, B, T, (0.0, 1e-9 * T))
+    _, past = generic_delta_bound(A, B, T, (0.0, 2e-9 * T))
+    assert at == 0.0 and past > 0.0
+
+
+@pytest.mark.parametrize("rng", [(0.1, 0.4), (0.2, 0.2)])
+def test_generic_delta_bound_is_homogeneous_in_B(rng: tuple[float, float]) -> None:
+    """B0 is linear in B, and every term of the bound (cell bounds, rounding, the 1e-12 relative
+    allowance) scales with it: delta(c B) = c delta(B) for c = 1e-6 and 1e6 (relative 1e-9: the
+    block exponential's scaling parameters change with ||B||, round-off ~1e-14)."""
+    A = np.array([[-0.5, 2.0], [-1.0, 0.3]])
+    B = np.array([[1.0, 0.5], [0.0, 1.0]])
+    T = 0.5
+    d1, g1 = generic_delta_bound(A, B, T, rng, n_grid=9)
+    for c in (1e-6, 1e6):
+        dc, gc = generic_delta_bound(A, c * B, T, rng, n_grid=9)
+        assert dc == pytest.approx(c * d1, rel=1e-9), c
+        assert gc == pytest.approx(c * g1, rel=1e-9, abs=0.0), c
