@@ -357,3 +357,60 @@ def test_bad_matrices() -> None:
         zoh_integral([[0.0]], [[1.0]], -1.0)
     with pytest.raises(ValueError, match="without G"):
         discretize_delayed([[-1.0]], [[1.0]], 1.0, 0.5).step([1.0], [0.0], [0.0], w=[1.0])
+
+
+# ---------------------------------------------------------------------------------------------
+# the noise input G, one step by hand, argument messages
+# ---------------------------------------------------------------------------------------------
+
+
+def test_noise_input_closed_form_scalar() -> None:
+    """Scalar plant a = -2, b = 3, g = 0.5, T = 0.5: Gd = (e^{aT} - 1)/a g and BT = (e^{aT} - 1)/a b,
+    from discretize and from discretize_delayed (any delay: Gd does not depend on it)."""
+    a, b, g, T = -2.0, 3.0, 0.5, 0.5
+    phi = np.expm1(a * T) / a
+    Ad, BT, Gd = discretize([[a]], [[b]], T, G=[[g]])
+    assert Gd is not None
+    assert Ad[0, 0] == pytest.approx(np.exp(a * T), rel=1e-15)
+    assert BT[0, 0] == pytest.approx(phi * b, rel=1e-14)
+    assert Gd[0, 0] == pytest.approx(phi * g, rel=1e-14)
+    for tau in (0.0, 0.2, 0.7):
+        d = discretize_delayed([[a]], [[b]], T, tau, G=[[g]])
+        assert d.Gd is not None and d.Gd[0, 0] == pytest.approx(phi * g, rel=1e-14)
+        assert d.BT[0, 0] == pytest.approx(phi * b, rel=1e-14)
+    # two noise channels and two inputs: the split of the stacked [B, G] integral by columns
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    G2 = np.array([[1.0, 0.0], [0.0, 2.0]])
+    _, BT2, Gd2 = discretize(A, B, 0.3, G=G2)
+    # double integrator: int_0^T e^{As} ds = [[T, T^2/2], [0, T]]
+    Phi = np.array([[0.3, 0.045], [0.0, 0.3]])
+    np.testing.assert_allclose(BT2, Phi @ B, rtol=1e-14)
+    np.testing.assert_allclose(Gd2, Phi @ G2, rtol=1e-14)
+    with pytest.raises(ValueError, match="^G must have 2 rows"):
+        discretize(A, B, 0.3, G=np.ones((3, 1)))
+
+
+def test_step_by_hand_and_its_messages() -> None:
+    """step(x, u_new, u_old, w) = Ad x + B0 u_new + B1 u_old + Gd w; each vector is named when
+    it has the wrong length or a NaN, and lists of integers are accepted."""
+    d = discretize_delayed([[-2.0]], [[3.0]], 0.5, 0.2, G=[[0.5]])
+    x, un, uo, w = 2.0, -1.0, 4.0, 3.0
+    exp = d.Ad[0, 0] * x + d.B0[0, 0] * un + d.B1[0, 0] * uo + d.Gd[0, 0] * w  # type: ignore[index]
+    out = d.step([2], [-1], [4], [3])
+    assert out.dtype == np.float64 and out.shape == (1,)
+    assert out[0] == pytest.approx(exp, rel=1e-15)
+    assert d.step([x], [un], [uo])[0] == pytest.approx(exp - d.Gd[0, 0] * w, rel=1e-15)  # type: ignore[index]
+    for kw, name in (
+        (dict(x=[1.0, 2.0]), "x"),
+        (dict(u_new=[1.0, 2.0]), "u_new"),
+        (dict(u_old=[1.0, 2.0]), "u_old"),
+        (dict(w=[1.0, 2.0]), "w"),
+    ):
+        args = dict(x=[x], u_new=[un], u_old=[uo], w=[w]) | kw
+        with pytest.raises(ValueError, match=f"^{name} must have length 1, got length 2"):
+            d.step(**args)
+    with pytest.raises(ValueError, match="^x contains NaN"):
+        d.step([np.nan], [un], [uo])
+    with pytest.raises(ValueError, match="^w given but the discretisation was built without G"):
+        discretize_delayed([[-1.0]], [[1.0]], 1.0, 0.5).step([1.0], [0.0], [0.0], w=[1.0])
