@@ -16,6 +16,7 @@ and its one-axis version for the property test.
 
 from __future__ import annotations
 
+import time
 import warnings
 
 import numpy as np
@@ -410,7 +411,20 @@ def test_batch_with_different_link_failures_and_rules_equals_each_network_alone(
     x0 = np.concatenate([rng.uniform(-3, 3, (3, 3, 1)), rng.uniform(-0.5, 0.5, (3, 3, 1))], axis=2)
     xh0 = x0.copy()
     xh0[..., 1] = 0.0
+    t0 = time.perf_counter()
     batch = simulate_batch(nets, rules, x0, xh0, 0.7, n_eval=15, dt=2e-3, kernel=kernel)
+    elapsed = time.perf_counter() - t0
+    # each network's own step grid: ceil(gap / dt) steps between consecutive stops
+    steps = [
+        float(np.sum(np.ceil(np.diff([0.0, *n.switch_times(0.7), 0.7]) / 2e-3 - 1e-9)))
+        for n in nets
+    ]
+    for b in range(3):
+        assert 0.0 < batch[b].stats["wall_time"] <= elapsed and batch[b].stats["dt"] == 2e-3
+        if kernel == "numpy":
+            assert batch[b].stats["n_steps"] == steps[b]
+        else:
+            assert batch[b].stats["n_steps_batch"] == sum(steps)
     for b in range(3):
         alone = simulate_batch(
             [nets[b]], rules[b], x0[b], xh0[b], 0.7, n_eval=15, dt=2e-3, kernel=kernel

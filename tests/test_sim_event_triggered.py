@@ -1038,3 +1038,29 @@ def test_a_finite_time_blow_up_is_reported_by_both_simulators() -> None:
         simulate_reference(net, rule, x0, x0, 1.0)
     with pytest.raises(FloatingPointError, match="non-finite"):
         simulate(net, rule, x0, x0, 1.0, dt=1e-3)
+
+
+def test_cost_counters_follow_the_documented_cost_per_event() -> None:
+    """n_rhs = 1 (t = 0) + 4 per RK4 step + per trigger instant 1 (quartic: f at c) or 5 (restep:
+    a re-step and a restart); wall_time lies inside the measured duration of the call."""
+    import time
+
+    x0, xh0 = _auv_initial()
+    for es, per_event in (("quartic", 1), ("restep", 5)):
+        t0 = time.perf_counter()
+        res = simulate(_network(A_STAR), _rule(), x0, xh0, 0.5, dt=DT, event_state=es)
+        elapsed = time.perf_counter() - t0
+        trig = res.event_cause == CAUSES.index("trigger")
+        instants = np.unique(res.event_time[trig]).size
+        assert instants > 10
+        assert res.stats["n_rhs"] == 1 + 4 * res.stats["n_steps"] + per_event * instants
+        assert res.stats["n_steps"] >= 0.5 / DT  # at least the regular grid
+        assert 0.0 < res.stats["wall_time"] <= elapsed
+        assert res.method == f"rk4-hermite-{es}" and res.stats["dt"] == DT
+    t0 = time.perf_counter()
+    ref = simulate_reference(_network(A_STAR), _rule(), x0, xh0, 0.2)
+    assert 0.0 < ref.stats["wall_time"] <= time.perf_counter() - t0
+    # one solve per restart: the initial one and one after each trigger instant
+    trig = ref.event_cause == CAUSES.index("trigger")
+    assert ref.stats["n_solves"] == 1 + np.unique(ref.event_time[trig]).size
+    assert ref.stats["n_rhs"] > 10 * ref.stats["n_solves"]
