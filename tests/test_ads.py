@@ -862,3 +862,101 @@ def test_p_symmetry_check_boundary() -> None:
     assert best_alphas([0.5 * np.eye(2)], at)[0] == pytest.approx(2.0, rel=1e-9)
     with pytest.raises(ValueError, match="^P must be symmetric"):
         best_alphas([0.5 * np.eye(2)], np.array([[1.0, 2e-10], [0.0, 1.0]]))
+
+
+def test_mode_family_and_rate_validation_messages() -> None:
+    """as_mode_family, check_rates and the alphas check refuse each bad input with a message
+    that names the argument and the problem (anchored, so a renamed argument fails)."""
+    with pytest.raises(
+        ValueError, match=r"^mode must be an \(n, n\) matrix .*got shape \(0, 2, 2\)"
+    ):
+        as_mode_family(np.zeros((0, 2, 2)))
+    with pytest.raises(ValueError, match=r"^psi must be an \(n, n\) matrix .*got shape \(2,\)"):
+        as_mode_family([1.0, 2.0], "psi")
+    with pytest.raises(ValueError, match="^mode must be a square matrix or a family of them"):
+        as_mode_family([[1.0, 2.0], [3.0]])  # ragged
+    with pytest.raises(ValueError, match=r"^mode must be square, got matrices of shape \(2, 3\)"):
+        as_mode_family(np.ones((2, 3)))
+    with pytest.raises(ValueError, match="^fam must be 3x3, got 2x2"):
+        as_mode_family(np.eye(2), "fam", size=3)
+    assert as_mode_family(np.eye(2)).shape == (1, 2, 2)
+    assert as_mode_family([np.eye(2), np.eye(2)], size=2).shape == (2, 2, 2)
+    with pytest.raises(ValueError, match=r"^rates must have one entry per mode \(2\), got 3"):
+        check_rates([0.2, 0.3, 0.5], 2)
+    with pytest.raises(ValueError, match=r"^w must be non-negative, got \[1.5, -0.5\]"):
+        check_rates([1.5, -0.5], name="w")
+    with pytest.raises(ValueError, match="^rates must sum to 1, got sum 1.1"):
+        check_rates([0.5, 0.6])
+    # RATE_SUM_TOL = 1e-9: a sum off by 1e-10 is accepted (round-off of given rates), 1e-8 is not
+    assert check_rates([0.5, 0.5 + 1e-10]).size == 2
+    with pytest.raises(ValueError, match="must sum to 1"):
+        check_rates([0.5, 0.5 + 1e-8])
+    with pytest.raises(ValueError, match="^alphas must be a numeric vector"):
+        lemma2_rate(["a", "b"], [0.5, 0.5])
+    with pytest.raises(ValueError, match=r"^alphas must be a 1-D vector, got shape \(1, 2\)"):
+        lemma2_rate([[1.1, 0.9]], [0.5, 0.5])
+    with pytest.raises(ValueError, match=r"^alphas must be > 0, got \[-1.0, 1.0\]"):
+        lemma2_rate([-1.0, 1.0], [0.5, 0.5])
+    with pytest.raises(ValueError, match=r"^alphas must have one entry per mode \(2\), got 1"):
+        lemma2_certificate([0.5 * np.eye(2), 0.5 * np.eye(2)], np.eye(2), [1.5], [0.5, 0.5])
+
+
+def test_event_sequence_validation_messages() -> None:
+    """sample_events and the sequence checks of propagate/lyapunov_along name the problem."""
+    fam = np.array([0.5 * np.eye(2), 0.6 * np.eye(2)])
+    with pytest.raises(ValueError, match=r"^n_steps must be a non-negative integer, got 1.5"):
+        sample_events([0.5, 0.5], 1.5, seed=0)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="^n_steps must be a non-negative integer, got -1"):
+        sample_events([0.5, 0.5], -1, seed=0)
+    assert sample_events([0.5, 0.5], np.int64(3), seed=0).size == 3
+    # a Generator is used as given (not reseeded): the draws continue its stream
+    g1, g2 = np.random.default_rng(5), np.random.default_rng(5)
+    np.testing.assert_array_equal(
+        sample_events([0.3, 0.7], 20, g1), g2.choice(2, size=20, p=[0.3, 0.7])
+    )
+    # a certain event
+    assert sample_events([0.0, 1.0], 10, seed=1).tolist() == [1] * 10
+    with pytest.raises(ValueError, match=r"^events must lie in 0\.\.1"):
+        propagate([fam, 0.5 * np.eye(2)], np.ones(2), np.array([2]))
+    with pytest.raises(ValueError, match=r"^events must lie in 0\.\.1"):
+        propagate([fam, 0.5 * np.eye(2)], np.ones(2), np.array([-1]))
+    with pytest.raises(
+        ValueError, match="^members must be an integer array of the same length as events"
+    ):
+        propagate([fam], np.ones(2), np.array([0, 0]), members=np.array([0]))
+    with pytest.raises(
+        ValueError, match="^members must be an integer array of the same length as events"
+    ):
+        propagate([fam], np.ones(2), np.array([0]), members=np.array([0.5]))
+    with pytest.raises(
+        ValueError, match=r"^members\[k\] must index the family of mode events\[k\]"
+    ):
+        propagate([fam, 0.5 * np.eye(2)], np.ones(2), np.array([0, 1]), members=np.array([1, 1]))
+    with pytest.raises(
+        ValueError, match=r"^members\[k\] must index the family of mode events\[k\]"
+    ):
+        propagate([fam], np.ones(2), np.array([0]), members=np.array([-1]))
+    with pytest.raises(ValueError, match="^events must be a 1-D integer array"):
+        propagate([fam], np.ones(2), np.zeros((1, 1), dtype=int))
+    # the members select the family member; the highest index of each family is allowed
+    xs = propagate(
+        [fam, 0.5 * np.eye(2)], [1.0, 2.0], np.array([0, 1, 0]), members=np.array([1, 0, 0])
+    )
+    np.testing.assert_allclose(xs, [[1.0, 2.0], [0.6, 1.2], [0.3, 0.6], [0.15, 0.3]], rtol=1e-15)
+    assert propagate([fam], [1.0, 2.0], np.array([], dtype=int)).tolist() == [[1.0, 2.0]]
+
+
+def test_lyapunov_along_values_and_a_zero_mode() -> None:
+    """V = x^T P x along a sequence by hand (P = diag(1, 4), diagonal mode 0.5 I: V quarters each
+    step); a zero mode sends V to 0 (log -inf) for the rest of the sequence."""
+    P = np.diag([1.0, 4.0])
+    modes = [0.5 * np.eye(2), np.zeros((2, 2))]
+    V = lyapunov_along(modes, P, [1.0, 1.0], np.array([0, 0]))
+    np.testing.assert_allclose(V, [5.0, 1.25, 0.3125], rtol=1e-14)
+    logV = lyapunov_along(modes, P, [1.0, 1.0], np.array([0, 0]), log=True)
+    np.testing.assert_allclose(logV, np.log([5.0, 1.25, 0.3125]), rtol=1e-14)
+    z = lyapunov_along(modes, P, [1.0, 1.0], np.array([0, 1, 0]), log=True)
+    assert z[1] == pytest.approx(np.log(1.25), rel=1e-14) and z[2] == -np.inf and z[3] == -np.inf
+    np.testing.assert_array_equal(
+        lyapunov_along(modes, P, [1.0, 1.0], np.array([1, 0]))[1:], [0.0, 0.0]
+    )
