@@ -546,21 +546,28 @@ def test_diagonal_forms_report_their_eigenbasis(form: str) -> None:
     np.testing.assert_array_equal(gen.E, np.eye(2))
 
 
-def test_repeated_eigenvalue_split_by_round_off_is_one_real_cluster() -> None:
-    """A diagonalisable non-normal A with eigenvalue -1 of multiplicity 3: LAPACK returns
-    -1 +- 2.6e-16 i for two of them (seed 3); the centred and real_jordan forms treat the three
-    as one real cluster (equal eigenvalues, no complex pair) and reconstruct B0, B1."""
-    A = _nonnormal([-1.0, -1.0, -1.0, -2.0], seed=3)
+@pytest.mark.parametrize(
+    ("spectrum", "seed"), [([-1.0, -1.0, -1.0, -2.0], 3), ([-1.0, -1.0, -2.0], 27)]
+)
+def test_repeated_eigenvalue_split_by_round_off_is_one_real_cluster(
+    spectrum: list[float], seed: int
+) -> None:
+    """A diagonalisable non-normal A with eigenvalue -1 of multiplicity 3 (or 2): LAPACK returns
+    -1 +- ~1e-16 i for two of them (seeds 3 and 27; the real parts of that pair's eigenvectors
+    are parallel); the centred and real_jordan forms treat the copies as one real cluster
+    (equal eigenvalues, an eigenvector basis, no complex pair) and reconstruct B0, B1."""
+    A = _nonnormal(spectrum, seed=seed)
     assert np.any(np.linalg.eigvals(A).imag != 0)  # the round-off split this test is about
-    B = np.array([[1.0], [0.0], [2.0], [-1.0]])
+    n = len(spectrum)
+    B = np.array([[1.0], [0.0], [2.0], [-1.0]])[:n]
     T, rng = 0.5, (0.1, 0.3)
     for form in ("centred", "real_jordan"):
         unc = delay_uncertainty(A, B, T, rng, form=form)  # type: ignore[arg-type]
         lam = np.asarray(unc.eigenvalues)
-        assert lam.shape == (4,) and np.all(lam.imag == 0)
+        assert lam.shape == (n,) and np.all(lam.imag == 0)
         # the cluster's value is one Rayleigh quotient, shared exactly by its members
-        assert lam[1] == lam[2] == lam[3]
-        np.testing.assert_allclose(lam.real, [-2.0, -1.0, -1.0, -1.0], rtol=0, atol=1e-12)
+        assert np.all(lam[1:] == lam[1])
+        np.testing.assert_allclose(lam.real, sorted(spectrum), rtol=0, atol=1e-12)
         S = unc.S
         assert S is not None
         np.testing.assert_allclose(A @ S, S @ np.diag(lam.real), rtol=0, atol=1e-12)
@@ -894,6 +901,18 @@ def test_generic_delta_bound_is_the_documented_grid_construction() -> None:
         ref_delta, ref_max = _documented_grid_bound(A, B, T, lo, hi, n_grid)
         assert delta == pytest.approx(ref_delta, rel=1e-12), n_grid
         assert grid_max == pytest.approx(ref_max, rel=1e-12), n_grid
+    # a range of width 4e-9 T ending at T: B0 = O(width), so it carries no cancellation and the
+    # rounding term 2 ulp(T) max M (~2e-7 of delta here) is visible at relative 1e-9
+    near = (T - 4e-9 * T, T)
+    delta, grid_max = generic_delta_bound(A, B, T, near, n_grid=5)
+    ref_delta, ref_max = _documented_grid_bound(A, B, T, *near, 5)
+    assert delta == pytest.approx(ref_delta, rel=1e-9)
+    assert grid_max == pytest.approx(ref_max, rel=1e-9)
+    # a range of width 1e-8 T in the middle: the 1e-12 max ||B0|| allowance is ~1e-4 of delta;
+    # the distances carry ~eps T ||B|| / width ~ 1e-8 relative cancellation error
+    mid = (0.25, 0.25 + 1e-8 * T)
+    delta, _ = generic_delta_bound(A, B, T, mid, n_grid=5)
+    assert delta == pytest.approx(_documented_grid_bound(A, B, T, *mid, 5)[0], rel=1e-6)
     b0c = zoh_integral(A, B, T - 0.5 * (lo + hi))[1]
     fine = np.linspace(lo, hi, 401)
     true_max = max(float(np.linalg.norm(zoh_integral(A, B, T - t)[1] - b0c, 2)) for t in fine)
@@ -957,3 +976,101 @@ def test_generic_delta_bound_is_homogeneous_in_B(rng: tuple[float, float]) -> No
         dc, gc = generic_delta_bound(A, c * B, T, rng, n_grid=9)
         assert dc == pytest.approx(c * d1, rel=1e-9), c
         assert gc == pytest.approx(c * g1, rel=1e-9, abs=0.0), c
+
+
+def test_real_jordan_pairs_sorted_by_omega_without_real_eigenvalues() -> None:
+    """Two complex pairs with the same real part and no real eigenvalue: the pairs are ordered by
+    omega (-0.5 +- 1i before -0.5 +- 3i), S has only the pairs' columns, and F is two 2x2 blocks."""
+    J = np.zeros((4, 4))
+    J[0:2, 0:2] = [[-0.5, 1.0], [-1.0, -0.5]]
+    J[2:4, 2:4] = [[-0.5, 3.0], [-3.0, -0.5]]
+    M = np.random.default_rng(4).normal(size=(4, 4))
+    order = [2, 3, 0, 1]  # build A with the omega = 3 pair first: the library must reorder them
+    A = M @ J[np.ix_(order, order)] @ np.linalg.inv(M)
+    B = np.random.default_rng(5).normal(size=(4, 1))
+    T, rng = 0.5, (0.1, 0.4)
+    unc = delay_uncertainty(A, B, T, rng, form="real_jordan")
+    np.testing.assert_allclose(
+        np.asarray(unc.eigenvalues), [-0.5 + 1j, -0.5 - 1j, -0.5 + 3j, -0.5 - 3j], atol=1e-12
+    )
+    assert unc.S is not None and unc.S.shape == (4, 4) and unc._block_sizes == (2, 2)
+    np.testing.assert_allclose(np.linalg.solve(unc.S, A @ unc.S), J, rtol=0, atol=1e-10)
+    assert unc.a is not None and np.allclose(unc.a, T - rng[1], rtol=0, atol=1e-15)
+    _check_reconstruction(unc, [0.1, 0.25, 0.4])
+    _check_balanced(unc)
+
+
+@pytest.mark.parametrize("form", ["paper", "centred", "real_jordan"])
+def test_defective_A_messages_name_the_form_and_cond(form: str) -> None:
+    """A defective A (a Jordan block) and a nearly defective one just past the cond(S) limit
+    1e8 (cond ~ 3e8; below the limit it would fail the self-check instead) are refused before any
+    arithmetic, naming the form, cond(S) and the generic form as the way out."""
+    B = np.array([[0.0], [1.0]])
+    msg = (
+        rf"^form='{form}' needs a diagonalisable A, but its eigenvector matrix has "
+        r"cond\(S\) = \d\.\d{3}e\+\d+ \(A is defective or nearly so, e\.g\. a Jordan block\); "
+        r"use form='generic'$"
+    )
+    for A in (np.array([[-1.0, 1.0], [0.0, -1.0]]), np.array([[-1.0, 1.0], [0.0, -1.0 - 6.7e-9]])):
+        with pytest.raises(ValueError, match=msg):
+            delay_uncertainty(A, B, 0.1, (0.0, 0.1), form=form)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("form", ["paper", "centred"])
+def test_complex_eigenvalue_message(form: str) -> None:
+    """paper/centred refuse complex eigenvalues naming the form, the eigenvalue and the forms that
+    handle it."""
+    A = np.array([[-1.0, 2.0], [-2.0, -1.0]])
+    with pytest.raises(
+        ValueError,
+        match=rf"^form='{form}' needs real eigenvalues, but A has complex eigenvalues "
+        r"\[\(-1\+2j\)\] \(and conjugates\); use form='real_jordan' or form='generic'$",
+    ):
+        delay_uncertainty(A, np.ones((2, 1)), 0.1, (0.0, 0.1), form=form)  # type: ignore[arg-type]
+
+
+def test_every_form_records_its_plant_and_range() -> None:
+    """Each form records form, T, tau_range, A, B; generic's B0bar is B0 at the midpoint delay;
+    the default form is centred and the default grids are 513 (generic) and 201 (compare_forms)."""
+    A = np.array([[-1.0, 0.3], [0.0, -2.0]])
+    B = np.array([[0.0, 1.0], [1.0, 0.0]])
+    T, rng = 0.1, (0.01, 0.07)
+    for form in ("paper", "centred", "real_jordan", "generic"):
+        unc = delay_uncertainty(A, B, T, rng, form=form)  # type: ignore[arg-type]
+        assert unc.form == form and unc.T == T and unc.tau_range == rng
+        assert np.array_equal(unc.A, A) and np.array_equal(unc.B, B)
+    gen = delay_uncertainty(A, B, T, rng, form="generic")
+    np.testing.assert_allclose(gen.B0bar, zoh_integral(A, B, T - 0.04)[1], rtol=1e-14)
+    assert gen.D[0, 0] == generic_delta_bound(A, B, T, rng, n_grid=513)[0]
+    assert generic_delta_bound(A, B, T, rng) == generic_delta_bound(A, B, T, rng, n_grid=513)
+    assert delay_uncertainty(A, B, T, rng).form == "centred"
+    d1 = compare_forms(A, B, T, rng, forms=("centred",))["centred"]
+    d2 = compare_forms(A, B, T, rng, forms=("centred",), n_grid=201)["centred"]
+    assert d1 == d2
+
+
+def test_compare_forms_names_bad_input() -> None:
+    """compare_forms validates like delay_uncertainty, naming the bad argument."""
+    A, B = -np.eye(2), np.ones((2, 1))
+    with pytest.raises(ValueError, match="^A must be square"):
+        compare_forms(np.ones((2, 3)), B, 0.1, (0.0, 0.05))
+    with pytest.raises(ValueError, match="^B must have 2 rows"):
+        compare_forms(A, np.ones((3, 1)), 0.1, (0.0, 0.05))
+    with pytest.raises(ValueError, match="^T must be > 0"):
+        compare_forms(A, B, -0.1, (0.0, 0.05))
+    with pytest.raises(ValueError, match="^tau_range = "):
+        compare_forms(A, B, 0.1, (0.0, 0.5))
+
+
+def test_paper_hybrid_ignores_a_on_zero_entries() -> None:
+    """zero_eigenvalues='centred': the caller's a_i of a zero eigenvalue is unused, so any value
+    is accepted there (no admissibility rule applies), while the nonzero entries are still checked."""
+    A = np.array([[0.0, 1.0], [0.0, -2.0]])  # eigenvalues (-2, 0)
+    B = np.array([[0.0], [1.0]])
+    T, rng = 0.1, (0.02, 0.08)
+    for a_zero in (-5.0, 0.0, 5.0):
+        unc = delay_uncertainty(A, B, T, rng, "paper", a=[0.0, a_zero], zero_eigenvalues="centred")
+        assert unc.a is not None and np.isnan(unc.a[1]) and unc.a[0] == 0.0
+        _check_reconstruction(unc, [0.02, 0.08])
+    with pytest.raises(ValueError, match=r"a\[0\] = 0.05 breaks"):
+        delay_uncertainty(A, B, T, rng, "paper", a=[0.05, 0.0], zero_eigenvalues="centred")
