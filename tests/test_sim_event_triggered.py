@@ -550,20 +550,29 @@ def test_unstated_condition_warning_does_not_block_simulation() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        (dict(adjacency=-A_STAR), "negative"),
-        (dict(adjacency=np.ones((6, 5))), "square"),
-        (dict(adjacency=np.where(A_STAR > 0, np.nan, 0.0)), "NaN"),
-        (dict(K=np.ones((2, 6))), "K"),
-        (dict(L_ob=np.ones((6, 2))), "L_ob"),
-        (dict(C=np.ones((3, 5))), "C"),
-        (dict(phi=None), "together"),
-        (dict(phi=lambda X: X), "shape"),
+        (dict(adjacency=-A_STAR), "^adjacency has negative weights"),
+        (dict(adjacency=np.ones((6, 5))), "^adjacency must be square"),
+        (dict(adjacency=np.where(A_STAR > 0, np.nan, 0.0)), "^adjacency contains NaN"),
+        (dict(K=np.ones((2, 6))), "^K must have 3 rows"),
+        (dict(L_ob=np.ones((6, 2))), "^L_ob must have 3 columns"),
+        (dict(C=np.ones((3, 5))), "^C must have 6 columns"),
+        (dict(phi=None), "^H and phi must be given together"),
+        (dict(B=np.ones((5, 3))), "^B must have 6 rows"),
+        (dict(A=np.ones((6, 5))), "^A must be square"),
+        (dict(H=np.ones((5, 3))), "^H must have 6 rows"),
+        (
+            dict(phi=lambda X: X),
+            r"^phi must map an array of shape \(k, p\) = \(2, 6\) to \(k, m\) = \(2, 3\)",
+        ),
         (dict(link_failures=[(1.0, 0.5, [(1, 0)])]), "t_end > t_start"),
         (dict(link_failures=[(0.0, 1.0, [(1, 6)])]), "out of range"),
         (dict(link_failures=[(0.0, 1.0, [(2, 2)])]), "self-loop"),
         (dict(link_failures=[(0.0, 1.0, [])]), "no links"),
-        (dict(link_failures=[(0.0, 1.0)]), "t_start, t_end"),
-        (dict(link_failures=[(float("nan"), 1.0, [(1, 0)])]), "t_start"),
+        (dict(link_failures=[(0.0, 1.0)]), r"^a link failure must be \(t_start, t_end"),
+        (
+            dict(link_failures=[(float("nan"), 1.0, [(1, 0)])]),
+            "^link failure t_start must be finite",
+        ),
     ],
 )
 def test_network_rejects_bad_input(kwargs: dict[str, object], match: str) -> None:
@@ -578,21 +587,22 @@ def test_network_rejects_bad_input(kwargs: dict[str, object], match: str) -> Non
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        (dict(x0=np.zeros((5, 6))), "x0"),
-        (dict(x0=np.full((6, 6), np.nan)), "x0"),
-        (dict(xhat0=np.zeros((6, 5))), "xhat0"),
-        (dict(t_final=0.0), "t_final"),
-        (dict(t_final=-1.0), "t_final"),
-        (dict(dt=0.0), "dt"),
-        (dict(xtol=1e-2), "xtol"),
-        (dict(t_eval=[0.0, 0.5, 0.4]), "increasing"),
-        (dict(t_eval=[0.0, 2.0]), "t_final"),
-        (dict(n_eval=1), "n_eval"),
-        (dict(event_state="cubic"), "event_state"),
-        (dict(rule="dynamic"), "rule"),
+        (dict(x0=np.zeros((5, 6))), "^x0 must have 6 rows"),
+        (dict(x0=np.full((6, 6), np.nan)), "^x0 contains NaN"),
+        (dict(xhat0=np.zeros((6, 5))), "^xhat0 must have 6 columns"),
+        (dict(t_final=0.0), "^t_final must be > 0"),
+        (dict(t_final=-1.0), "^t_final must be > 0"),
+        (dict(dt=0.0), "^dt must be > 0"),
+        (dict(xtol=1e-2), "^xtol = 0.01 must be smaller than dt = 0.005"),
+        (dict(xtol=0.0), "^xtol must be > 0"),
+        (dict(t_eval=[0.0, 0.5, 0.4]), "^t_eval must be strictly increasing"),
+        (dict(t_eval=[0.0, 2.0]), r"^t_eval must lie in \[0, t_final\]"),
+        (dict(n_eval=1), "^n_eval must be an integer >= 2"),
+        (dict(event_state="cubic"), "^event_state must be 'quartic' or 'restep', got 'cubic'"),
+        (dict(rule="dynamic"), "^rule must be a DynamicTrigger, StaticTrigger or PeriodicSampler"),
         (dict(rule=DynamicTrigger(BHAT, pi=[1.0, 1.0], beta=0.6, nu=0.5, h0=1.0)), "6 agents"),
-        (dict(lyapunov=LyapunovSpec(np.eye(5), np.eye(6), np.ones(6))), "P"),
-        (dict(max_events=0), "max_events"),
+        (dict(lyapunov=LyapunovSpec(np.eye(5), np.eye(6), np.ones(6))), "^P must be 6x6"),
+        (dict(max_events=0), "^max_events must be a positive integer"),
     ],
 )
 def test_simulate_rejects_bad_input(kwargs: dict[str, object], match: str) -> None:
@@ -605,7 +615,7 @@ def test_simulate_rejects_bad_input(kwargs: dict[str, object], match: str) -> No
 
 def test_reference_rejects_bad_tolerances() -> None:
     x0, xh0 = _auv_initial()
-    with pytest.raises(ValueError, match="rtol"):
+    with pytest.raises(ValueError, match="^rtol must be > 0"):
         simulate_reference(_network(A_STAR), _rule(), x0, xh0, 1.0, rtol=-1.0)
 
 
@@ -971,7 +981,7 @@ def test_simulator_option_boundaries_and_refusals() -> None:
         simulate_reference(net, _rule(), x0, xh0, 0.1, max_step=0.0)
     with pytest.raises(ValueError, match="max_step must be > 0"):
         simulate_reference(net, _rule(), x0, xh0, 0.1, max_step=float("nan"))
-    with pytest.raises(ValueError, match="atol"):
+    with pytest.raises(ValueError, match="^atol must be > 0"):
         simulate_reference(net, _rule(), x0, xh0, 0.1, atol=0.0)
 
 
@@ -984,7 +994,7 @@ def test_simulator_option_boundaries_and_refusals() -> None:
         (dict(t_eval=[0.0, 0.5, 0.5]), "strictly increasing"),
         (dict(n_eval=2.5), "n_eval must be an integer >= 2"),
         (dict(max_events=1.5), "max_events must be a positive integer"),
-        (dict(lyapunov=LyapunovSpec(P_AUV, np.eye(5), np.ones(6))), "Gamma"),
+        (dict(lyapunov=LyapunovSpec(P_AUV, np.eye(5), np.ones(6))), "^Gamma must be 6x6"),
         (dict(lyapunov=LyapunovSpec(P_AUV, np.eye(6), np.ones(5))), "zeta must have length 6"),
         (dict(rule=StaticTrigger(BHAT, pi=[1.0, 2.0], h0=1.0)), "6 agents"),
         (dict(rule=PeriodicSampler([0.1, 0.2])), "6 agents"),

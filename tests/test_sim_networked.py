@@ -490,16 +490,22 @@ def _sim(**over: object) -> object:
 @pytest.mark.parametrize(
     "over, match",
     [
-        (dict(eta=1.5), "eta"),  # eta = 1 (loss-free) is allowed
-        (dict(eta=0.0), "eta"),
-        (dict(tau_range=(0.005, 0.015)), "spans two delay cases"),
-        (dict(x0=np.zeros((4, 3))), "x0 must have shape"),
-        (dict(x0=np.full((5, 3), np.nan)), "x0 contains NaN"),
-        (dict(A=np.full((3, 3), np.inf)), "A contains inf"),
-        (dict(adj=np.array([[0.0, 0.0], [0.0, 0.0]])), "spanning tree"),
-        (dict(steps=5, horizon=1.0), "exactly one of steps and horizon"),
-        (dict(store="everything"), "store must be"),
-        (dict(events="sometimes"), "events must be"),
+        (
+            dict(eta=1.5),
+            r"^eta \(reception rate, in \(0, 1\]; 1 = no loss\) must lie",
+        ),  # eta = 1 (loss-free) is allowed
+        (dict(eta=0.0), r"^eta \(reception rate"),
+        (dict(tau_range=(0.005, 0.015)), r"^tau_range = \(0.005, 0.015\) spans two delay cases"),
+        (dict(x0=np.zeros((4, 3))), "^x0 must have shape"),
+        (dict(x0=np.full((5, 3), np.nan)), "^x0 contains NaN"),
+        (dict(A=np.full((3, 3), np.inf)), "^A contains inf"),
+        (
+            dict(adj=np.array([[0.0, 0.0], [0.0, 0.0]])),
+            "^the communication graph has no directed spanning tree",
+        ),
+        (dict(steps=5, horizon=1.0), "^give exactly one of steps and horizon"),
+        (dict(store="everything"), "^store must be"),
+        (dict(events="sometimes"), "^events must be"),
     ],
 )
 def test_bad_input(over: dict, match: str) -> None:
@@ -509,13 +515,18 @@ def test_bad_input(over: dict, match: str) -> None:
 
 def test_replayed_delay_outside_the_case_range() -> None:
     ev = sample_events(5, 1, 5, 0.01, (0.01, 0.02), 0.9, seed=0)  # case B delays
-    with pytest.raises(ValueError, match="outside the case's delay range"):
+    with pytest.raises(
+        ValueError, match=r"^event delays \[.*\] lie outside the case's delay range \[0.0, 0.01\]$"
+    ):
         _sim(events=ev)  # simulated as case A (0, 0.01]
 
 
 def test_reduced_model_refuses_independent_events() -> None:
     ev = sample_events(5, 1, 4, 0.01, (0.0, 0.01), 0.9, kind="independent", seed=0)
-    with pytest.raises(ValueError, match="do not reduce"):
+    with pytest.raises(
+        ValueError,
+        match=r"^independent per-agent events do not reduce to the N-1 subsystems \(each agent has its own delay and loss\); use simulate_network$",
+    ):
         simulate_reduced(
             ROBOT_A,
             ROBOT_B,
@@ -531,7 +542,9 @@ def test_reduced_model_refuses_independent_events() -> None:
 
 def test_complex_eigenvalues_refused_by_the_decoupled_model() -> None:
     ev = sample_events(5, 1, 2, 0.01, (0.0, 0.01), 0.9, seed=0)
-    with pytest.raises(ValueError, match="eigenvalues must be real"):
+    with pytest.raises(
+        ValueError, match=r"^eigenvalues must be real \(complex ones need 2x2-block subsystems\)$"
+    ):
         simulate_decoupled(
             ROBOT_A,
             ROBOT_B,
@@ -833,7 +846,9 @@ def test_settling_times_follow_the_definition_on_hand_made_histories() -> None:
     )
     got = settling_times(S, 0.1, 0.02)
     np.testing.assert_allclose(got, [[0.3, 0.0], [np.inf, 0.1], [0.1, 0.2]], rtol=1e-15, atol=0)
-    with pytest.raises(ValueError, match="spread must have shape"):
+    with pytest.raises(
+        ValueError, match=r"^spread must have shape \(runs, steps \+ 1, n\), got \(5, 2\)$"
+    ):
         settling_times(S[0], 0.1)
     # the same definition for any fraction: with 0, k* is the last sample with a positive spread,
     # as in the simulator's online count (it once returned 0 here: sample 0 was dropped for fraction 0)
@@ -858,7 +873,9 @@ def test_reduced_model_with_an_initial_held_difference() -> None:
     d = discretize_delayed(A1, B1, 0.05, 0.0)
     np.testing.assert_allclose(res.final[0], z0 @ d.Ad.T + h0 @ d.BT.T, rtol=1e-14, atol=1e-15)
     np.testing.assert_array_equal(res.held[0], h0)  # nothing arrived: the actuators hold h0
-    with pytest.raises(ValueError, match="h0 must be finite with shape"):
+    with pytest.raises(
+        ValueError, match=r"^h0 must be finite with shape \(2, 1\) or \(1, 2, 1\), got \(2,\)$"
+    ):
         simulate_reduced(
             A1, B1, K1, Lbar, z0, T=0.05, tau_range=(0.0, 0.05), eta=0.5, events=ev, h0=np.ones(2)
         )
@@ -872,35 +889,41 @@ def test_reduced_model_with_an_initial_held_difference() -> None:
 @pytest.mark.parametrize(
     "over, match",
     [
-        (dict(steps=0), "steps must be an integer >= 1"),
-        (dict(steps=2.5), "steps must be an integer >= 1"),
-        (dict(steps=None, horizon=0.004), "shorter than one sampling period"),
-        (dict(runs=0), "runs must be an integer >= 1"),
-        (dict(decimate=0), "decimate must be an integer >= 1"),
-        (dict(decimate=1.5), "decimate must be an integer >= 1"),
-        (dict(settle_fraction=0.0), "settle_fraction must be > 0"),
-        (dict(h0="last"), "h0 must be 'zero' or 'initial'"),
-        (dict(block=0), "block must be a positive integer"),
-        (dict(block=2.0), "block must be a positive integer"),
-        (dict(delay_levels=0), "delay_levels must be a positive integer or None"),
-        (dict(T=0.0), "T must be > 0"),
-        (dict(events=3), "events must be 'common', 'independent' or NetworkEvents, got int"),
-        (dict(noise_intensity=0.1), "needs the noise input matrix G"),
-        (dict(noise=np.zeros((5, 1, 5, 3)), noise_intensity=0.1, G=np.eye(3)), "not both"),
-        (dict(noise=np.zeros((4, 1, 5, 3))), r"noise must have shape \(5, 1, 5, 3\)"),
-        (dict(noise=np.full((5, 1, 5, 3), np.nan)), "noise contains NaN"),
-        (dict(G=np.eye(3), noise_intensity=-1.0), "noise_intensity must be >= 0"),
-        (dict(G=np.eye(3)[:, :2], noise_intensity=np.ones((3, 3))), "noise_intensity must be 2x2"),
+        (dict(steps=0), "^steps must be an integer >= 1"),
+        (dict(steps=2.5), "^steps must be an integer >= 1"),
+        (
+            dict(steps=None, horizon=0.004),
+            "^horizon = 0.004 is shorter than one sampling period T = 0.01",
+        ),
+        (dict(runs=0), "^runs must be an integer >= 1"),
+        (dict(decimate=0), "^decimate must be an integer >= 1"),
+        (dict(decimate=1.5), "^decimate must be an integer >= 1"),
+        (dict(settle_fraction=0.0), "^settle_fraction must be > 0"),
+        (dict(h0="last"), "^h0 must be 'zero' or 'initial'"),
+        (dict(block=0), "^block must be a positive integer"),
+        (dict(block=2.0), "^block must be a positive integer"),
+        (dict(delay_levels=0), "^delay_levels must be a positive integer or None"),
+        (dict(T=0.0), "^T must be > 0"),
+        (dict(events=3), "^events must be 'common', 'independent' or NetworkEvents, got int"),
+        (dict(noise_intensity=0.1), "^noise_intensity needs the noise input matrix G"),
+        (
+            dict(noise=np.zeros((5, 1, 5, 3)), noise_intensity=0.1, G=np.eye(3)),
+            "^give noise_intensity or explicit noise, not both",
+        ),
+        (dict(noise=np.zeros((4, 1, 5, 3))), r"^noise must have shape \(5, 1, 5, 3\)"),
+        (dict(noise=np.full((5, 1, 5, 3), np.nan)), "^noise contains NaN"),
+        (dict(G=np.eye(3), noise_intensity=-1.0), "^noise_intensity must be >= 0"),
+        (dict(G=np.eye(3)[:, :2], noise_intensity=np.ones((3, 3))), "^noise_intensity must be 2x2"),
         (
             dict(G=np.eye(3)[:, :2], noise_intensity=np.array([[1.0, 0.5], [0.0, 1.0]])),
-            "must be symmetric",
+            "^noise_intensity must be symmetric",
         ),
         (
             dict(G=np.eye(3)[:, :2], noise_intensity=np.array([[1.0, 2.0], [2.0, 1.0]])),
-            "positive semidefinite",
+            "^noise_intensity must be positive semidefinite",
         ),
-        (dict(G=np.eye(2), noise_intensity=0.1), "G must have 3 rows"),
-        (dict(x0=np.zeros((2, 5, 3)), runs=3), r"x0 must have shape \(5, 3\) or \(3, 5, 3\)"),
+        (dict(G=np.eye(2), noise_intensity=0.1), "^G must have 3 rows"),
+        (dict(x0=np.zeros((2, 5, 3)), runs=3), r"^x0 must have shape \(5, 3\) or \(3, 5, 3\)"),
     ],
 )
 def test_bad_input_is_named(over: dict, match: str) -> None:
@@ -947,8 +970,8 @@ def test_replayed_events_must_fit_the_run() -> None:
 @pytest.mark.parametrize(
     "call, match",
     [
-        (lambda: sample_events(0, 1, 2, 0.01, (0.0, 0.01), 0.9), "steps must be an integer >= 1"),
-        (lambda: sample_events(5, 0, 2, 0.01, (0.0, 0.01), 0.9), "runs must be an integer >= 1"),
+        (lambda: sample_events(0, 1, 2, 0.01, (0.0, 0.01), 0.9), "^steps must be an integer >= 1"),
+        (lambda: sample_events(5, 0, 2, 0.01, (0.0, 0.01), 0.9), "^runs must be an integer >= 1"),
         (
             lambda: sample_events(5, 1, 0, 0.01, (0.0, 0.01), 0.9),
             "n_agents must be an integer >= 1",
@@ -965,9 +988,12 @@ def test_replayed_events_must_fit_the_run() -> None:
             lambda: sample_events(5, 1, 2, 0.01, (0.0, 0.01), 0.9, block=0),
             "block must be a positive integer",
         ),
-        (lambda: sample_events(5, 1, 2, 0.01, (0.0, 0.01), 1.01), "eta"),
-        (lambda: reduce_state(np.zeros((1, 3))), r"N >= 2"),
-        (lambda: reduce_state(np.zeros(3)), r"N >= 2"),
+        (lambda: sample_events(5, 1, 2, 0.01, (0.0, 0.01), 1.01), r"^eta \(reception rate"),
+        (
+            lambda: reduce_state(np.zeros((1, 3))),
+            r"^x must have shape \(\.\.\., N, n\) with N >= 2",
+        ),
+        (lambda: reduce_state(np.zeros(3)), r"^x must have shape \(\.\.\., N, n\) with N >= 2"),
     ],
 )
 def test_bad_event_and_reduction_input_is_named(call: object, match: str) -> None:
@@ -978,11 +1004,14 @@ def test_bad_event_and_reduction_input_is_named(call: object, match: str) -> Non
 def test_replay_models_refuse_bad_events_and_eigenvalues() -> None:
     ev = sample_events(5, 1, 2, 0.01, (0.0, 0.01), 0.9, seed=0)
     kw = dict(T=0.01, tau_range=(0.0, 0.01), eta=0.9)
-    with pytest.raises(ValueError, match="replay given NetworkEvents"):
+    with pytest.raises(
+        ValueError,
+        match=r"^the reduced/decoupled models replay given NetworkEvents \(from sample_events or keep_events\)$",
+    ):
         simulate_reduced(A1, B1, K1, np.eye(2), np.zeros((2, 1)), events="common", **kw)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="eigenvalues contain NaN"):
+    with pytest.raises(ValueError, match="^eigenvalues contain NaN or inf$"):
         simulate_decoupled(A1, B1, K1, [1.0, np.nan], np.zeros((2, 1)), events=ev, **kw)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="zt0 must have shape"):
+    with pytest.raises(ValueError, match=r"^zt0 must have shape \(2, 1\) or \(1, 2, 1\)"):
         simulate_decoupled(A1, B1, K1, [1.0, 2.0], np.zeros((3, 1)), events=ev, **kw)  # type: ignore[arg-type]
     # complex dtype with zero imaginary parts is real: accepted, equal to the real call
     a = simulate_decoupled(

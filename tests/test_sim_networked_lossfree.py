@@ -149,16 +149,21 @@ def test_loss_free_random_delay_receives_every_packet() -> None:
 def test_eta_just_above_one_and_zero_are_refused() -> None:
     kw = dict(T=T, tau_range=(0.0, T), steps=5)
     for bad in (1.0 + 1e-12, 0.0, -0.1, float("nan")):
-        with pytest.raises(ValueError, match="eta"):
+        with pytest.raises(
+            ValueError, match=r"^eta \(reception rate, in \(0, 1\]; 1 = no loss\) must"
+        ):
             simulate_network(A, B, K, ADJ, X0, eta=bad, **kw)  # type: ignore[arg-type]
     simulate_network(A, B, K, ADJ, X0, eta=1.0, **kw)  # type: ignore[arg-type]  # the boundary holds
 
 
 def test_bad_fixed_delays_are_refused() -> None:
     kw = dict(T=T, eta=1.0, steps=5)
-    with pytest.raises(ValueError, match="tau"):
-        simulate_network(A, B, K, ADJ, X0, tau_range=-0.01, **kw)  # type: ignore[arg-type]
+    for bad in (-0.01, (-0.01, -0.01)):  # a scalar and a degenerate pair
+        with pytest.raises(ValueError, match=r"^tau \(fixed delay\) must be >= 0"):
+            simulate_network(A, B, K, ADJ, X0, tau_range=bad, **kw)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="tau_min < tau_max"):
         simulate_network(A, B, K, ADJ, X0, tau_range=(0.05, 0.04), **kw)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="pair"):
+    with pytest.raises(
+        ValueError, match=r"^tau_range must be a pair \(tau_min, tau_max\) or one delay"
+    ):
         simulate_network(A, B, K, ADJ, X0, tau_range=(0.0, 0.05, 0.1), **kw)  # type: ignore[arg-type]
