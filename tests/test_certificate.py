@@ -14,6 +14,9 @@ problem object for every other status, so each branch of the status logic is pin
 
 from __future__ import annotations
 
+import copy
+import pickle
+from fractions import Fraction
 from typing import Any
 
 import cvxpy as cp
@@ -24,14 +27,20 @@ from hypothesis import strategies as st
 
 from consensus_verify.certificate import (
     DEFAULT_MARGIN,
+    NOT_ENCLOSED,
     Certificate,
     InequalityCheck,
     InfeasibleError,
+    ScalarCondition,
     SolveReport,
     SynthesisError,
+    Verification,
     check_definite,
+    exact_comparison,
     solve_checked,
 )
+from consensus_verify.verified import IMat
+from consensus_verify.verified.checks import METHOD_DEFINITE
 
 # eigvalsh is backward stable: the computed eigenvalues of a matrix with entries O(1) are
 # within ~10 * machine eps of the exact ones.  Boundary cases sit 1e-3 relative (>= 1e-10
@@ -148,7 +157,9 @@ def test_symmetry_tolerance_is_relative_to_the_norm() -> None:
                 c = check_definite(M, "lhs")
                 # the symmetric part is used: off-diagonal factor * 1e-8 * scale / 2
                 sym = (M + M.T) / 2
-                assert c.extreme_eigenvalue == pytest.approx(float(np.linalg.eigvalsh(sym)[-1]), abs=1e-15 * scale)
+                assert c.extreme_eigenvalue == pytest.approx(
+                    float(np.linalg.eigvalsh(sym)[-1]), abs=1e-15 * scale
+                )
     M = np.array([[-1.0, 1e-5], [0.0, -1.0]])
     with pytest.raises(ValueError, match="not symmetric"):
         check_definite(M, "x")
@@ -198,7 +209,9 @@ def test_inequality_check_record() -> None:
 # ---------------------------------------------------------------------------------------------
 
 
-def _cert(margins: list[float], scalars: list[tuple[float, float, bool]] = (), tol: float = 0.1) -> Certificate:  # type: ignore[assignment]
+def _cert(
+    margins: list[float], scalars: list[tuple[float, float, bool]] = (), tol: float = 0.1
+) -> Certificate:  # type: ignore[assignment]
     cert = Certificate()
     for i, m in enumerate(margins):
         cert.add(check_definite(np.diag([-m, -10.0]), f"c{i}", tol=tol))
@@ -248,7 +261,9 @@ def test_min_margin_is_the_smallest() -> None:
         (0.5, 0.0, True, True),
     ],
 )
-def test_scalar_condition_boundaries(value: float, threshold: float, greater: bool, passed: bool) -> None:
+def test_scalar_condition_boundaries(
+    value: float, threshold: float, greater: bool, passed: bool
+) -> None:
     cert = Certificate()
     assert cert.add_scalar("eq. (16)", value, threshold, greater=greater) is passed
     assert cert.scalars == [("eq. (16)", value, threshold, passed)]
@@ -282,7 +297,10 @@ def test_add_and_extend_keep_order_and_return_the_check() -> None:
 
 def test_summary_and_record() -> None:
     good = _cert([0.5, 2.0], [(2.0, 1.0, True)])
-    assert good.summary() == "certificate valid: 2 matrix checks, min margin 5.000e-01; 1 scalar conditions"
+    assert (
+        good.summary()
+        == "certificate valid: 2 matrix checks, min margin 5.000e-01; 1 scalar conditions"
+    )
     bad = _cert([0.01], [])
     assert bad.summary().startswith("certificate INVALID: 1 matrix checks, min margin 1.000e-02")
     rec = good.as_dict()
@@ -299,7 +317,9 @@ def test_summary_and_record() -> None:
 
 def _lyapunov_problem(A: np.ndarray) -> cp.Problem:
     X = cp.Variable((A.shape[0], A.shape[0]), symmetric=True)
-    return cp.Problem(cp.Minimize(cp.trace(X)), [A.T @ X + X @ A << -np.eye(A.shape[0]), X >> np.eye(A.shape[0])])
+    return cp.Problem(
+        cp.Minimize(cp.trace(X)), [A.T @ X + X @ A << -np.eye(A.shape[0]), X >> np.eye(A.shape[0])]
+    )
 
 
 STABLE = np.array([[-1.0, 2.0, 0.0], [0.0, -3.0, 1.0], [1.0, 0.0, -2.0]])
@@ -317,7 +337,9 @@ def test_optimal_solve_is_reported() -> None:
 
 def test_infeasible_solve_raises_infeasible_error() -> None:
     x = cp.Variable()
-    with pytest.raises(InfeasibleError, match="my LMI is infeasible \\(solver CLARABEL, status 'infeasible'\\)"):
+    with pytest.raises(
+        InfeasibleError, match="my LMI is infeasible \\(solver CLARABEL, status 'infeasible'\\)"
+    ):
         solve_checked(cp.Problem(cp.Minimize(x), [x >= 1, x <= 0]), what="my LMI")
 
 
@@ -360,18 +382,27 @@ def test_stub_optimal_report_fields_and_options_passed() -> None:
     prob = _StubProblem("optimal", value=2.5)
     rep = solve_checked(prob, solver="SCS", solver_options={"eps": 1e-9})
     assert prob.calls == [{"solver": "SCS", "eps": 1e-9}]
-    assert rep == SolveReport(status="optimal", solver="SCS", solve_time=0.25, value=2.5, num_iters=7)
+    assert rep == SolveReport(
+        status="optimal", solver="SCS", solve_time=0.25, value=2.5, num_iters=7
+    )
     assert solve_checked(_StubProblem("optimal", value=None)).value is None
 
 
-@pytest.mark.parametrize("status", ["optimal_inaccurate", "infeasible_inaccurate", "unbounded_inaccurate"])
+@pytest.mark.parametrize(
+    "status", ["optimal_inaccurate", "infeasible_inaccurate", "unbounded_inaccurate"]
+)
 def test_inaccurate_statuses_are_refused_by_default(status: str) -> None:
     with pytest.raises(SynthesisError, match=f"returned status '{status}', not 'optimal'") as info:
         solve_checked(_StubProblem(status), what="X")
-    assert not isinstance(info.value, InfeasibleError)  # an inaccurate verdict proves nothing either way
+    assert not isinstance(
+        info.value, InfeasibleError
+    )  # an inaccurate verdict proves nothing either way
 
 
-@pytest.mark.parametrize("status", ["infeasible_inaccurate", "unbounded_inaccurate", "unbounded", "user_limit", "solver_error"])
+@pytest.mark.parametrize(
+    "status",
+    ["infeasible_inaccurate", "unbounded_inaccurate", "unbounded", "user_limit", "solver_error"],
+)
 def test_only_optimal_inaccurate_can_be_opted_in(status: str) -> None:
     """accept_inaccurate admits 'optimal_inaccurate' only (the caller then certifies the point itself)."""
     with pytest.raises(SynthesisError, match=f"status '{status}'"):
@@ -386,14 +417,18 @@ def test_infeasible_is_infeasible_even_when_inaccurate_accepted() -> None:
 
 
 def test_solver_exception_becomes_synthesis_error_naming_the_solver() -> None:
-    with pytest.raises(SynthesisError, match="LMI: solver CLARABEL failed: numerical trouble") as info:
+    with pytest.raises(
+        SynthesisError, match="LMI: solver CLARABEL failed: numerical trouble"
+    ) as info:
         solve_checked(_StubProblem("optimal", error=True))
     assert isinstance(info.value.__cause__, cp.error.SolverError)
 
 
 def test_infeasible_error_reason() -> None:
     e = InfeasibleError("(45) is infeasible", reason="A has an eigenvalue on the axis")
-    assert str(e) == "(45) is infeasible: A has an eigenvalue on the axis" and e.reason.startswith("A has")
+    assert str(e) == "(45) is infeasible: A has an eigenvalue on the axis" and e.reason.startswith(
+        "A has"
+    )
     e0 = InfeasibleError("plain")
     assert str(e0) == "plain" and e0.reason is None
     assert issubclass(InfeasibleError, SynthesisError) and issubclass(SynthesisError, RuntimeError)
@@ -419,3 +454,255 @@ def test_report_without_solver_statistics() -> None:
     prob.solver_stats = object()  # type: ignore[assignment]
     rep = solve_checked(prob)
     assert rep.solve_time is None and rep.num_iters is None and rep.value == 1.5
+
+
+# ---------------------------------------------------------------------------------------------
+# The rigorous layer (issue 13): enclosure verifiers, exact comparisons, lazy verification,
+# records and pickling.  Each Verification is compared whole (status, margin, method, reason):
+# a report reads every field.
+# ---------------------------------------------------------------------------------------------
+
+
+# an exactly representable SPD matrix with smallest eigenvalue 2: its point enclosure has no
+# radius, so the verified Cholesky bound loses only O(n u tr|A|) ~ 1e-14 (relative 1e-12 is safe)
+_E = np.array([[3.0, 1.0, 0.0], [1.0, 3.0, 0.0], [0.0, 0.0, 5.0]])  # eigenvalues 2, 4, 5
+_E_MIN = 2.0
+TIGHT = 1e-12
+
+
+def _encl_check(sense: str, scale: float) -> InequalityCheck:
+    sign = 1.0 if sense == "pos" else -1.0
+    enclosed = sign * _E  # the inequality's exact matrix; the float one was divided by `scale`
+    return check_definite(
+        enclosed / scale,
+        "E",
+        sense=sense,
+        enclosure=lambda: IMat(enclosed),
+        margin_scale=scale,  # type: ignore[arg-type]
+    )
+
+
+@pytest.mark.parametrize("sense", ["pos", "neg"])
+def test_enclosure_verification_is_proved_rigorous_and_tight(sense: str) -> None:
+    chk = _encl_check(sense, 1.0)
+    assert chk.verifier is not None
+    v = chk.verifier()
+    assert (v.status, v.method, v.reason) == ("proved", METHOD_DEFINITE, "")
+    assert v.margin is not None and _E_MIN * (1 - TIGHT) <= v.margin <= _E_MIN
+
+
+@pytest.mark.parametrize("sense", ["pos", "neg"])
+@pytest.mark.parametrize("scale", [4.0, 3.0, 0.1])
+def test_enclosure_margin_is_divided_by_the_scale_and_rounded_down(
+    sense: str, scale: float
+) -> None:
+    """The float matrix is the enclosed one divided by ``scale``: the rigorous margin is the
+    enclosed matrix's, divided by ``scale`` and rounded down (checked in exact rationals), in
+    the float margin's units; every other field is the verified test's own."""
+    raw = _encl_check(sense, 1.0).verifier()  # type: ignore[misc]
+    chk = _encl_check(sense, scale)
+    assert chk.margin == pytest.approx(_E_MIN / scale, rel=1e-14)
+    v = chk.verifier()  # type: ignore[misc]
+    assert (v.status, v.method, v.reason) == (raw.status, raw.method, raw.reason)
+    assert v.margin is not None and raw.margin is not None
+    assert Fraction(v.margin) * Fraction(scale) <= Fraction(raw.margin)  # rounded down
+    assert v.margin >= raw.margin / scale * (1 - 4e-16)  # by one rounding at most
+    assert v.margin >= chk.margin * (1 - TIGHT)  # the estimate chose a good shift: tight
+
+
+def test_enclosure_scale_must_be_positive_and_not_both_verifiers() -> None:
+    for bad in (0.0, -1.0):  # at the boundary and past it
+        with pytest.raises(ValueError, match=rf"scale must be > 0, got {bad}"):
+            check_definite(_E, "E", sense="pos", enclosure=lambda: IMat(_E), margin_scale=bad)
+    with pytest.raises(ValueError, match="give either enclosure or verifier, not both"):
+        check_definite(
+            _E, "E", sense="pos", enclosure=lambda: IMat(_E), verifier=lambda: NOT_ENCLOSED
+        )
+
+
+def test_enclosure_of_a_violated_inequality_is_disproved_with_a_negative_bound_in_float_units() -> (
+    None
+):
+    bad = np.diag([1.0, -2.0])
+    scale = 4.0
+    chk = check_definite(
+        bad / scale, "bad", sense="pos", enclosure=lambda: IMat(bad), margin_scale=scale
+    )
+    raw = check_definite(bad, "bad", sense="pos", enclosure=lambda: IMat(bad)).verifier()  # type: ignore[misc]
+    v = chk.verifier()  # type: ignore[misc]
+    assert raw.status == v.status == "disproved" and raw.margin is not None and raw.margin < 0
+    assert v.margin is not None and Fraction(v.margin) * Fraction(scale) <= Fraction(raw.margin)
+    assert v.reason == raw.reason and v.method == raw.method
+
+
+def test_exact_comparison_fields_at_and_around_its_boundary() -> None:
+    method = "exact comparison of given floats"
+    fails = "the condition fails for the given values"
+    assert exact_comparison(1.0, 0.0) == Verification(
+        "proved", float(np.nextafter(1.0, -np.inf)), method
+    )
+    assert exact_comparison(3.0, 3.0) == Verification(
+        "disproved", 0.0, method, fails
+    )  # strict: equal fails
+    assert exact_comparison(np.nextafter(3.0, np.inf), 3.0).status == "proved"  # one ulp inside
+    assert exact_comparison(2.0, 3.0) == Verification(
+        "disproved", float(np.nextafter(-1.0, -np.inf)), method, fails
+    )
+    # value < threshold
+    assert exact_comparison(1.0, 3.0, greater=False) == Verification(
+        "proved", float(np.nextafter(2.0, -np.inf)), method
+    )
+    assert exact_comparison(3.0, 3.0, greater=False) == Verification(
+        "disproved", 0.0, method, fails
+    )
+
+
+def test_add_scalar_proves_only_exact_data() -> None:
+    cert = Certificate()
+    cert.add_scalar("computed", 2.0, 1.0)  # a computed value: nothing encloses it
+    cert.add_scalar("given", 2.0, 1.0, exact=True)
+    cert.add_scalar("given <", 1.0, 3.0, greater=False, exact=True)
+    assert cert.scalar_verification(0) == NOT_ENCLOSED
+    assert cert.scalar_verification(1).status == "proved"
+    assert cert.scalar_verification(2) == Verification(
+        "proved", float(np.nextafter(2.0, -np.inf)), "exact comparison of given floats"
+    )
+    assert cert.unproved() == [
+        "computed: not-enclosed (no rigorous enclosure of this inequality was computed)"
+    ]
+    assert not cert.proved
+
+
+def test_record_lists_every_item_with_its_kind_float_margin_and_verification() -> None:
+    cert = Certificate()
+    cert.add(
+        check_definite(
+            np.diag([2.0, 5.0]),
+            "P > 0",
+            sense="pos",
+            verifier=lambda: Verification("proved", 1.5, "m"),
+        )
+    )
+    cert.add_scalar("alpha > 1", 3.0, 1.0, exact=True)
+    cert.add_scalar("rho < 1", 0.25, 1.0, greater=False)  # the second scalar: a '<' one
+    cert.add_scalar("inf", float("inf"), 1.0)
+    rec = cert.as_record()
+    assert rec["proved"] is False
+    items = rec["inequalities"]
+    assert [i["kind"] for i in items] == ["matrix", "scalar", "scalar", "scalar"]
+    assert items[0] == {
+        "name": "P > 0", "kind": "matrix", "float_margin": pytest.approx(2.0, rel=1e-14),
+        "verified_margin": 1.5, "verified": True, "status": "proved", "method": "m", "reason": "",
+    }  # fmt: skip
+    assert items[1]["float_margin"] == 2.0 and items[1]["status"] == "proved"
+    assert items[2]["float_margin"] == 0.75  # threshold - value for a '<' condition
+    assert (
+        items[2]["status"] == "not-enclosed"
+        and items[2]["method"] == ""
+        and items[2]["verified_margin"] is None
+    )
+    assert items[3]["float_margin"] is None  # inf is not JSON: recorded as None
+    assert set(items[3]) == {
+        "name",
+        "kind",
+        "float_margin",
+        "verified_margin",
+        "verified",
+        "status",
+        "method",
+        "reason",
+    }
+
+
+def test_a_raising_item_verifier_is_not_enclosed_with_its_exception_as_the_reason() -> None:
+    def boom() -> Verification:
+        raise ArithmeticError("no enclosure")
+
+    cert = Certificate()
+    cert.add(check_definite(np.eye(2), "I", sense="pos", verifier=boom))
+    expected = Verification(
+        "not-enclosed", None, "", "the verification raised ArithmeticError: no enclosure"
+    )
+    assert cert.check_verification(0) == expected
+    assert cert.unproved() == [
+        "I: not-enclosed (the verification raised ArithmeticError: no enclosure)"
+    ]
+
+
+def test_the_certificate_verifier_runs_once_and_its_failure_is_every_missing_items_reason() -> None:
+    calls = []
+
+    def verifier(c: Certificate) -> None:
+        calls.append(1)
+        c.set_check_verification(0, Verification("proved", 1.0, "m"))
+        raise RuntimeError("enclosure overflow")
+
+    cert = Certificate()
+    cert.add(check_definite(np.eye(2), "a", sense="pos"))
+    cert.add(check_definite(np.eye(2), "b", sense="pos"))
+    cert.set_verifier(verifier)
+    assert cert.check_verification(0) == Verification(
+        "proved", 1.0, "m"
+    )  # reached before the failure
+    assert cert.check_verification(1) == Verification(
+        "not-enclosed", None, "", "the verification raised RuntimeError: enclosure overflow"
+    )
+    assert not cert.proved and cert.as_record()["proved"] is False
+    assert len(calls) == 1  # lazily, once, however often it is asked
+    # a new verifier clears the old failure
+    cert.set_verifier(lambda c: c.set_check_verification(1, Verification("proved", 2.0, "m")))
+    assert cert.check_verification(1) == Verification("proved", 2.0, "m")
+
+
+def test_without_any_verifier_items_are_not_enclosed_with_the_standard_reason() -> None:
+    cert = Certificate()
+    cert.add(check_definite(np.eye(2), "a", sense="pos"))
+    assert cert.check_verification(0) == NOT_ENCLOSED
+    cert.set_verifier(lambda c: None)  # a verifier that reaches nothing
+    assert cert.check_verification(0) == NOT_ENCLOSED
+    # a plain 4-tuple scalar (not a ScalarCondition) has no verification either
+    plain = Certificate(scalars=[("x", 2.0, 1.0, True)])
+    assert plain.scalar_verification(0) == NOT_ENCLOSED
+
+
+@pytest.mark.parametrize("kind", ["check", "scalar"])
+def test_set_verification_refuses_an_index_just_past_the_end(kind: str) -> None:
+    cert = Certificate()
+    cert.add(check_definite(np.eye(2), "a", sense="pos"))
+    cert.add_scalar("s", 2.0, 1.0)
+    v = Verification("proved", 1.0, "m")
+    setter = cert.set_check_verification if kind == "check" else cert.set_scalar_verification
+    setter(0, v)  # the last valid index
+    what = "matrix check" if kind == "check" else "scalar condition"
+    with pytest.raises(IndexError, match=rf"no {what} 1 \(certificate has 1\)"):
+        setter(1, v)
+    with pytest.raises(IndexError, match=rf"no {what} -1"):
+        setter(-1, v)
+
+
+def test_pickling_materialises_the_verifications_and_drops_the_closures() -> None:
+    cert = Certificate()
+    cert.add(
+        check_definite(
+            np.eye(2), "a", sense="pos", verifier=lambda: Verification("proved", 1.0, "m")
+        )
+    )
+    cert.add_scalar("s", 2.0, 1.0, verification=lambda: Verification("proved", 1.0, "n"))
+    cert.set_verifier(lambda c: None)  # a closure: not picklable itself
+    back = pickle.loads(pickle.dumps(cert))
+    assert back.check_verification(0) == Verification("proved", 1.0, "m")
+    assert back.scalar_verification(0) == Verification("proved", 1.0, "n")
+    assert back.proved and back == cert
+    # never verified, nothing to verify with: still the standard "not enclosed" after a copy
+    plain = Certificate()
+    plain.add(check_definite(np.eye(2), "a", sense="pos"))
+    assert pickle.loads(pickle.dumps(plain)).check_verification(0) == NOT_ENCLOSED
+
+
+def test_a_scalar_condition_copies_with_its_verification_but_not_a_function() -> None:
+    v = Verification("proved", 1.0, "m")
+    sc = ScalarCondition("s", 2.0, 1.0, True, v)
+    for copied in (copy.deepcopy(sc), pickle.loads(pickle.dumps(sc))):
+        assert tuple(copied) == ("s", 2.0, 1.0, True) and copied.verification == v
+    lazy = ScalarCondition("s", 2.0, 1.0, True, lambda: v)
+    assert copy.deepcopy(lazy).verification is None

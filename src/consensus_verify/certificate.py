@@ -332,8 +332,7 @@ class Certificate:
         for i in range(len(self.scalars)):
             self.scalar_verification(i)
         state = dict(self.__dict__)
-        state["_verifier"] = None
-        state["_verified_done"] = True
+        state["_verifier"] = None  # without a verifier, verify() has nothing left to run
         return state
 
     # ------------------------------------------------------------------ verification
