@@ -32,7 +32,9 @@ ALPHA = (1.55, 0.595)
 
 
 def _problem(T: float = 0.5, tau: tuple[float, float] = (0.1, 0.45)) -> SampledConsensusProblem:
-    return SampledConsensusProblem.create([[0.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, T, tau, 0.6, case="A")
+    return SampledConsensusProblem.create(
+        [[0.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, T, tau, 0.6, case="A"
+    )
 
 
 def _reproducer_P() -> np.ndarray:
@@ -98,7 +100,9 @@ def test_refinement_errors_are_worded_as_sufficient_conditions(problem):
 
 def test_case_b_twin_runs_and_keeps_the_protocol_gain_structure():
     """paper_theorem2_lmi (Fan et al., Theorem 2 structure): structured=True gives Kbar = [K, 0] when solved."""
-    prob = SampledConsensusProblem.create([[-1.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, 0.5, (0.6, 0.9), 0.6, case="B")
+    prob = SampledConsensusProblem.create(
+        [[-1.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, 0.5, (0.6, 0.9), 0.6, case="B"
+    )
     res = paper_theorem2_lmi(prob, 0.99, 0.99, structured=True, n_grid=5)
     assert isinstance(res, PaperTheorem2Result)
     assert np.isfinite(res.max_margin) or math.isnan(res.max_margin)
@@ -114,4 +118,107 @@ def test_mean_square_refinement_certifies_a_faster_rate(problem):
     refined = synthesize(problem, mode="MS", n_grid=41)
     assert dilated.method == "dilated" and refined.method == "fixed-gain"
     assert refined.certificate.valid and refined.alpha > dilated.alpha > 1
-    assert certify(problem, refined.K, refined.P, refined.gamma, refined.alpha_1, None, mode="MS", n_grid=41).valid
+    assert certify(
+        problem, refined.K, refined.P, refined.gamma, refined.alpha_1, None, mode="MS", n_grid=41
+    ).valid
+
+
+# ---------------------------------------------------------------------------------------------
+# the rate bisections (refine._bisect_log, refine._max_alpha1) on feasible sets known exactly
+# ---------------------------------------------------------------------------------------------
+
+
+class _Threshold:
+    """A stand-in LMI: feasible iff log alpha_1 <= c (records every rate asked)."""
+
+    def __init__(self, c: float) -> None:
+        self.c = c
+        self.asked: list[float] = []
+
+    def feasible(self, a1: float, a2: float | None = None) -> bool:
+        self.asked.append(a1)
+        return math.log(a1) <= self.c
+
+
+@pytest.mark.parametrize("c", [0.37, -0.2, 1e-4])
+def test_bisect_log_brackets_the_threshold(c: float) -> None:
+    """Largest feasible x in [lo, hi] on the log scale, within rtol max(|log hi|, 1e-3) below c."""
+    from consensus_verify.synthesis.sampled_hinf.refine import _bisect_log
+
+    lo, hi = math.exp(c - 1.0), math.exp(c + 0.5)
+    for rtol in (1e-2, 1e-6):
+        x = _bisect_log(_Threshold(c).feasible, lo, hi, rtol)
+        assert math.log(x) <= c
+        assert c - math.log(x) <= rtol * max(abs(c) + 2 * rtol, 1e-3)
+
+
+@pytest.mark.parametrize(
+    ("c", "start"), [(0.8, 1.0), (0.8, 1.3), (-0.3, 1.0), (0.1, 1.5), (2e-3, 1.0)]
+)
+def test_max_alpha1_expands_or_contracts_to_the_threshold(c: float, start: float) -> None:
+    """From a feasible start the step doubles until infeasible, from an infeasible one it steps
+    down (by 0.5 |log start| + 0.05 in log) until feasible; then the bisection: within rtol of c."""
+    from consensus_verify.synthesis.sampled_hinf.refine import _max_alpha1
+
+    lmi = _Threshold(c)
+    got = _max_alpha1(lmi, 0.9, start, 1e-5)
+    assert math.log(got) <= c and c - math.log(got) <= 1e-5 * max(abs(c) * 1.1, 1e-3)
+    if math.log(start) > c:  # the first steps down are exactly the documented ones
+        step = 0.5 * abs(math.log(start)) + 0.05
+        assert math.log(lmi.asked[1]) == pytest.approx(math.log(start) - step, abs=1e-14)
+    else:  # the first step up is max(0.05, |log start|)
+        assert math.log(lmi.asked[1]) == pytest.approx(
+            math.log(start) + max(0.05, abs(math.log(start))), abs=1e-14
+        )
+
+
+def test_max_alpha1_gives_nan_after_eight_steps_down() -> None:
+    """Nothing feasible within 8 steps below the start: nan (8 + 1 feasibility calls)."""
+    from consensus_verify.synthesis.sampled_hinf.refine import _max_alpha1
+
+    lmi = _Threshold(
+        -0.05 * 8.5
+    )  # each step from start 1 lowers log alpha by 0.05: 8 steps reach -0.4
+    assert math.isnan(_max_alpha1(lmi, 0.9, 1.0, 1e-4))
+    assert len(lmi.asked) == 9
+    ok = _Threshold(-0.05 * 7.5)  # reached at the 8th step
+    assert math.log(_max_alpha1(ok, 0.9, 1.0, 1e-4)) == pytest.approx(-0.375, abs=1e-4)
+
+
+# ---------------------------------------------------------------------------------------------
+# fixed_gain_point: gamma at its boundary, the point re-certified, bad input
+# ---------------------------------------------------------------------------------------------
+
+
+def test_fixed_gain_point_gamma_min_is_the_lmi_boundary(problem):
+    """gamma_min is where (R.1) gains a margin: feasible at gamma_min, not 0.3 % below it (the
+    bisection resolves 1e-3 in log gamma); gamma = backoff gamma_min; P on the supply scale T."""
+    K = [[0.75]]
+    pt = fixed_gain_point(problem, K, *ALPHA, n_grid=11, gamma_backoff=1.2)
+    lmi = FixedGainLMI(problem, K)
+    assert lmi.margin_at(*ALPHA, gamma=pt.gamma_min) > lmi.mu
+    assert lmi.margin_at(*ALPHA, gamma=pt.gamma_min * math.exp(-3e-3)) <= lmi.mu
+    assert pt.gamma == pytest.approx(1.2 * pt.gamma_min, rel=1e-14)
+    assert pt.margin > lmi.mu and pt.epsilon > 0 and (pt.alpha_1, pt.alpha_2) == ALPHA
+    assert pt.certificate.valid and pt.K.tolist() == K
+    # the P of the point is in certify's default normalisation (supply scale T): valid as it stands,
+    # and the certificate fails for a gamma below the LMI's minimum
+    assert certify(problem, pt.K, pt.P, pt.gamma, *ALPHA, n_grid=11).valid
+    assert not certify(problem, pt.K, pt.P, 0.5 * pt.gamma_min, *ALPHA, n_grid=11).valid
+
+
+def test_fixed_gain_point_refusals_name_the_cause(problem):
+    """No margin even at gamma_cap, or at the rates: InfeasibleError saying which."""
+    with pytest.raises(
+        InfeasibleError,
+        match=r"no margin for the gain at alpha = \(1\.55, 0\.595\) with gamma <= 0\.001",
+    ):
+        fixed_gain_point(problem, [[0.75]], *ALPHA, gamma_cap=1e-3, n_grid=5)
+    with pytest.raises(InfeasibleError, match=r"fixed-gain LMI \(R\.1\).*alpha = \(3, 0\.595\)"):
+        fixed_gain_point(problem, [[0.75]], 3.0, ALPHA[1], n_grid=5)
+    with pytest.raises(ValueError, match="alpha_2 is required"):
+        FixedGainLMI(problem, [[0.75]]).margin_at(1.1)
+    with pytest.raises(ValueError, match="mode must be 'ADS' or 'MS'"):
+        FixedGainLMI(problem, [[0.75]], mode="XX")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="K must have 1 columns"):
+        FixedGainLMI(problem, [[0.75, 1.0]])

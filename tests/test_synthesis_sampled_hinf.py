@@ -56,7 +56,15 @@ ROBOT_T, ROBOT_LAM, ROBOT_ETA = 0.01, 5.0, 0.9
 def _robot(case: str) -> SampledConsensusProblem:
     rng = (0.0, ROBOT_T) if case == "A" else (ROBOT_T, 2 * ROBOT_T)
     return SampledConsensusProblem.create(
-        ROBOT_A, ROBOT_B, ROBOT_C, ROBOT_G, ROBOT_LAM, ROBOT_T, rng, ROBOT_ETA, case=case  # type: ignore[arg-type]
+        ROBOT_A,
+        ROBOT_B,
+        ROBOT_C,
+        ROBOT_G,
+        ROBOT_LAM,
+        ROBOT_T,
+        rng,
+        ROBOT_ETA,
+        case=case,  # type: ignore[arg-type]
     )
 
 
@@ -128,7 +136,11 @@ def test_pform_and_xform_both_outcomes_occur() -> None:
 def test_dilated_form_implies_pform(seed: int, spread: float) -> None:
     """Dilation (reproductions/fan/derivations.md, The corrected Theorem 1): [[a(G+G^T-X), ...]] > 0 implies (E.1) < 0 with P = X^-1, for any G."""
     rng, psi, Gt, Ct, P, a, gamma, s = _data(seed)
-    psi, a, gamma = 0.7 * psi / max(1.0, float(np.abs(np.linalg.eigvals(psi)).max())), 1.5 + a, 3.0 + gamma
+    psi, a, gamma = (
+        0.7 * psi / max(1.0, float(np.abs(np.linalg.eigvals(psi)).max())),
+        1.5 + a,
+        3.0 + gamma,
+    )
     X = np.linalg.inv(P)
     Gs = X + spread * rng.standard_normal(X.shape) * float(np.linalg.norm(X, 2))
     dil = dilated_inequality(psi, Gt, Ct, X, Gs, a, gamma, s)
@@ -157,8 +169,9 @@ def _unit_ball_F(rng: np.random.Generator, q: int, r: int) -> np.ndarray:
     return U @ S @ V.T
 
 
-def _schur_pform(psi: np.ndarray, Gt: np.ndarray, Ct: np.ndarray, P: np.ndarray, a: float, gamma: float,
-                 s: float) -> np.ndarray:
+def _schur_pform(
+    psi: np.ndarray, Gt: np.ndarray, Ct: np.ndarray, P: np.ndarray, a: float, gamma: float, s: float
+) -> np.ndarray:
     """The Schur form of (E.1) that Petersen's lemma robustifies (assembled here, not in the library)."""
     N, q = psi.shape[0], Gt.shape[1]
     top = np.zeros((N + q, N + q))
@@ -188,10 +201,14 @@ def test_petersen_form_implies_inequality_for_every_F(seed: int, delta: float) -
     a, gamma, s = 1.2, 3.0, 0.5
     Db, Eb = delta * rng.standard_normal((N, q)), delta * rng.standard_normal((r, N))
     eps_grid = np.geomspace(1e-3, 1e3, 25)
-    bounds = np.array([_lmax(petersen_pform(psi, Db, Eb, Gt, Ct, P, a, gamma, s, e)) for e in eps_grid])
+    bounds = np.array(
+        [_lmax(petersen_pform(psi, Db, Eb, Gt, Ct, P, a, gamma, s, e)) for e in eps_grid]
+    )
     Fs = [_unit_ball_F(rng, q, r) for _ in range(10)]
     if q == r:
-        Fs += [np.diag(signs) for signs in np.array(np.meshgrid(*[[-1.0, 1.0]] * q)).reshape(q, -1).T]
+        Fs += [
+            np.diag(signs) for signs in np.array(np.meshgrid(*[[-1.0, 1.0]] * q)).reshape(q, -1).T
+        ]
     scale = 1.0 + float(np.abs(bounds).max())
     for F in Fs:
         true = _lmax(_schur_pform(psi + Db @ F @ Eb, Gt, Ct, P, a, gamma, s))
@@ -226,16 +243,22 @@ def test_ms_inequality_is_the_weighted_sum(seed: int, eta: float) -> None:
     seed=st.integers(0, 2**32 - 1),
     lam=st.sampled_from([1.0, 3.0, 5.0]),
 )
-def test_paper_structure_obstruction_holds_for_random_P(plant: object, seed: int, lam: float) -> None:
+def test_paper_structure_obstruction_holds_for_random_P(
+    plant: object, seed: int, lam: float
+) -> None:
     """Gap 2: with P = Q, S1 forces alpha_1 <= 1 and S2 alpha_2 <= 1, so eq. (16) fails, for any P and K."""
     A, B, C = plant  # type: ignore[misc]
     n, p = B.shape
     rng = np.random.default_rng(seed)
     T = 0.1
     try:  # any decomposition will do (the obstruction does not use it); real_jordan is cheap
-        prob = SampledConsensusProblem.create(A, B, np.eye(n), np.eye(n), lam, T, (0.0, T), 0.9, form="real_jordan")
+        prob = SampledConsensusProblem.create(
+            A, B, np.eye(n), np.eye(n), lam, T, (0.0, T), 0.9, form="real_jordan"
+        )
     except ValueError:  # defective A
-        prob = SampledConsensusProblem.create(A, B, np.eye(n), np.eye(n), lam, T, (0.0, T), 0.9, form="generic")
+        prob = SampledConsensusProblem.create(
+            A, B, np.eye(n), np.eye(n), lam, T, (0.0, T), 0.9, form="generic"
+        )
     P = _spd(rng, n, 100.0)
     K = rng.standard_normal((p, n))
     ob = paper_structure_obstruction(P, K, prob)
@@ -249,7 +272,9 @@ def test_paper_structure_obstruction_holds_for_random_P(plant: object, seed: int
         w = np.concatenate([rng.standard_normal(n), np.zeros(n)])
         assert (md.psi1 @ w) @ Pt @ (md.psi1 @ w) >= w @ Pt @ w * (1 - 1e-12)
     w2 = ob.witness_2
-    assert (md.psi2 @ w2) @ Pt @ (md.psi2 @ w2) == pytest.approx(ob.ratio_2 * (w2 @ Pt @ w2), rel=1e-9)
+    assert (md.psi2 @ w2) @ Pt @ (md.psi2 @ w2) == pytest.approx(
+        ob.ratio_2 * (w2 @ Pt @ w2), rel=1e-9
+    )
     if p < n:  # z_bar in null(K) is a fixed point of Psi_2: ratio 1 for every Lyapunov matrix
         assert ob.witness_2_null is not None and ob.ratio_2_null == pytest.approx(1.0, abs=1e-9)
         assert np.allclose(md.psi2 @ ob.witness_2_null, ob.witness_2_null, atol=1e-12)
@@ -275,7 +300,9 @@ def test_paper_theorem_structure_feasible_only_below_rate_one() -> None:
     assert matrix_ok  # the point solves the per-event inequalities ...
     assert not res.feasible  # ... but alpha_1^eta alpha_2^(1-eta) = res.rate < 1
     assert res.rate < 1.0
-    assert res.certificate.failures() == [f for f in res.certificate.failures() if "alpha_1^eta" in f]
+    assert res.certificate.failures() == [
+        f for f in res.certificate.failures() if "alpha_1^eta" in f
+    ]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -291,7 +318,9 @@ def test_robot_case_a_gain_is_certified(robot_a: tuple) -> None:
     assert cert.valid, cert.failures()
     names = [c.name for c in cert.checks]
     assert sum("S1 dissipation" in nm for nm in names) == 101
-    assert any("Petersen" in nm for nm in names) and any(nm == "S2 dissipation (E.1)" for nm in names)
+    assert any("Petersen" in nm for nm in names) and any(
+        nm == "S2 dissipation (E.1)" for nm in names
+    )
     assert sol.gamma >= sol.gamma_min > 0 and sol.alpha_1**0.9 * sol.alpha_2**0.1 > 1
 
 
@@ -301,8 +330,15 @@ def test_perturbed_robot_gain_fails_the_certificate(robot_a: tuple) -> None:
     bld, sol = robot_a
     rng = np.random.default_rng(7)
     dK = rng.standard_normal(sol.K.shape)
-    bad = certify(bld.problem, sol.K + 0.5 * np.linalg.norm(sol.K) * dK / np.linalg.norm(dK), sol.P,
-                  sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=11)
+    bad = certify(
+        bld.problem,
+        sol.K + 0.5 * np.linalg.norm(sol.K) * dK / np.linalg.norm(dK),
+        sol.P,
+        sol.gamma,
+        sol.alpha_1,
+        sol.alpha_2,
+        n_grid=11,
+    )
     assert not bad.valid and bad.failures()
     tiny = certify(bld.problem, sol.K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=11)
     assert tiny.valid  # the unperturbed gain on the coarse grid: the failure is the perturbation's
@@ -353,8 +389,22 @@ def test_mean_square_mode_is_certified() -> None:
 @settings(max_examples=max(3, settings().max_examples // 10))
 @given(
     plant=st.one_of(
-        plants(min_states=1, max_states=2, max_inputs=1, stability="stable", eigenvalues="real", controllable=True),
-        plants(min_states=1, max_states=2, max_inputs=1, stability="critical", eigenvalues="real", controllable=True),
+        plants(
+            min_states=1,
+            max_states=2,
+            max_inputs=1,
+            stability="stable",
+            eigenvalues="real",
+            controllable=True,
+        ),
+        plants(
+            min_states=1,
+            max_states=2,
+            max_inputs=1,
+            stability="critical",
+            eigenvalues="real",
+            controllable=True,
+        ),
     ),
     seed=st.integers(0, 2**32 - 1),
 )
@@ -364,7 +414,9 @@ def test_random_plant_gain_certified_and_perturbation_fails(plant: object, seed:
     n = A.shape[0]
     T = 0.1
     try:
-        prob = SampledConsensusProblem.create(A, B, np.eye(n), np.eye(n)[:, :1], 1.0, T, (0.0, T), 0.9)
+        prob = SampledConsensusProblem.create(
+            A, B, np.eye(n), np.eye(n)[:, :1], 1.0, T, (0.0, T), 0.9
+        )
         bld = SampledHinfSynthesis(prob, mode="MS")
     except ValueError:  # e.g. a nearly defective A refused by the centred decomposition
         assume(False)
@@ -458,8 +510,15 @@ def _by_name(cert: object) -> dict[str, float]:
     return {c.name: c.margin for c in cert.checks}  # type: ignore[attr-defined]
 
 
-def _independent_margins(problem: SampledConsensusProblem, K: np.ndarray, P: np.ndarray, gamma: float,
-                         a1: float, a2: float, tau: float) -> tuple[float, float, float]:
+def _independent_margins(
+    problem: SampledConsensusProblem,
+    K: np.ndarray,
+    P: np.ndarray,
+    gamma: float,
+    a1: float,
+    a2: float,
+    tau: float,
+) -> tuple[float, float, float]:
     """P > 0, S1 at tau and S2 margins computed here from the closed-loop modes and (E.1).
 
     Same normalisation as the certificate states in its docstring: input-normalised coordinates
@@ -497,7 +556,9 @@ def test_certificate_margins_are_the_independent_eigenvalues(robot_a: tuple) -> 
     cert = certify(prob, sol.K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=11)
     m = _by_name(cert)
     lo, hi = prob.frac_range
-    p0, s1_lo, s2 = _independent_margins(prob, sol.K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, lo)
+    p0, s1_lo, s2 = _independent_margins(
+        prob, sol.K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, lo
+    )
     _, s1_hi, _ = _independent_margins(prob, sol.K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, hi)
     assert m["P > 0"] == pytest.approx(p0, abs=MARGIN_ATOL)
     assert m[f"S1 dissipation (E.1), tau'={lo:.6g}"] == pytest.approx(s1_lo, abs=MARGIN_ATOL)
@@ -506,7 +567,9 @@ def test_certificate_margins_are_the_independent_eigenvalues(robot_a: tuple) -> 
     assert abs(s2 - s1_lo) > 1e-6  # psi1 and psi2 give different numbers: the test tells them apart
     scal = {n: (v, t, ok) for n, v, t, ok in cert.scalars}
     rate = scal["alpha_1^eta alpha_2^(1-eta) (eq. (16))"]
-    assert rate[0] == pytest.approx(sol.alpha_1**ROBOT_ETA * sol.alpha_2 ** (1 - ROBOT_ETA), rel=1e-14)
+    assert rate[0] == pytest.approx(
+        sol.alpha_1**ROBOT_ETA * sol.alpha_2 ** (1 - ROBOT_ETA), rel=1e-14
+    )
     assert rate[1] == 1.0
     nF = scal["max ||F(tau)|| on the grid"]
     assert nF[0] <= 1.0 + 1e-9 and nF[1] == pytest.approx(1.0, abs=1e-8)
@@ -527,8 +590,12 @@ def test_rate_condition_16_at_its_boundary(robot_a: tuple) -> None:
         assert all(c.passed for c in cert.checks)
         assert cert.valid is ok, cert.failures()
         if not ok:
-            assert len(cert.failures()) == 1 and cert.failures()[0].startswith("alpha_1^eta alpha_2^(1-eta)")
-        value = dict((n, v) for n, v, _, _ in cert.scalars)["alpha_1^eta alpha_2^(1-eta) (eq. (16))"]
+            assert len(cert.failures()) == 1 and cert.failures()[0].startswith(
+                "alpha_1^eta alpha_2^(1-eta)"
+            )
+        value = dict((n, v) for n, v, _, _ in cert.scalars)[
+            "alpha_1^eta alpha_2^(1-eta) (eq. (16))"
+        ]
         assert value == pytest.approx(rel**eta, abs=1e-14)
 
 
@@ -586,11 +653,15 @@ def test_only_the_all_delays_bound_fails(robot_a: tuple) -> None:
     rob, grid = robust_and_grid(hi)
     assert rob < 0 and grid > DEFAULT_MARGIN_TEST
     cert = certify(prob, sol.K + hi * dK, *args, n_grid=101)
-    assert [c.name for c in cert.checks if not c.passed] == [next(c.name for c in cert.checks if "Petersen" in c.name)]
+    assert [c.name for c in cert.checks if not c.passed] == [
+        next(c.name for c in cert.checks if "Petersen" in c.name)
+    ]
     assert not cert.valid
 
 
-DEFAULT_MARGIN_TEST = 1e-7  # the certificate's default tol (consensus_verify.certificate.DEFAULT_MARGIN)
+DEFAULT_MARGIN_TEST = (
+    1e-7  # the certificate's default tol (consensus_verify.certificate.DEFAULT_MARGIN)
+)
 
 
 @pytest.mark.paper("fan")
@@ -618,15 +689,22 @@ def test_grid_layer_reports_the_failing_delays(robot_a: tuple) -> None:
     expected = {
         f"S1 dissipation (E.1), tau'={t:.6g}"
         for t in taus
-        if _independent_margins(prob, K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, t)[1] <= DEFAULT_MARGIN_TEST
+        if _independent_margins(prob, K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, t)[1]
+        <= DEFAULT_MARGIN_TEST
     }
     assert failing == expected
     assert not cert.valid
     assert failing and len(failing) < len(taus)  # some delays fail and some pass: the grid is read
 
 
-def _schur_margin(problem: SampledConsensusProblem, K: np.ndarray, P: np.ndarray, gamma: float, a1: float,
-                  tau: float) -> float:
+def _schur_margin(
+    problem: SampledConsensusProblem,
+    K: np.ndarray,
+    P: np.ndarray,
+    gamma: float,
+    a1: float,
+    tau: float,
+) -> float:
     """-lambda_max of the Schur form of (E.1) for S1 at the TRUE delay tau (normalised as certify).
 
     ``[[-diag(a P - s C^T C, s gamma^2 I), [Psi, G]^T P], [P [Psi, G], -P]]``: the matrix whose
@@ -665,10 +743,14 @@ def test_petersen_margin_bounds_every_delay(robot_a: tuple) -> None:
         K = sol.K + s * np.linalg.norm(sol.K) * dK / np.linalg.norm(dK)
         true = [_schur_margin(prob, K, sol.P, sol.gamma, sol.alpha_1, t) for t in taus]
         for eps in (None, 0.3, 3.0, 30.0):
-            cert = certify(prob, K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=3, epsilon=eps)
+            cert = certify(
+                prob, K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=3, epsilon=eps
+            )
             rob = next(c.margin for c in cert.checks if "Petersen" in c.name)
             assert rob <= min(true) + 1e-12, (s, eps, rob, min(true))
-        if s == 0.0:  # not vacuous: at the certified gain, with the best eps, within 3x of the truth
+        if (
+            s == 0.0
+        ):  # not vacuous: at the certified gain, with the best eps, within 3x of the truth
             best = certify(prob, K, sol.P, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=3)
             rob = next(c.margin for c in best.checks if "Petersen" in c.name)
             assert 0 < rob and min(true) < 3 * rob, (rob, min(true))
@@ -689,7 +771,9 @@ def test_p_not_positive_definite_is_reported(robot_a: tuple) -> None:
         w2 = w.copy()
         w2[0] = tol * rel * w[-1]
         P2 = Wc.T @ (V @ np.diag(w2) @ V.T) @ Wc
-        cert = certify(bld.problem, sol.K, P2, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=3, tol=tol)
+        cert = certify(
+            bld.problem, sol.K, P2, sol.gamma, sol.alpha_1, sol.alpha_2, n_grid=3, tol=tol
+        )
         pc = next(c for c in cert.checks if c.name == "P > 0")
         assert pc.margin == pytest.approx(tol * rel, rel=1e-9)
         assert pc.passed is ok
@@ -741,9 +825,488 @@ def test_paper_theorem2_structure_case_b() -> None:
             assert res.past_input_ratio == 0.0 and np.all(res.Kbar[:, n:] == 0.0)
         else:
             assert res.past_input_ratio == pytest.approx(
-                np.linalg.norm(res.Kbar[:, n:], 2) / np.linalg.norm(res.Kbar[:, :n], 2), rel=1e-12)
+                np.linalg.norm(res.Kbar[:, n:], 2) / np.linalg.norm(res.Kbar[:, :n], 2), rel=1e-12
+            )
         names = [c.name for c in res.certificate.checks]
         assert sum(nm.startswith("S1 (E.1)") for nm in names) == 5 and names[-1] == "S2 (E.1)"
         assert np.linalg.eigvalsh(res.P)[0] > 0
-        rate = dict((nm, v) for nm, v, _, _ in res.certificate.scalars)["alpha_1^eta alpha_2^(1-eta)"]
+        rate = dict((nm, v) for nm, v, _, _ in res.certificate.scalars)[
+            "alpha_1^eta alpha_2^(1-eta)"
+        ]
         assert rate == pytest.approx(1.002**ROBOT_ETA * 0.99 ** (1 - ROBOT_ETA), rel=1e-14)
+
+
+# ---------------------------------------------------------------------------------------------
+# the rate search (search.py) against a stand-in builder whose feasible set is known exactly
+# ---------------------------------------------------------------------------------------------
+
+
+def _integrator(
+    T: float = 0.5, tau: tuple[float, float] = (0.1, 0.45), eta: float = 0.6
+) -> SampledConsensusProblem:
+    """Single integrator, lambda = 1 (N = 2): the smallest problem the search runs on."""
+    return SampledConsensusProblem.create(
+        [[0.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, T, tau, eta, case="A"
+    )
+
+
+def _cert(margin: float) -> object:
+    from consensus_verify.certificate import Certificate, check_definite
+
+    c = Certificate()
+    c.add(check_definite(np.array([[margin]]), "stand-in", sense="pos"))
+    return c
+
+
+class _StubBuilder:
+    """Stands in for SampledHinfSynthesis in the search logic (no solver).
+
+    The dilated LMI is feasible iff ``log alpha_1 <= h(log alpha_2)`` (MS: ``h(0)``), the
+    certificate passes iff ``log alpha_1 <= h(.) - cert_gap``, ``gamma = 1 + |log alpha_1|`` (so
+    smaller rates have smaller gamma).  Every call is recorded."""
+
+    def __init__(
+        self,
+        problem: SampledConsensusProblem,
+        h: object,
+        *,
+        mode: str = "ADS",
+        cert_gap: float = 0.0,
+        fail_solve_above: float = math.inf,
+    ) -> None:
+        self.problem, self.mode, self.h = problem, mode, h
+        self.cert_gap, self.fail_solve_above = cert_gap, fail_solve_above
+        self.gamma_backoff = 1.05
+        self.solved: list[tuple[float, float | None]] = []
+        self.cross: list[tuple] = []
+
+    def _h(self, a2: float | None) -> float:
+        return float(self.h(0.0 if a2 is None else math.log(a2)))  # type: ignore[operator]
+
+    def feasible(self, a1: float, a2: float | None = None) -> bool:
+        return math.log(a1) <= self._h(a2)
+
+    def solve(self, a1: float, a2: float | None = None) -> object:
+        from consensus_verify.synthesis.sampled_hinf import LMISolution
+
+        self.solved.append((a1, a2))
+        if not self.feasible(a1, a2) or math.log(a1) > self.fail_solve_above:
+            raise InfeasibleError("stand-in LMI", reason=f"infeasible at {a1}")
+        g = 1.0 + abs(math.log(a1))
+        return LMISolution(
+            K=np.array([[0.75]]),
+            P=np.eye(2),
+            X=np.eye(2),
+            G=np.eye(2),
+            epsilon=1.0,
+            gamma=g,
+            gamma_min=g / 1.05,
+            margin=1e-3,
+            alpha_1=a1,
+            alpha_2=a2,
+        )
+
+    def certify(self, sol: object, *, n_grid: int = 101, tol: float = 1e-7) -> object:
+        a1, a2 = sol.alpha_1, sol.alpha_2  # type: ignore[attr-defined]
+        return _cert(1.0 if math.log(a1) <= self._h(a2) - self.cert_gap else -1.0)
+
+    def cross_check(self, a1: float, a2: float | None, gamma: float, solver: str = "SCS") -> object:
+        from consensus_verify.certificate import SolveReport
+
+        self.cross.append((a1, a2, gamma, solver))
+        return SolveReport(status="optimal", solver=solver, solve_time=0.0, value=0.5)
+
+
+@pytest.mark.parametrize("h", [0.37, 2e-3, -0.4, -1.5])
+def test_max_certifiable_alpha1_brackets_the_feasibility_boundary(h: float) -> None:
+    """The bisection returns a feasible log-rate within rtol (relative, in log) of the boundary h;
+    h in (-1, 0): found below alpha = 1; h < -1 (below exp(-1)): nan."""
+    prob = _integrator()
+    bld = _StubBuilder(prob, lambda x: h)
+    for rtol in (1e-3, 1e-6):
+        a = max_certifiable_alpha1(bld, 0.9, rtol=rtol)  # type: ignore[arg-type]
+        if h < -1:
+            assert math.isnan(a)
+            continue
+        la = math.log(a)
+        # stopping rule: hi - lo <= rtol max(|hi|, T 1e-3), boundary inside [lo, hi]
+        assert la <= h and h - la <= 1.01 * rtol * max(abs(h), prob.T * 1e-3)
+
+
+def test_max_certifiable_alpha1_doubling_cap_and_start() -> None:
+    """log alpha_1 doubles from T (or from log(hi)) until infeasible; past max_doublings the last
+    feasible doubling is returned: T 2^3 for max_doublings = 3 when everything is feasible."""
+    prob = _integrator()
+    T = prob.T
+    bld = _StubBuilder(prob, lambda x: 1e3)
+    assert math.log(max_certifiable_alpha1(bld, 0.9, max_doublings=3)) == pytest.approx(
+        8 * T, rel=1e-12
+    )  # type: ignore[arg-type]
+    assert math.log(
+        max_certifiable_alpha1(bld, 0.9, max_doublings=3, hi=math.exp(0.1))
+    ) == pytest.approx(0.8, rel=1e-12)  # type: ignore[arg-type]
+    # a boundary at 5.3 with max_doublings = 4: 0.5, 1, 2, 4 feasible, 8 not -> bisected in (4, 8)
+    bld2 = _StubBuilder(prob, lambda x: 5.3)
+    assert 5.29 < math.log(max_certifiable_alpha1(bld2, 0.9, max_doublings=4)) <= 5.3  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="hi"):
+        max_certifiable_alpha1(bld, 0.9, hi=-1.0)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("h", [0.3, -0.3])
+def test_max_certifiable_alpha1_certified_backs_off_until_the_certificate_passes(h: float) -> None:
+    """certified=True: the bisection end point, else log alpha_1 reduced by 1 %, 2 %, 4 %, ...
+    (for a negative log-rate: moved down by the same fractions) until the certificate passes."""
+    prob = _integrator()
+    lo_l = math.log(max_certifiable_alpha1(_StubBuilder(prob, lambda x: h), 0.9))  # type: ignore[arg-type]
+    for gap_frac, j in [(0.0, -1), (0.015, 1), (0.05, 3), (0.5, 6)]:
+        gap = gap_frac * abs(lo_l)
+        bld = _StubBuilder(prob, lambda x: h, cert_gap=gap + (h - lo_l))
+        got = math.log(max_certifiable_alpha1(bld, 0.9, certified=True, n_grid=3))  # type: ignore[arg-type]
+        want = lo_l if j < 0 else lo_l * (1 - 0.01 * 2**j) if lo_l > 0 else lo_l * (1 + 0.01 * 2**j)
+        assert got == pytest.approx(want, rel=1e-12), (gap_frac, got, want)
+    never = _StubBuilder(prob, lambda x: h, cert_gap=10.0)
+    assert math.isnan(max_certifiable_alpha1(never, 0.9, certified=True, n_grid=3))  # type: ignore[arg-type]
+    # candidates whose solve fails are skipped, the next one is tried
+    skip = _StubBuilder(prob, lambda x: h, fail_solve_above=lo_l - 1e-9 * abs(lo_l))
+    got = math.log(max_certifiable_alpha1(skip, 0.9, certified=True, n_grid=3))  # type: ignore[arg-type]
+    assert got == pytest.approx(lo_l * (1 - 0.01) if lo_l > 0 else lo_l * (1 + 0.01), rel=1e-12)
+
+
+# feasible set log a1 <= 0.5 - (log a2 + 0.6)^2: the rate eta log a1 + (1 - eta) log a2 (eta = 0.6)
+# is largest at log a2 = -0.6 + (1 - eta) / (2 eta) = -0.2667, where it is 0.6 (0.5 - 1/9) - 0.2667
+_H = lambda x: 0.5 - (x + 0.6) ** 2  # noqa: E731
+_X_STAR = -0.6 + 0.4 / 1.2
+_LOG_RATE_STAR = 0.6 * _H(_X_STAR) + 0.4 * _X_STAR
+
+
+def test_synthesize_search_finds_the_best_alpha_2_and_backs_off_the_rate() -> None:
+    """The automatic ADS search (dilated only): alpha_2 near the known optimum, the rate backed off
+    to rate_fraction of the best log-rate found, gamma from the point solved there, every grid
+    point recorded; points whose alpha_1 bisection fails (h < -1) count as rate 0."""
+    prob = _integrator()
+    bld = _StubBuilder(prob, _H)
+    res = synthesize(prob, builder=bld, gain_refinement=-1, rate_fraction=0.5, n_grid=3)  # type: ignore[arg-type]
+    grid = sorted(
+        math.exp(-sg * prob.T) for sg in (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0)
+    )
+    searched = [(a1, a2, ok) for a1, a2, ok, _ in res.search]
+    assert {a2 for _, a2, _ in searched[: len(grid)]} == set(grid)  # the whole default grid first
+    for _a1, a2, ok in searched[: len(grid)]:
+        assert ok == (_H(math.log(a2)) >= -1)
+    best = max((0.6 * math.log(a1) + 0.4 * math.log(a2), a2) for a1, a2, ok in searched[:-1] if ok)
+    assert res.alpha_2 == best[1]
+    assert math.log(res.alpha) == pytest.approx(0.5 * best[0], rel=1e-12)
+    assert res.alpha == pytest.approx(res.alpha_1**0.6 * res.alpha_2**0.4, rel=1e-14)
+    # golden-section refinement: within the flat top (4 steps on a bracket of 0.375 in log a2)
+    assert abs(math.log(res.alpha_2) - _X_STAR) < 0.06 and best[0] == pytest.approx(
+        _LOG_RATE_STAR, abs=3e-3
+    )
+    assert bld.solved[-1] == (res.alpha_1, res.alpha_2) and res.gamma == 1.0 + math.log(res.alpha_1)
+    assert res.method == "dilated" and res.mode == "ADS" and res.m == 1 and res.cross_check is None
+    assert res.search[-1][2] is True and res.search[-1][3] == res.gamma
+    assert res.K.tolist() == [[0.75]] and res.certificate.valid
+
+
+def test_synthesize_search_rate_fraction_one_and_refine_zero() -> None:
+    """rate_fraction = 1 solves at the best point itself; refine = 0 keeps the grid's best alpha_2."""
+    prob = _integrator()
+    grid = [0.5, 0.7, 0.8, 0.95]
+    res = synthesize(
+        prob,
+        builder=_StubBuilder(prob, _H),
+        gain_refinement=-1,
+        rate_fraction=1.0,
+        refine=0,  # type: ignore[arg-type]
+        alpha2_grid=grid,
+        n_grid=3,
+    )
+    rates = {a2: 0.6 * math.log(a1) + 0.4 * math.log(a2) for a1, a2, ok, _ in res.search[:-1]}
+    assert set(rates) == set(grid)
+    a2b = max(rates, key=rates.__getitem__)
+    assert res.alpha_2 == a2b and math.log(res.alpha) == pytest.approx(rates[a2b], rel=1e-12)
+    assert a2b == 0.8  # log 0.8 = -0.223 is the grid point nearest the optimum -0.267
+
+
+def test_synthesize_search_raises_when_no_rate_exceeds_one() -> None:
+    """No alpha_2 of the grid gives alpha_1^eta alpha_2^(1-eta) > 1: InfeasibleError naming the grid."""
+    prob = _integrator()
+    with pytest.raises(
+        InfeasibleError, match=r"certify no rate pair .* alpha_2 grid \[0\.5, 0\.9\]"
+    ):
+        synthesize(
+            prob,
+            builder=_StubBuilder(prob, lambda x: -0.2),
+            gain_refinement=-1,  # type: ignore[arg-type]
+            alpha2_grid=[0.9, 0.5],
+        )
+    with pytest.raises(InfeasibleError, match=r"best dilated None"):
+        synthesize(
+            prob,
+            builder=_StubBuilder(prob, lambda x: -3.0),
+            gain_refinement=-1,  # type: ignore[arg-type]
+            alpha2_grid=[0.9, 0.5],
+        )
+
+
+def test_synthesize_candidates_keep_the_certified_one_with_smallest_gamma() -> None:
+    """A list of rate pairs: rate <= 1 is skipped (eq. (16)), a failed solve and a failed
+    certificate are reasons, the certified pair with the smallest gamma wins; cross_check runs
+    on it with the named solver."""
+    prob = _integrator()
+    bld = _StubBuilder(prob, lambda x: 0.3, cert_gap=0.05)
+    cands = [(1.3, 0.9), (1.1, 0.9), (1.2, 0.9), (1.01, 0.9), (2.0, 0.9)]
+    res = synthesize(prob, alphas=cands, builder=bld, cross_check="SCS", n_grid=3)  # type: ignore[arg-type]
+    # (1.01, 0.9): rate 1.01^0.6 0.9^0.4 < 1, never solved; (1.3, .): log 1.3 = 0.262 > 0.25 fails
+    # the certificate; (2.0, .): infeasible; (1.1) has the smaller gamma of the certified two
+    assert res.alpha_1 == 1.1 and res.alpha_2 == 0.9
+    assert (1.01, 0.9) not in bld.solved and len(bld.solved) == 4
+    assert bld.cross == [(1.1, 0.9, res.gamma, "SCS")] and res.cross_check.solver == "SCS"
+    assert [s[2] for s in res.search] == [True, True, True, False, False]
+    with pytest.raises(InfeasibleError) as ei:
+        synthesize(prob, alphas=[(1.3, 0.9), (1.01, 0.9), (2.0, 0.9)], builder=bld)  # type: ignore[arg-type]
+    msg = str(ei.value)
+    assert "(1.3, 0.9): solver point failed the certificate" in msg
+    # exp(0.6 log 1.01 + 0.4 log 0.9) = 0.964472
+    assert "(1.01, 0.9): rate 0.964472 <= 1 violates eq. (16)" in msg
+    assert "(2, 0.9): stand-in LMI: infeasible at 2.0" in msg
+
+
+def test_synthesize_single_pair_and_mean_square_number() -> None:
+    """alphas=(a1, a2) is one candidate (ADS); in MS mode a number is the one rate alpha_ms."""
+    prob = _integrator()
+    res = synthesize(prob, alphas=(1.1, 0.9), builder=_StubBuilder(prob, lambda x: 0.3), n_grid=3)  # type: ignore[arg-type]
+    assert (res.alpha_1, res.alpha_2) == (1.1, 0.9)
+    ms = _StubBuilder(prob, lambda x: 0.3, mode="MS")
+    res = synthesize(prob, alphas=1.2, mode="MS", builder=ms, n_grid=3)  # type: ignore[arg-type]
+    assert (res.alpha_1, res.alpha_2, res.alpha, res.mode) == (1.2, None, 1.2, "MS")
+    assert ms.solved == [(1.2, None)]
+
+
+def test_synthesize_mean_square_search_backs_off_and_refuses_rate_one() -> None:
+    """MS search: alpha_ms = a_max^rate_fraction with a_max from the bisection; a_max <= 1 refused."""
+    prob = _integrator()
+    ms = _StubBuilder(prob, lambda x: 0.3, mode="MS")
+    res = synthesize(prob, mode="MS", builder=ms, gain_refinement=-1, rate_fraction=0.25, n_grid=3)  # type: ignore[arg-type]
+    a_max = res.search[0][0]
+    assert 0.3 - 1e-3 * 0.3 <= math.log(a_max) <= 0.3 and res.search[0][1] is None
+    assert res.alpha_1 == pytest.approx(a_max**0.25, rel=1e-14) and res.alpha_2 is None
+    with pytest.raises(InfeasibleError, match=r"certifies no mean-square rate > 1 \(max 0\.8"):
+        synthesize(
+            prob,
+            mode="MS",
+            builder=_StubBuilder(prob, lambda x: -0.2, mode="MS"),
+            gain_refinement=-1,
+        )  # type: ignore[arg-type]
+
+
+def test_synthesize_refuses_bad_search_arguments() -> None:
+    """Bad input is refused before any solve, each error naming the argument."""
+    prob = _integrator()
+    bld = _StubBuilder(prob, lambda x: 0.3)
+    for rf in (0.0, 1.5):
+        with pytest.raises(ValueError, match=r"rate_fraction must lie in \(0, 1\]"):
+            synthesize(prob, builder=bld, rate_fraction=rf)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="builder was built for another problem or mode"):
+        synthesize(_integrator(), builder=bld)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="builder was built for another problem or mode"):
+        synthesize(prob, builder=bld, mode="MS")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="alphas is an empty sequence"):
+        synthesize(prob, alphas=[], builder=bld)  # type: ignore[arg-type]
+    with pytest.raises(
+        ValueError, match=r"an ADS rate candidate must be a pair \(alpha_1, alpha_2\), got 1.1"
+    ):
+        synthesize(prob, alphas=[1.1, 1.2, 1.3], builder=bld)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="alpha_2"):
+        synthesize(prob, alphas=(1.1, -0.9), builder=bld)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="alpha_1"):
+        synthesize(prob, alphas=(-1.1, 0.9), builder=bld)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="alpha_ms"):
+        synthesize(
+            prob, alphas=-1.0, mode="MS", builder=_StubBuilder(prob, lambda x: 0.3, mode="MS")
+        )  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="alpha_2"):
+        synthesize(prob, builder=bld, alpha2_grid=[0.9, -0.5], gain_refinement=-1)  # type: ignore[arg-type]
+    assert bld.solved == []
+
+
+class _RefineStubs:
+    """Stand-ins for refine_gain / best_rate_fixed_gain / fixed_gain_point in search.py (recorded)."""
+
+    def __init__(
+        self,
+        rate: float,
+        alpha_2: float | None,
+        *,
+        own_best: tuple[float, float, float] | None = None,
+        fail: bool = False,
+    ) -> None:
+        self.rate, self.alpha_2, self.own_best, self.fail = rate, alpha_2, own_best, fail
+        self.refine_calls: list[tuple] = []
+        self.point_calls: list[tuple] = []
+        self.best_calls: list[tuple] = []
+
+    def refine_gain(
+        self, problem: object, K0: np.ndarray, alpha_2: float | None, **kw: object
+    ) -> object:
+        from consensus_verify.synthesis.sampled_hinf import RefinedGain
+
+        self.refine_calls.append((np.asarray(K0).tolist(), alpha_2, kw))
+        if self.fail:
+            raise InfeasibleError("stand-in (R.1)")
+        a1 = self.rate if alpha_2 is None else (self.rate / alpha_2**0.4) ** (1 / 0.6)
+        return RefinedGain(
+            K=np.array([[0.9]]),
+            P=np.eye(2),
+            gamma=5.0,
+            supply_scale=0.5,
+            alpha_1=a1,
+            alpha_2=alpha_2,
+            rate=self.rate,
+            certificate=_cert(1.0),
+        )  # type: ignore[arg-type]
+
+    def best_rate_fixed_gain(
+        self, problem: object, K: np.ndarray, grid: list, **kw: object
+    ) -> tuple:
+        self.best_calls.append((np.asarray(K).tolist(), list(grid), kw))
+        assert self.own_best is not None
+        return self.own_best
+
+    def fixed_gain_point(
+        self, problem: object, K: np.ndarray, a1: float, a2: float | None, **kw: object
+    ) -> object:
+        from consensus_verify.synthesis.sampled_hinf import FixedGainPoint
+
+        self.point_calls.append((np.asarray(K).tolist(), a1, a2, kw))
+        P = np.array([[2.0, 0.5], [0.5, 1.0]])
+        return FixedGainPoint(
+            K=np.asarray(K),
+            P=P,
+            gamma=7.0,
+            gamma_min=6.0,
+            margin=0.01,
+            epsilon=3.0,
+            alpha_1=a1,
+            alpha_2=a2,
+            certificate=_cert(1.0),
+        )  # type: ignore[arg-type]
+
+    def install(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        from consensus_verify.synthesis.sampled_hinf import search
+
+        for name in ("refine_gain", "best_rate_fixed_gain", "fixed_gain_point"):
+            monkeypatch.setattr(search, name, getattr(self, name))
+
+
+@pytest.mark.parametrize("own_better", [True, False])
+def test_synthesize_uses_the_refined_gain_when_it_certifies_a_better_rate(
+    monkeypatch: pytest.MonkeyPatch, own_better: bool
+) -> None:
+    """gain_refinement >= 0: the dilated gain (solved 2 % inside its boundary) starts the
+    refinement at the best alpha_2; if the refined gain's rate beats the dilated one, the result is
+    the fixed-gain point at the backed-off rate (X = P^-1, G = X, method 'fixed-gain'), its own best
+    alpha_2 used when that is better than the refinement's."""
+    prob = _integrator()
+    grid = [0.5, 0.7, 0.8, 0.95]
+    bld = _StubBuilder(prob, _H)
+    r_dil = max(0.6 * _H(math.log(g)) + 0.4 * math.log(g) for g in grid)
+    r_ref = math.exp(r_dil) * 1.05
+    own = (r_ref * 1.02, 1.4, 0.6) if own_better else (r_ref * 0.98, 1.3, 0.6)
+    stubs = _RefineStubs(r_ref, None, own_best=own)
+    stubs.install(monkeypatch)
+    res = synthesize(
+        prob,
+        builder=bld,
+        alpha2_grid=grid,
+        refine=0,
+        rate_fraction=0.5,
+        n_grid=3,  # type: ignore[arg-type]
+        gain_refinement=3,
+    )
+    ((K0, a2_ref, kw),) = stubs.refine_calls
+    assert a2_ref == 0.8 and kw["iterations"] == 3 and kw["n_grid"] == 3 and kw["mode"] == "ADS"
+    la = math.log(max_certifiable_alpha1(_StubBuilder(prob, _H), 0.8))  # type: ignore[arg-type]
+    assert bld.solved[0] == pytest.approx((math.exp(la - 0.02 * abs(la)), 0.8), rel=1e-12)
+    assert stubs.best_calls[0][1] == grid and stubs.best_calls[0][2]["golden_steps"] == 0
+    r_k, a2_k = (own[0], own[2]) if own_better else (r_ref, 0.8)
+    ((Kp, a1p, a2p, kwp),) = stubs.point_calls
+    assert Kp == [[0.9]] and a2p == a2_k and kwp["mode"] == "ADS" and kwp["n_grid"] == 3
+    assert a1p**0.6 * a2p**0.4 == pytest.approx(r_k**0.5, rel=1e-12)
+    assert res.method == "fixed-gain" and (res.alpha_1, res.alpha_2) == (a1p, a2p)
+    assert (
+        res.alpha == pytest.approx(r_k**0.5, rel=1e-12)
+        and res.gamma == 7.0
+        and res.gamma_min == 6.0
+    )
+    assert np.allclose(res.X, np.linalg.inv(res.P), atol=1e-14) and np.array_equal(res.G, res.X)
+    assert res.epsilon == 3.0 and res.margin == 0.01 and res.K.tolist() == [[0.9]]
+    assert res.ms_radius is not None and res.solve_reports == [] and res.cross_check is None
+
+
+def test_synthesize_keeps_the_dilated_point_when_refinement_fails_or_is_worse(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A refinement that raises, or one that certifies a lower rate, leaves the dilated result."""
+    prob = _integrator()
+    grid = [0.5, 0.7, 0.8, 0.95]
+    r_dil = math.exp(max(0.6 * _H(math.log(g)) + 0.4 * math.log(g) for g in grid))
+    for stubs in (
+        _RefineStubs(2.0, None, fail=True),
+        _RefineStubs(r_dil * 0.99, None, own_best=(0.0, math.nan, 0.5)),
+    ):
+        stubs.install(monkeypatch)
+        res = synthesize(prob, builder=_StubBuilder(prob, _H), alpha2_grid=grid, refine=0, n_grid=3)  # type: ignore[arg-type]
+        assert res.method == "dilated" and len(stubs.refine_calls) == 1 and stubs.point_calls == []
+        # the bisection lands below the boundary by <= rtol |log alpha_1| (rtol 1e-3, |h| < 0.5)
+        assert 0 <= 0.5 * math.log(r_dil) - math.log(res.alpha) <= 0.5 * 0.6 * 1.01e-3 * 0.5
+
+
+def test_synthesize_mean_square_refinement(monkeypatch: pytest.MonkeyPatch) -> None:
+    """MS: the refined rate replaces a_max when larger (backed off by rate_fraction), else not."""
+    prob = _integrator()
+    stubs = _RefineStubs(1.5, None)
+    stubs.install(monkeypatch)
+    res = synthesize(
+        prob,
+        mode="MS",
+        builder=_StubBuilder(prob, lambda x: 0.3, mode="MS"),
+        rate_fraction=0.5,  # type: ignore[arg-type]
+        n_grid=3,
+        gain_refinement=1,
+    )
+    assert res.method == "fixed-gain" and res.alpha_1 == pytest.approx(1.5**0.5, rel=1e-14)
+    assert (
+        stubs.point_calls[0][1:3] == (res.alpha_1, None)
+        and stubs.refine_calls[0][2]["mode"] == "MS"
+    )
+    assert res.search[-2] == (1.5, None, True, res.search[-2][3]) and res.search[-1][3] == 7.0
+    lower = _RefineStubs(1.2, None)  # 1.2 < exp(0.3): the dilated a_max wins
+    lower.install(monkeypatch)
+    res = synthesize(
+        prob, mode="MS", builder=_StubBuilder(prob, lambda x: 0.3, mode="MS"), n_grid=3
+    )  # type: ignore[arg-type]
+    assert res.method == "dilated" and lower.point_calls == []
+
+
+def test_refinement_start_backs_off_further_when_the_dilated_solve_fails(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """_refined: the dilated gain at 2 %, else 10 %, else 30 % inside the boundary; none: no refinement."""
+    prob = _integrator()
+    stubs = _RefineStubs(1.5, None)
+    stubs.install(monkeypatch)
+    h = 0.3
+    la = math.log(max_certifiable_alpha1(_StubBuilder(prob, lambda x: h, mode="MS"), None))  # type: ignore[arg-type]
+    bld = _StubBuilder(
+        prob, lambda x: h, mode="MS", fail_solve_above=la * 0.95
+    )  # 2 % fails, 10 % works
+    synthesize(prob, mode="MS", builder=bld, n_grid=3)  # type: ignore[arg-type]
+    assert [math.log(a) / la for a, _ in bld.solved[:2]] == pytest.approx([0.98, 0.9], rel=1e-12)
+    none = _StubBuilder(prob, lambda x: h, mode="MS", fail_solve_above=0.5 * la)
+    stubs2 = _RefineStubs(1.5, None)
+    stubs2.install(monkeypatch)
+    res = synthesize(prob, mode="MS", builder=none, n_grid=3)  # type: ignore[arg-type]
+    assert stubs2.refine_calls == [] and res.method == "dilated"
+    assert [math.log(a) / la for a, _ in none.solved[:3]] == pytest.approx(
+        [0.98, 0.9, 0.7], rel=1e-12
+    )
