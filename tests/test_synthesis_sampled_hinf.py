@@ -1310,3 +1310,130 @@ def test_refinement_start_backs_off_further_when_the_dilated_solve_fails(
     assert [math.log(a) / la for a, _ in none.solved[:3]] == pytest.approx(
         [0.98, 0.9, 0.7], rel=1e-12
     )
+
+
+# ---------------------------------------------------------------------------------------------
+# the problem data (problem.py): fields, the delay case, the event maps, the scalings, PBH
+# ---------------------------------------------------------------------------------------------
+
+
+def test_problem_fields_and_delay_case() -> None:
+    """create() stores the data as given, B_lambda = -lam B, the fractional range per case."""
+    A, B = np.array([[0.0, 1.0], [0.0, -2.0]]), np.array([[0.0], [3.0]])
+    pa = SampledConsensusProblem.create(A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.05, 0.15), 0.7)
+    assert np.array_equal(pa.A, A) and np.array_equal(pa.B, B) and pa.lam == 2.5 and pa.T == 0.2
+    assert pa.C.tolist() == [[1.0, 0.0]] and pa.G.tolist() == [[1.0], [0.0]] and pa.eta == 0.7
+    assert (pa.m, pa.tau_range, pa.frac_range) == (1, (0.05, 0.15), (0.05, 0.15))
+    assert (pa.n_states, pa.n_inputs, pa.form, pa.form_options) == (2, 1, "centred", {})
+    assert np.array_equal(pa.B_lambda, -2.5 * B)
+    pb = SampledConsensusProblem.create(A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.45, 0.55), 0.7, case="B")
+    assert pb.m == 3 and pb.frac_range == pytest.approx((0.05, 0.15), abs=1e-15)
+    with pytest.raises(ValueError, match=r"case A needs 0 <= tau <= T = 0\.2; tau_range = \(0\.45, 0\.55\) is a long delay \(m = 3\)"):
+        SampledConsensusProblem.create(A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.45, 0.55), 0.7, case="A")
+    with pytest.raises(ValueError, match=r"case B needs .*tau_range = \(0\.05, 0\.15\) lies in \[0, T = 0\.2\]"):
+        SampledConsensusProblem.create(A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.05, 0.15), 0.7, case="B")
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        (dict(lam=0.0), "lam"),
+        (dict(lam=float("nan")), "lam must be finite"),
+        (dict(T=0.0), "T must be"),
+        (dict(eta=1.0), "eta must lie in the open interval"),
+        (dict(C=[[1.0, 0.0, 0.0]]), "C must have 2 columns"),
+        (dict(G=[[1.0]]), "G must have 2 rows"),
+        (dict(B=[[1.0]]), "B must have 2 rows"),
+        (dict(form="no-such-form"), "form"),
+    ],
+)
+def test_problem_create_refuses_bad_data(kw: dict, match: str) -> None:
+    """Every datum is validated when the problem is built, the error naming it."""
+    args = dict(A=[[0.0, 1.0], [0.0, -2.0]], B=[[0.0], [3.0]], C=[[1.0, 0.0]], G=[[1.0], [0.0]], lam=2.5,
+                T=0.2, tau_range=(0.05, 0.15), eta=0.7)
+    form = kw.pop("form", "centred")
+    args.update(kw)
+    with pytest.raises(ValueError, match=match):
+        SampledConsensusProblem.create(**args, form=form)  # type: ignore[arg-type]
+
+
+def test_problem_discretization_and_modes_are_the_library_maps() -> None:
+    """discretization(t) is discretize_delayed(A, B_lambda, T, t, G) (case B: total delay
+    (m-1)T + t); outside the closed fractional range (beyond 1e-12 T) it is refused; modes() are
+    closed_loop_modes of it."""
+    from consensus_verify.closed_loop import closed_loop_modes
+    from consensus_verify.sampled import discretize_delayed
+
+    A, B, G = np.array([[0.0, 1.0], [0.0, -2.0]]), np.array([[0.0], [3.0]]), np.array([[1.0], [0.0]])
+    for rng, m in (((0.05, 0.15), 1), ((0.25, 0.35), 2)):
+        prob = SampledConsensusProblem.create(A, B, [[1.0, 0.0]], G, 2.5, 0.2, rng, 0.7)
+        lo, hi = prob.frac_range
+        for t in (lo, 0.5 * (lo + hi), hi):
+            d = prob.discretization(t)
+            ref = discretize_delayed(A, -2.5 * B, 0.2, t, G)
+            for f in ("Ad", "B0", "B1", "BT", "Gd"):
+                assert np.array_equal(getattr(d, f), getattr(ref, f)), f
+            assert d.m == m and d.tau == pytest.approx((m - 1) * 0.2 + t, abs=1e-15) and d.tau_frac == t
+            K = np.array([[0.3, -0.2]])
+            md, mr = prob.modes(K, t), closed_loop_modes(ref if m == 1 else d, K, prob.C)
+            assert np.array_equal(md.psi1, mr.psi1) and np.array_equal(md.psi2, mr.psi2)
+        prob.discretization(hi + 0.5e-12 * 0.2)  # within the rounding allowance
+        for bad in (hi + 2e-12 * 0.2, lo - 2e-12 * 0.2):
+            with pytest.raises(ValueError, match=r"tau_frac = .* lies outside the fractional range"):
+                prob.discretization(bad)
+
+
+def test_problem_tau_grid_and_input_normalisation() -> None:
+    """tau_grid spans the closed range (n >= 2); W_c = blkdiag(I_n, diag(s_u) per delayed input)."""
+    from consensus_verify.synthesis.sampled_hinf import input_normalisation
+
+    A, B = np.array([[0.0, 1.0], [0.0, -2.0]]), np.array([[0.0, 1.0], [3.0, 0.0]])
+    prob = SampledConsensusProblem.create(A, B, np.eye(2), np.eye(2), 2.5, 0.2, (0.25, 0.35), 0.7)
+    g = prob.tau_grid(3)
+    assert g.tolist() == pytest.approx([0.05, 0.1, 0.15], abs=1e-15) and len(prob.tau_grid(2)) == 2
+    with pytest.raises(ValueError, match="n_grid must be >= 2, got 1"):
+        prob.tau_grid(1)
+    su, Wc = input_normalisation(prob)
+    assert su.tolist() == [7.5, 2.5]  # column norms of -2.5 B: 2.5 * 3 and 2.5 * 1
+    assert np.array_equal(Wc, np.diag([1.0, 1.0, 7.5, 2.5, 7.5, 2.5]))  # m = 2: two input blocks
+    zero = SampledConsensusProblem.create(A, np.array([[0.0, 1.0], [0.0, 1.0]]), np.eye(2), np.eye(2), 1.0, 0.2,
+                                          (0.05, 0.15), 0.7, form="generic")
+    with pytest.raises(ValueError, match="B has a zero column"):
+        input_normalisation(zero)
+
+
+def test_problem_uncertain_loop_scales_the_inputs() -> None:
+    """uncertain_loop(s_u) is the loop of B_lambda diag(s_u)^-1: B0bar, B1bar, E scale by column, D
+    and F(tau) do not."""
+    from consensus_verify.uncertainty import delay_uncertainty
+
+    A, B = np.array([[0.0, 1.0], [0.0, -2.0]]), np.array([[0.0], [3.0]])
+    prob = SampledConsensusProblem.create(A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.05, 0.15), 0.7)
+    plain, scaled = prob.uncertain_loop(), prob.uncertain_loop(np.array([4.0]))
+    ref = delay_uncertainty(A, -2.5 * B / 4.0, 0.2, (0.05, 0.15), form="centred")
+    assert np.allclose(scaled.unc.B0bar, ref.B0bar, rtol=1e-14, atol=0) and np.allclose(scaled.unc.E, ref.E, rtol=1e-14)
+    assert np.allclose(scaled.unc.B0bar * 4.0, plain.unc.B0bar, rtol=1e-14, atol=1e-300)
+    assert np.allclose(scaled.unc.D, plain.unc.D, rtol=1e-14)
+    assert scaled.Gtil is not None and plain.Ctil is not None and scaled.dim == plain.dim == 3
+
+
+def test_check_stabilisable_at_its_boundaries() -> None:
+    """PBH: an uncontrollable mode with Re >= -1e-12 is refused (named in the message), one with
+    Re < 0 is not; a tiny but real coupling (1e-6) counts as control, 1e-12 does not; the sampled
+    pair is refused at a pathological period (T = 2 pi / w: A_d = I, B_T = 0)."""
+    B = np.array([[0.0], [1.0]])
+    with pytest.raises(ValueError, match=r"uncontrollable modes \[\(1\+0j\)\] with Re >= 0"):
+        check_stabilisable(np.diag([1.0, -1.0]), B)
+    with pytest.raises(ValueError, match="not stabilisable"):
+        check_stabilisable(np.diag([0.0, -1.0]), B)
+    check_stabilisable(np.diag([-1e-9, -1.0]), B)  # uncontrollable but stable
+    check_stabilisable(np.array([[1.0, 1e-6], [0.0, -1.0]]), B)
+    with pytest.raises(ValueError, match="not stabilisable"):
+        check_stabilisable(np.array([[1.0, 1e-12], [0.0, -1.0]]), B)
+    w = 3.0
+    osc = np.array([[0.0, w], [-w, 0.0]])
+    check_stabilisable(osc, B, T=1.0)
+    with pytest.raises(ValueError, match=r"sampled pair \(A_d, B_T\) at T = 2\.094.* \(pathological sampling\)"):
+        check_stabilisable(osc, B, T=2 * math.pi / w)
+    with pytest.raises(ValueError, match="B must have 2 rows"):
+        check_stabilisable(osc, np.ones((3, 1)))
