@@ -63,6 +63,16 @@ def _decidable(M: np.ndarray) -> bool:
     return abs(_lmax(M)) > SIGN_RTOL * max(1.0, float(np.linalg.norm(M, 2)))
 
 
+def _sweep_sigma_max(A: np.ndarray, B: np.ndarray, w: np.ndarray) -> float:
+    """max over the grid w of sigma_max((j w I - A)^-1 B): an independent lower bound of the H-inf norm
+    (one batched solve and SVD over the whole grid)."""
+    n = A.shape[0]
+    G = np.linalg.solve(
+        1j * w[:, None, None] * np.eye(n) - A, np.broadcast_to(B, (w.size, *B.shape))
+    )
+    return float(np.linalg.svd(G, compute_uv=False)[:, 0].max())
+
+
 def _spd(draw: st.DrawFn, n: int, lo: float = 0.2, hi: float = 3.0) -> np.ndarray:
     """A symmetric positive definite matrix with eigenvalues in [lo, hi], from small data."""
     vals = draw(st.lists(st.floats(lo, hi), min_size=n, max_size=n))
@@ -389,7 +399,7 @@ def test_condition14_bisection_auv_published() -> None:
     """Published L_ob: LMI bisection on U for (14) stops at 1/||(sI-A_c)^-1 H||_inf (frequency sweep here)."""
     Ac = AUV_A - PUBLISHED_LOB @ AUV_C
     w = np.linspace(0.0, 5.0, 50001)  # the peak lies near the imaginary part of eig(A_c), ~1 rad/s
-    sweep = max(float(np.linalg.norm(np.linalg.solve(1j * wk * np.eye(6) - Ac, AUV_H), 2)) for wk in w)
+    sweep = _sweep_sigma_max(Ac, AUV_H, w)
     u_sup = 1.0 / sweep  # grid step 1e-4 at a smooth peak: relative error ~1e-8
     lo, hi = 0.3, 0.9
     for _ in range(12):
@@ -587,7 +597,7 @@ def test_auv_published_observer_gain() -> None:
     np.testing.assert_allclose(np.sort(np.abs(an.eigenvalues.imag)), np.full(6, abs(roots.imag).max()), atol=2e-3)
     Ac = AUV_A - PUBLISHED_LOB @ AUV_C
     w = np.linspace(0.0, 5.0, 50001)
-    sweep = max(float(np.linalg.norm(np.linalg.solve(1j * wk * np.eye(6) - Ac, AUV_H), 2)) for wk in w)
+    sweep = _sweep_sigma_max(Ac, AUV_H, w)
     assert an.hinf == pytest.approx(sweep, rel=1e-6)  # grid step 1e-4 at a smooth peak
     assert an.U_sup == 1.0 / an.hinf
     # the per-axis formula |[1, jw + l1]| / |l2 - w^2 + j l1 w| without the couplings
@@ -630,7 +640,13 @@ def test_auv_published_gain_infeasible_with_reason(auv_graph: np.ndarray) -> Non
                 synthesize_controller(AUV_A, AUV_B, AUV_H, d, PUBLISHED_MU, form=form)  # type: ignore[arg-type]
             with pytest.raises(InfeasibleError, match="status 'infeasible'"):
                 synthesize_controller(
-                    AUV_A, AUV_B, AUV_H, d, PUBLISHED_MU, form=form, check_obstruction=False  # type: ignore[arg-type]
+                    AUV_A,
+                    AUV_B,
+                    AUV_H,
+                    d,
+                    PUBLISHED_MU,
+                    form=form,  # type: ignore[arg-type]
+                    check_obstruction=False,
                 )
     # with the published a(L) = 0.7939 the conclusion is the same
     const2 = theorem1_constants(L, PUBLISHED_MU, PUBLISHED_LOB, AUV_C, a=0.7939)
