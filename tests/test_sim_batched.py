@@ -198,7 +198,10 @@ def test_compiled_kernel_matches_the_numpy_path() -> None:
     plain = simulate_batch([_auv_net()], rules[0], x0, xh0, 1.5, n_eval=31)[0]
     assert plain.method == "rk4-local-batch"  # a Python phi cannot go to the kernel
     assert _max_event_gap(plain, fast[0]) <= KERNEL_TOL
-    with pytest.raises(ValueError, match="kernel='numba' needs"):
+    with pytest.raises(
+        ValueError,
+        match=r"^kernel='numba' needs numba installed and phi None or a CubicDrag \(consensus_verify\.nonlinear\); use kernel='numpy'$",
+    ):
         simulate_batch([_auv_net()], rules[0], x0, xh0, 0.1, kernel="numba")
     with pytest.raises(ValueError, match="kernel must be"):
         simulate_batch([_auv_net()], rules[0], x0, xh0, 0.1, kernel="C")
@@ -240,7 +243,7 @@ def test_bad_batches_are_refused() -> None:
     x0, xh0 = _auv_init()
     rule = _rule(1.0, 0.6, 0.5, 1.0, bhat_norm_from_gain(K_AUV, MU_AUV))
     net = _auv_net()
-    with pytest.raises(ValueError, match="at least one network"):
+    with pytest.raises(ValueError, match="^simulate_batch needs at least one network$"):
         simulate_batch([], rule, x0, xh0, 1.0)
     other = EventTriggeredNetwork(
         A_AUV, B_AUV, C_AUV, 2 * K_AUV, LOB_AUV, A_STAR, H=H_AUV, phi=drag
@@ -254,13 +257,19 @@ def test_bad_batches_are_refused() -> None:
         simulate_batch([net, small], rule, x0, xh0, 1.0)
     with pytest.raises(ValueError, match="rules"):
         simulate_batch([net, net], [rule] * 3, x0, xh0, 1.0)
-    with pytest.raises(ValueError, match="periodic"):
+    with pytest.raises(
+        ValueError,
+        match=r"^simulate_batch needs DynamicTrigger or StaticTrigger rules \(periodic samplers: use simulate\), got PeriodicSampler$",
+    ):
         simulate_batch([net], PeriodicSampler(0.1), x0, xh0, 1.0)
     with pytest.raises(ValueError, match="shape"):
         simulate_batch([net, net], rule, np.zeros((3, 6, 6)), np.zeros((3, 6, 6)), 1.0)
     with pytest.raises(ValueError, match="engine"):
         simulate(net, rule, x0, xh0, 1.0, engine="fast")
-    with pytest.raises(ValueError, match="engine='global'"):
+    with pytest.raises(
+        ValueError,
+        match=r"^engine='local' supports dynamic and static triggers with event_state='quartic' and no lyapunov; use engine='global'$",
+    ):
         simulate(net, PeriodicSampler(0.1), x0, xh0, 1.0, engine="local")
 
 
@@ -285,7 +294,10 @@ def test_max_events_is_per_network_and_exact_at_its_boundary(kernel: str) -> Non
         max_events=count,
     )
     assert ok[1].event_time.size == count  # the bound is per network, not for the batch
-    with pytest.raises(TooManyEventsError, match="max_events"):
+    with pytest.raises(
+        TooManyEventsError,
+        match=r"^network 0: more than max_events = \d+ events .*\(near-Zeno triggering\?\); raise max_events if this is expected$",
+    ):
         simulate_batch(
             [net, net],
             rule,
@@ -457,7 +469,10 @@ def test_too_many_events_names_the_network(kernel: str) -> None:
     n_calm = simulate_batch([net], calm, x0, xh0, 0.5, kernel=kernel)[0].event_time.size
     n_busy = simulate_batch([net], busy, x0, xh0, 0.5, kernel=kernel)[0].event_time.size
     assert n_busy > n_calm + 2
-    with pytest.raises(TooManyEventsError, match=f"network 1: more than max_events = {n_calm}"):
+    with pytest.raises(
+        TooManyEventsError,
+        match=rf"^network 1: more than max_events = {n_calm} events .*\(near-Zeno triggering\?\); raise max_events if this is expected$",
+    ):
         simulate_batch([net, net], [calm, busy], x0, xh0, 0.5, kernel=kernel, max_events=n_calm)
 
 
@@ -470,7 +485,10 @@ def test_a_diverging_network_is_named(kernel: str) -> None:
     x0 = np.array([[1.0], [-1.0]])
     rule = StaticTrigger(1.0, pi=1.0, h0=1e300)
     simulate_batch([good], rule, x0, x0, 10.0, dt=0.1, kernel=kernel)  # the stable plant runs
-    with pytest.raises(FloatingPointError, match="network 0: the state became non-finite"):
+    with pytest.raises(
+        FloatingPointError,
+        match=r"^network 0: the state became non-finite.* \(unstable loop or dt too large\)$",
+    ):
         simulate_batch([bad], rule, x0, x0, 10.0, dt=0.1, kernel=kernel)
 
 
@@ -534,5 +552,5 @@ def test_more_bad_batches_are_refused() -> None:
         simulate_batch([net], rule, x0, xh0, 1.0, dt=0.0)
     with pytest.raises(ValueError, match="got 1 rules for 2 networks"):
         simulate_batch([net, net], [rule], x0, xh0, 1.0)
-    with pytest.raises(ValueError, match="t_final"):
+    with pytest.raises(ValueError, match="^t_final must be > 0"):
         simulate_batch([net], rule, x0, xh0, -1.0)

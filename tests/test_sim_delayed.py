@@ -161,7 +161,10 @@ def test_metrics_on_a_known_signal():
         ({"tau": -0.1}, "tau must be >= 0"),
         ({"x0": [[np.nan], [0.0]]}, "NaN"),
         ({"x0": [[1.0, 2.0], [0.0, 0.0]]}, "x0 must have 1 columns"),
-        ({"adjacency": [[0, 0], [0, 0]]}, "spanning tree"),
+        (
+            {"adjacency": [[0, 0], [0, 0]]},
+            r"^the graph has no directed spanning tree: the agents cannot reach consensus under \(S\.1\) for any gain or delay \(pass require_spanning_tree=False to simulate anyway\)$",
+        ),
         ({"horizon": 0.0}, "horizon must be > 0"),
         ({"B": [[1.0], [0.0]]}, "B must have 1 rows"),
         ({"history": "linear"}, "history"),
@@ -319,9 +322,15 @@ def test_decay_rate_fit_windows_envelopes_and_refusals():
     # a fit on every point of |cos| is 20x further off (the zeros pull log |y| down)
     lv = np.log(np.abs(osc))
     assert abs(-np.polyfit(t, lv, 1)[0] - 0.2) > 0.005
-    with pytest.raises(ValueError, match="at least 2 points"):
+    with pytest.raises(
+        ValueError,
+        match=r"^fitted_decay_rate needs at least 2 points with \|y\| > 0 in the window$",
+    ):
         fitted_decay_rate(t, np.zeros_like(t))
-    with pytest.raises(ValueError, match="at least 2 points"):
+    with pytest.raises(
+        ValueError,
+        match=r"^fitted_decay_rate needs at least 2 points with \|y\| > 0 in the window$",
+    ):
         fitted_decay_rate(t, np.exp(-t), t_start=4.999, t_end=5.001)  # one grid point in the window
     assert fitted_decay_rate(t, np.exp(-t), t_start=4.99, t_end=5.0) == pytest.approx(1.0, rel=1e-9)
     with pytest.raises(ValueError, match="same length"):

@@ -520,7 +520,10 @@ def test_earliest_root_isolation_matches_polynomial_roots(seed: int, n_roots: in
 
 def test_too_many_events_raises() -> None:
     x0, xh0 = _auv_initial()
-    with pytest.raises(TooManyEventsError, match="max_events"):
+    with pytest.raises(
+        TooManyEventsError,
+        match=r"^more than max_events = 20 events by t = .* \(near-Zeno triggering\?\); raise max_events if this is expected$",
+    ):
         simulate(_network(A_STAR), _rule(), x0, xh0, 5.0, max_events=20)
 
 
@@ -556,7 +559,10 @@ def test_unstated_condition_warning_does_not_block_simulation() -> None:
         (dict(K=np.ones((2, 6))), "^K must have 3 rows"),
         (dict(L_ob=np.ones((6, 2))), "^L_ob must have 3 columns"),
         (dict(C=np.ones((3, 5))), "^C must have 6 columns"),
-        (dict(phi=None), "^H and phi must be given together"),
+        (
+            dict(phi=None),
+            r"^H and phi must be given together \(H phi\(x\) is the nonlinear term\)$",
+        ),
         (dict(B=np.ones((5, 3))), "^B must have 6 rows"),
         (dict(A=np.ones((6, 5))), "^A must be square"),
         (dict(H=np.ones((5, 3))), "^H must have 6 rows"),
@@ -595,11 +601,14 @@ def test_network_rejects_bad_input(kwargs: dict[str, object], match: str) -> Non
         (dict(dt=0.0), "^dt must be > 0"),
         (dict(xtol=1e-2), "^xtol = 0.01 must be smaller than dt = 0.005"),
         (dict(xtol=0.0), "^xtol must be > 0"),
-        (dict(t_eval=[0.0, 0.5, 0.4]), "^t_eval must be strictly increasing"),
+        (dict(t_eval=[0.0, 0.5, 0.4]), "^t_eval must be strictly increasing$"),
         (dict(t_eval=[0.0, 2.0]), r"^t_eval must lie in \[0, t_final\]"),
         (dict(n_eval=1), "^n_eval must be an integer >= 2"),
         (dict(event_state="cubic"), "^event_state must be 'quartic' or 'restep', got 'cubic'"),
-        (dict(rule="dynamic"), "^rule must be a DynamicTrigger, StaticTrigger or PeriodicSampler"),
+        (
+            dict(rule="dynamic"),
+            r"^rule must be a DynamicTrigger, StaticTrigger or PeriodicSampler \(consensus_verify\.triggering\), got str$",
+        ),
         (dict(rule=DynamicTrigger(BHAT, pi=[1.0, 1.0], beta=0.6, nu=0.5, h0=1.0)), "6 agents"),
         (dict(lyapunov=LyapunovSpec(np.eye(5), np.eye(6), np.ones(6))), "^P must be 6x6"),
         (dict(max_events=0), "^max_events must be a positive integer"),
@@ -946,7 +955,10 @@ def test_max_events_is_exact_at_its_boundary(simulator: str) -> None:
     n = int(full.event_time.size)
     assert n > 6
     assert sim(_network(A_STAR), _rule(), x0, xh0, 0.4, max_events=n).event_time.size == n
-    with pytest.raises(TooManyEventsError, match=f"more than max_events = {n - 1} events"):
+    with pytest.raises(
+        TooManyEventsError,
+        match=rf"^more than max_events = {n - 1} events by t = .* \(near-Zeno triggering\?\); raise max_events if this is expected$",
+    ):
         sim(_network(A_STAR), _rule(), x0, xh0, 0.4, max_events=n - 1)
 
 
@@ -960,9 +972,10 @@ def _unstable() -> tuple[EventTriggeredNetwork, np.ndarray, np.ndarray]:
 def test_a_diverging_integration_is_reported() -> None:
     """A non-finite state raises FloatingPointError naming the cause (state rule and periodic sampler)."""
     net, x0, xh0 = _unstable()
-    with pytest.raises(FloatingPointError, match="non-finite"):
+    msg = r"^the state became non-finite near t = .* \(unstable loop or dt too large\)$"
+    with pytest.raises(FloatingPointError, match=msg):
         simulate(net, StaticTrigger(1.0, pi=1.0, h0=1e300), x0, xh0, 10.0, dt=0.1)
-    with pytest.raises(FloatingPointError, match="non-finite"):
+    with pytest.raises(FloatingPointError, match=msg):
         simulate(net, PeriodicSampler(5.0), x0, xh0, 10.0, dt=0.1)
 
 
@@ -975,7 +988,10 @@ def test_simulator_option_boundaries_and_refusals() -> None:
     simulate(net, _rule(), x0, xh0, 0.1, xtol=4.9e-3, n_eval=2)  # just below: runs
     spec = LyapunovSpec(P_AUV, np.eye(6), np.ones(6))
     for kw in (dict(lyapunov=spec), dict(event_state="restep")):
-        with pytest.raises(ValueError, match="engine='local' supports"):
+        with pytest.raises(
+            ValueError,
+            match=r"^engine='local' supports dynamic and static triggers with event_state='quartic' and no lyapunov; use engine='global'$",
+        ):
             simulate(net, _rule(), x0, xh0, 0.1, engine="local", **kw)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="max_step must be > 0"):
         simulate_reference(net, _rule(), x0, xh0, 0.1, max_step=0.0)
@@ -989,9 +1005,9 @@ def test_simulator_option_boundaries_and_refusals() -> None:
     ("kwargs", "match"),
     [
         (dict(network="net"), "network must be an EventTriggeredNetwork, got str"),
-        (dict(t_eval=[]), "t_eval must not be empty"),
+        (dict(t_eval=[]), "^t_eval must not be empty$"),
         (dict(t_eval=[-0.1, 0.5]), r"t_eval must lie in \[0, t_final\]"),
-        (dict(t_eval=[0.0, 0.5, 0.5]), "strictly increasing"),
+        (dict(t_eval=[0.0, 0.5, 0.5]), "^t_eval must be strictly increasing$"),
         (dict(n_eval=2.5), "n_eval must be an integer >= 2"),
         (dict(max_events=1.5), "max_events must be a positive integer"),
         (dict(lyapunov=LyapunovSpec(P_AUV, np.eye(5), np.ones(6))), "^Gamma must be 6x6"),

@@ -482,9 +482,11 @@ def _sim(**over: object) -> object:
     A = over.pop("A", ROBOT_A)
     x0 = over.pop("x0", ROBOT_X0)
     adj = over.pop("adj", COMPLETE5)
+    B = over.pop("B", ROBOT_B)
+    K = over.pop("K", np.zeros((2, 3)))
     kw: dict[str, object] = dict(T=0.01, tau_range=(0.0, 0.01), eta=0.9, steps=5)
     kw.update(over)
-    return simulate_network(A, ROBOT_B, np.zeros((2, 3)), adj, x0, **kw)  # type: ignore[arg-type]
+    return simulate_network(A, B, K, adj, x0, **kw)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize(
@@ -501,9 +503,9 @@ def _sim(**over: object) -> object:
         (dict(A=np.full((3, 3), np.inf)), "^A contains inf"),
         (
             dict(adj=np.array([[0.0, 0.0], [0.0, 0.0]])),
-            "^the communication graph has no directed spanning tree",
+            "^the communication graph has no directed spanning tree: consensus is impossible$",
         ),
-        (dict(steps=5, horizon=1.0), "^give exactly one of steps and horizon"),
+        (dict(steps=5, horizon=1.0), "^give exactly one of steps and horizon$"),
         (dict(store="everything"), "^store must be"),
         (dict(events="sometimes"), "^events must be"),
     ],
@@ -905,25 +907,30 @@ def test_reduced_model_with_an_initial_held_difference() -> None:
         (dict(delay_levels=0), "^delay_levels must be a positive integer or None"),
         (dict(T=0.0), "^T must be > 0"),
         (dict(events=3), "^events must be 'common', 'independent' or NetworkEvents, got int"),
-        (dict(noise_intensity=0.1), "^noise_intensity needs the noise input matrix G"),
+        (dict(noise_intensity=0.1), "^noise_intensity needs the noise input matrix G$"),
         (
             dict(noise=np.zeros((5, 1, 5, 3)), noise_intensity=0.1, G=np.eye(3)),
-            "^give noise_intensity or explicit noise, not both",
+            "^give noise_intensity or explicit noise, not both$",
         ),
         (dict(noise=np.zeros((4, 1, 5, 3))), r"^noise must have shape \(5, 1, 5, 3\)"),
-        (dict(noise=np.full((5, 1, 5, 3), np.nan)), "^noise contains NaN"),
+        (dict(noise=np.full((5, 1, 5, 3), np.nan)), "^noise contains NaN or inf$"),
         (dict(G=np.eye(3), noise_intensity=-1.0), "^noise_intensity must be >= 0"),
         (dict(G=np.eye(3)[:, :2], noise_intensity=np.ones((3, 3))), "^noise_intensity must be 2x2"),
         (
             dict(G=np.eye(3)[:, :2], noise_intensity=np.array([[1.0, 0.5], [0.0, 1.0]])),
-            "^noise_intensity must be symmetric",
+            "^noise_intensity must be symmetric$",
         ),
         (
             dict(G=np.eye(3)[:, :2], noise_intensity=np.array([[1.0, 2.0], [2.0, 1.0]])),
-            "^noise_intensity must be positive semidefinite",
+            "^noise_intensity must be positive semidefinite$",
         ),
         (dict(G=np.eye(2), noise_intensity=0.1), "^G must have 3 rows"),
         (dict(x0=np.zeros((2, 5, 3)), runs=3), r"^x0 must have shape \(5, 3\) or \(3, 5, 3\)"),
+        (dict(B=np.ones((2, 2))), "^B must have 3 rows"),
+        (dict(K=np.ones((2, 2))), "^K must have 3 columns"),
+        (dict(A=np.ones((3, 2))), "^A must be square"),
+        (dict(steps=None, horizon=-1.0), "^horizon must be > 0"),
+        (dict(steps=None, horizon=float("nan")), "^horizon must be finite"),
     ],
 )
 def test_bad_input_is_named(over: dict, match: str) -> None:
@@ -1038,3 +1045,24 @@ def test_online_settling_time_of_a_deadbeat_pair_is_one_period() -> None:
     assert slow.settling_time[0, 0] == pytest.approx(0.6)
     short = simulate_network([[0.0]], [[1.0]], [[2.5]], pair, x0, steps=5, **kw)  # type: ignore[arg-type]
     assert np.isinf(short.settling_time[0, 0])  # sample 5 (the last) is still above
+
+
+def test_more_named_refusals_of_the_replay_models_and_the_noise_covariance() -> None:
+    """Names in the messages of simulate_reduced / discrete_noise_covariance; inconsistent replay levels."""
+    ev = sample_events(5, 1, 2, 0.01, (0.0, 0.01), 0.9, seed=0)
+    kw = dict(T=0.01, tau_range=(0.0, 0.01), eta=0.9, events=ev)
+    with pytest.raises(ValueError, match=r"^z0 must have shape \(2, 1\) or \(1, 2, 1\)"):
+        simulate_reduced(A1, B1, K1, np.eye(2), np.zeros((3, 1)), **kw)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="^Lbar must be square"):
+        simulate_reduced(A1, B1, K1, np.ones((2, 3)), np.zeros((2, 1)), **kw)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="^G must have 1 rows"):
+        discrete_noise_covariance(A1, np.ones((2, 1)), 1.0, 0.1)
+    with pytest.raises(ValueError, match="^A must be square"):
+        discrete_noise_covariance(np.ones((1, 2)), np.ones((1, 1)), 1.0, 0.1)
+    with pytest.raises(ValueError, match="^T must be > 0"):
+        discrete_noise_covariance(A1, np.ones((1, 1)), 1.0, 0.0)
+    # events whose delay table spans two cases (hand-made: their delays alone look fine)
+    bad = type(ev)(ev.tau, ev.received, "common", (0.0, 0.01), 0.01, np.zeros_like(ev.tau, dtype=np.intp),
+                   np.array([0.005, 0.015]))  # fmt: skip
+    with pytest.raises(ValueError, match="^delay levels lie in different delay cases$"):
+        simulate_reduced(A1, B1, K1, np.eye(2), np.zeros((2, 1)), **{**kw, "events": bad})  # type: ignore[arg-type]

@@ -151,9 +151,7 @@ class EventTriggeredNetwork:
         # sparse in -> dense here: the simulator's matrices are dense (small networks)
         dense = checked.toarray() if hasattr(checked, "toarray") else checked
         self.adjacency = as_square_matrix(dense, "adjacency")
-        N = self.adjacency.shape[0]
-        if N < 1:
-            raise ValueError("the network needs at least one agent")
+        N = self.adjacency.shape[0]  # >= 1: validate_adjacency refuses an empty graph
         if (H is None) != (phi is None):
             raise ValueError("H and phi must be given together (H phi(x) is the nonlinear term)")
         self.phi = phi
