@@ -1437,3 +1437,113 @@ def test_check_stabilisable_at_its_boundaries() -> None:
         check_stabilisable(osc, B, T=2 * math.pi / w)
     with pytest.raises(ValueError, match="B must have 2 rows"):
         check_stabilisable(osc, np.ones((3, 1)))
+
+
+# ---------------------------------------------------------------------------------------------
+# the paper's structures (paper.py) on a scalar plant: each solved point re-checked independently
+# ---------------------------------------------------------------------------------------------
+
+
+def _scalar(case: str) -> SampledConsensusProblem:
+    """x' = -x + u + xi, y = x, lambda = 1, T = 0.5 (N = 2 in case A): solves take ~0.1 s."""
+    rng = (0.1, 0.45) if case == "A" else (0.6, 0.9)
+    return SampledConsensusProblem.create([[-1.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, 0.5, rng, 0.6, case=case)  # type: ignore[arg-type]
+
+
+def _paper_margins(prob: SampledConsensusProblem, K: np.ndarray, X: np.ndarray, a1: float, a2: float,
+                   gamma: float, s: float) -> list[float]:
+    """-lambda_max of (E.1) in the paper's coordinates [z; zbar], P~ = diag(P, P), P = X^-1, at
+    the 21 delays of the certificate and for S2 (assembled here from case_a_modes)."""
+    P = np.linalg.inv((X + X.T) / 2)
+    Pt = np.kron(np.eye(2), P)
+    out = []
+    for t in prob.tau_grid(21):
+        md = case_a_modes(prob.discretization(t), K, prob.C, coords="paper")
+        out.append(-_lmax(pform_inequality(md.psi1, md.Gtil, md.Ctil, Pt, a1**-2, gamma, s)))
+    out.append(-_lmax(pform_inequality(md.psi2, md.Gtil, md.Ctil, Pt, a2**-2, gamma, s)))
+    return out
+
+
+@pytest.mark.paper("fan")
+def test_paper_theorem_point_satisfies_e1_at_every_delay() -> None:
+    """(17R)/(18R) solved below rate 1 at a given gamma: the point's certificate margins are the
+    (E.1) margins assembled here (21 delays + S2), all positive (the LMI is Petersen-robust);
+    only eq. (16) fails; a fixed gamma leaves less margin than a free one; a gamma too small is
+    infeasible and returns no point."""
+    prob = _scalar("A")
+    a1, a2 = 0.6, 0.9
+    res = paper_theorem_lmi(prob, a1, a2, gamma=2.0)
+    assert res.status == "optimal" and res.K is not None and res.X is not None and res.certificate is not None
+    assert (res.alpha_1, res.alpha_2) == (a1, a2) and res.rate == pytest.approx(a1**0.6 * a2**0.4, rel=1e-14)
+    want = _paper_margins(prob, res.K, res.X, a1, a2, 2.0, prob.T)
+    got = [c.margin for c in res.certificate.checks]
+    assert got == pytest.approx(want, abs=1e-12) and min(got) > 0
+    assert [c.name for c in res.certificate.checks][-1] == "paper S2 (E.1)"
+    assert res.certificate.failures() == [f for f in res.certificate.failures() if f.startswith("alpha_1^eta")]
+    assert len(res.certificate.failures()) == 1 and not res.feasible and len(res.reports) == 2
+    assert res.max_margin > 1e-6
+    free = paper_theorem_lmi(prob, a1, a2)
+    assert free.status == "optimal" and free.max_margin > res.max_margin + 1e-3  # gamma free: more room
+    # supply scale given: the certificate uses it (margins recomputed with s = 0.1)
+    s01 = paper_theorem_lmi(prob, a1, a2, gamma=2.0, supply_scale=0.1)
+    assert s01.K is not None and s01.X is not None and s01.certificate is not None
+    assert [c.margin for c in s01.certificate.checks] == pytest.approx(
+        _paper_margins(prob, s01.K, s01.X, a1, a2, 2.0, 0.1), abs=1e-12)
+    small = paper_theorem_lmi(prob, a1, a2, gamma=0.3)
+    assert small.status == "infeasible" and small.K is None and small.X is None and small.certificate is None
+    assert small.max_margin < 0 and not small.feasible and len(small.reports) == 1
+
+
+def test_paper_theorem_refuses_bad_input() -> None:
+    prob = _scalar("A")
+    with pytest.raises(ValueError, match=r"case A \(m = 1\)"):
+        paper_theorem_lmi(_scalar("B"), 0.6, 0.9)
+    for kw, name in ((dict(alpha_1=-0.6), "alpha_1"), (dict(alpha_2=0.0), "alpha_2"), (dict(gamma=-1.0), "gamma"),
+                     (dict(supply_scale=0.0), "supply_scale")):
+        args = dict(alpha_1=0.6, alpha_2=0.9) | kw
+        with pytest.raises(ValueError, match=f"^{name} must be"):
+            paper_theorem_lmi(prob, **args)  # type: ignore[arg-type]
+
+
+def _theorem2_margins(prob: SampledConsensusProblem, Kbar: np.ndarray, P: np.ndarray, a1: float, a2: float,
+                      gamma: float, n_grid: int) -> list[float]:
+    """(E.1) margins of (Kbar, P) at the TRUE Psi1(tau) = H1 + B1 Kbar + Dbar F(tau) Ebar (and S2),
+    scaled as documented: P / ||P||, s / ||P||, divided by T."""
+    ucl = prob.uncertain_loop()
+    pn = float(np.linalg.norm(P, 2))
+    out = []
+    for t in prob.tau_grid(n_grid):
+        psi1 = ucl.H1 + ucl.B1bar @ Kbar + ucl.Dbar @ ucl.unc.F(float(t)) @ ucl.Ebar
+        out.append(-_lmax(pform_inequality(psi1, ucl.Gtil, ucl.Ctil, P / pn, a1**-2, gamma, prob.T / pn)) / prob.T)
+    psi2 = ucl.H2 + ucl.B2bar @ Kbar
+    out.append(-_lmax(pform_inequality(psi2, ucl.Gtil, ucl.Ctil, P / pn, a2**-2, gamma, prob.T / pn)) / prob.T)
+    return out
+
+
+@pytest.mark.paper("fan")
+@pytest.mark.parametrize("structured", [True, False])
+def test_paper_theorem2_point_satisfies_e1_at_every_delay(structured: bool) -> None:
+    """Theorem 2 as read (case B, scalar plant): the solved (Kbar, P) satisfies (E.1) at the true
+    Psi1(tau) of every grid delay, with the certificate's margins equal to those computed here;
+    structured=True gives Kbar = [K, 0] exactly; the rate scalar is alpha_1^eta alpha_2^(1-eta)."""
+    from consensus_verify.synthesis.sampled_hinf import paper_theorem2_lmi
+
+    prob = _scalar("B")
+    a1, a2 = 0.9, 0.95
+    res = paper_theorem2_lmi(prob, a1, a2, structured=structured, n_grid=4)
+    assert res.status == "optimal" and res.Kbar is not None and res.P is not None and res.certificate is not None
+    assert res.gamma is not None and res.max_margin > 1e-6
+    want = _theorem2_margins(prob, res.Kbar, res.P, a1, a2, res.gamma, 4)
+    got = [c.margin for c in res.certificate.checks]
+    assert got == pytest.approx(want, rel=1e-9, abs=1e-12) and min(got) > 0 and len(got) == 5
+    rate = dict((nm, v) for nm, v, _, _ in res.certificate.scalars)["alpha_1^eta alpha_2^(1-eta)"]
+    assert rate == pytest.approx(a1**0.6 * a2**0.4, rel=1e-14) and not res.certificate.valid
+    n = prob.n_states
+    ratio = np.linalg.norm(res.Kbar[:, n:], 2) / np.linalg.norm(res.Kbar[:, :n], 2)
+    if structured:
+        assert np.all(res.Kbar[:, n:] == 0.0) and res.past_input_ratio == 0.0
+    else:
+        assert res.past_input_ratio == pytest.approx(ratio, rel=1e-12) and ratio > 0.1
+    bad = paper_theorem2_lmi(prob, 3.0, 3.0, structured=structured, n_grid=4)  # a decay factor 1/3 per step
+    assert bad.status != "optimal" and bad.Kbar is None and bad.certificate is None and bad.gamma is None
+    assert bad.max_margin < 0 and bad.past_input_ratio is None
