@@ -152,6 +152,11 @@ def test_local_engine_matches_the_reference_and_the_global_engine() -> None:
     # every trigger event sits on g = 0 (the located root; g is O(xtol * |g'|) there)
     trig = loc.event_cause == 1
     assert np.abs(loc.event_g[trig]).max() <= 1e-6
+    # cost: one round per event instant (one network); 5 right-hand sides per step (RK4 and f at
+    # the quartic's node), 6 per round (f after the reset and the fired agents' new RK4 segment)
+    assert loc.stats["n_steps"] == 1.5 / 2e-3  # the local engine's grid does not restart at events
+    assert loc.stats["n_rounds_batch"] == np.unique(loc.event_time[trig]).size
+    assert loc.stats["n_rhs"] == 5 * loc.stats["n_steps"] + 6 * loc.stats["n_rounds_batch"]
 
 
 def test_local_engine_with_link_failures_and_a_static_rule() -> None:
