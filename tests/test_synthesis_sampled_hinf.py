@@ -1547,3 +1547,179 @@ def test_paper_theorem2_point_satisfies_e1_at_every_delay(structured: bool) -> N
     bad = paper_theorem2_lmi(prob, 3.0, 3.0, structured=structured, n_grid=4)  # a decay factor 1/3 per step
     assert bad.status != "optimal" and bad.Kbar is None and bad.certificate is None and bad.gamma is None
     assert bad.max_margin < 0 and bad.past_input_ratio is None
+
+
+# ---------------------------------------------------------------------------------------------
+# the dilated synthesis (dilated.py): the returned point re-assembled without cvxpy
+# ---------------------------------------------------------------------------------------------
+
+
+def _dilated_lmis(prob: SampledConsensusProblem, sol: object, mode: str) -> list[np.ndarray]:
+    """The LMIs of SampledHinfSynthesis (its docstring) at the returned point, assembled in numpy.
+
+    The point is mapped to the input-normalised coordinates (``X_hat = W_c X W_c^T``,
+    ``G_hat = W_c G``, ``K_hat = s_u K``), each block written out, then the T-scaling
+    ``row_zeta <- (row_zeta - sum_i w_i row_Psi_i) / sqrt(T)`` applied."""
+    from consensus_verify.synthesis.sampled_hinf import input_normalisation
+
+    su, Wc = input_normalisation(prob)
+    ucl = prob.uncertain_loop(su)
+    X, Gm = Wc @ sol.X @ Wc.T, Wc @ sol.G  # type: ignore[attr-defined]
+    Kh = su[:, None] * sol.K  # type: ignore[attr-defined]
+    eps, g2, s, T = sol.epsilon, sol.gamma**2, prob.T, prob.T  # type: ignore[attr-defined]
+    Gt, Ct, Db = ucl.Gtil, ucl.Ctil, ucl.Dbar
+    N, q, ny, nr = X.shape[0], Gt.shape[1], Ct.shape[0], ucl.Ebar.shape[0]
+    a1 = sol.alpha_1**-2  # type: ignore[attr-defined]
+
+    def lmi(a: float, branches: list[tuple[float, np.ndarray, bool]], dilate: bool) -> np.ndarray:
+        V = Gm if dilate else X
+        unc = any(u for _, _, u in branches)
+        nb = len(branches)
+        dim = N + q + nb * N + ny + (nr if unc else 0)
+        M = np.zeros((dim, dim))
+        M[:N, :N] = a * (Gm + Gm.T - X) if dilate else a * X
+        M[N : N + q, N : N + q] = s * g2 * np.eye(q)
+        for i, (w, Psi, u) in enumerate(branches):
+            o = N + q + i * N
+            M[o : o + N, :N] = w * Psi @ V
+            M[o : o + N, N : N + q] = w * Gt
+            M[o : o + N, o : o + N] = X - (eps * Db @ Db.T if u else 0.0)
+        oy = N + q + nb * N
+        M[oy : oy + ny, :N] = math.sqrt(s) * Ct @ V
+        M[oy : oy + ny, oy : oy + ny] = np.eye(ny)
+        if unc:
+            w = next(w for w, _, u in branches if u)
+            M[oy + ny :, :N] = w * ucl.Ebar_of(Kh) @ V
+            M[oy + ny :, oy + ny :] = eps * np.eye(nr)
+        M = np.tril(M) + np.tril(M, -1).T  # the lower triangle written above, mirrored
+        W = np.eye(dim)
+        W[:N, :N] = np.eye(N) / math.sqrt(T)
+        for i, (w, _, _) in enumerate(branches):
+            W[:N, N + q + i * N : N + q + (i + 1) * N] = -w * np.eye(N) / math.sqrt(T)
+        return W @ M @ W.T
+
+    psi1, psi2 = ucl.psi1_nominal(Kh), ucl.psi2(Kh)
+    if mode == "MS":
+        e = prob.eta
+        return [lmi(a1, [(math.sqrt(e), psi1, True), (math.sqrt(1 - e), psi2, False)], True)]
+    k_in_psi2 = bool(np.any(ucl.B2bar != 0))
+    return [lmi(a1, [(1.0, psi1, True)], True),
+            lmi(sol.alpha_2**-2, [(1.0, psi2 if k_in_psi2 else ucl.H2, False)], k_in_psi2)]  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize(("case", "mode", "alphas"), [("A", "ADS", (1.05, 0.9)), ("B", "ADS", (1.02, 0.95)),
+                                                      ("A", "MS", (1.05, None))])
+def test_dilated_solution_reassembled_has_the_reported_margin(case: str, mode: str, alphas: tuple) -> None:
+    """The returned (K, X, G, epsilon, gamma) satisfy the LMIs of the docstring, re-assembled in
+    numpy: every one has lambda_min >= the reported margin, the smallest equals it (the max-margin
+    optimum; Clarabel's accuracy ~1e-8 on these O(1) blocks, 1e-6 allowed); P = X^-1; gamma is
+    the backed-off gamma_min; G has the zero block G12; and the point passes certify()."""
+    prob = _scalar(case)
+    bld = SampledHinfSynthesis(prob, mode=mode)  # type: ignore[arg-type]
+    sol = bld.solve(*alphas)
+    lmins = [_lmin(M) for M in _dilated_lmis(prob, sol, mode)]
+    assert min(lmins) == pytest.approx(sol.margin, abs=1e-6) and min(lmins) > bld.mu
+    assert all(lm >= sol.margin - 1e-6 for lm in lmins)
+    assert np.allclose(sol.P @ sol.X, np.eye(sol.X.shape[0]), atol=1e-9)
+    assert np.array_equal(sol.X, sol.X.T) and np.array_equal(sol.P, sol.P.T)
+    n = prob.n_states
+    assert np.all(sol.G[:n, n:] == 0.0)
+    assert sol.gamma == pytest.approx(1.05 * sol.gamma_min, rel=1e-14) and sol.gamma_method == "direct"
+    assert (sol.alpha_1, sol.alpha_2) == alphas and sol.epsilon > 0
+    assert [r.status for r in sol.reports] == ["optimal", "optimal"]
+    # every matrix inequality of the certificate passes (eq. (16) is not asked: rate < 1 here)
+    assert all(c.passed for c in bld.certify(sol, n_grid=11).checks)
+    # the same LMIs at a gain perturbed by 50 %: the re-assembly sees it (the check can fail)
+    sol.K = sol.K * 1.5
+    assert min(_lmin(M) for M in _dilated_lmis(prob, sol, mode)) < sol.margin - 1e-4
+
+
+def test_dilated_gamma_min_is_the_boundary_and_bisection_agrees(monkeypatch: pytest.MonkeyPatch) -> None:
+    """gamma_min: at 1 % above it the max-margin problem has a margin > mu, at 1 % below none;
+    the bisection fallback (taken when the direct minimisation is inaccurate) finds the same
+    gamma to its relative tolerance 1e-4 (plus the solvers' ~1e-6)."""
+    prob = _scalar("A")
+    bld = SampledHinfSynthesis(prob)
+    a = (1.05, 0.9)
+    g_min, how, reports = bld.minimal_gamma(*a)
+    assert how == "direct" and len(reports) == 1 and g_min > 0
+    assert bld.margin_at(*a, gamma=g_min * 1.01) > bld.mu
+    assert bld.margin_at(*a, gamma=g_min * 0.99) <= bld.mu
+    assert bld.feasible(*a) and not bld.feasible(3.0, 0.9)
+    from consensus_verify.synthesis.sampled_hinf import dilated
+
+    real = dilated.SampledHinfSynthesis._solve
+
+    def inaccurate(self: SampledHinfSynthesis, prob_: object, what: str, solver: str | None = None) -> object:
+        if prob_ is self._p_gamma:
+            raise SynthesisError("minimise gamma^2: solver CLARABEL returned status 'optimal_inaccurate'")
+        return real(self, prob_, what, solver)
+
+    monkeypatch.setattr(dilated.SampledHinfSynthesis, "_solve", inaccurate)
+    g_bis, how_b, rep_b = bld.minimal_gamma(*a)
+    assert how_b == "bisection" and rep_b == []
+    assert g_bis >= g_min * (1 - 1e-6) and g_bis <= g_min * (1 + 2e-4)
+    sol = bld.solve(*a)
+    assert sol.gamma_method == "bisection" and sol.gamma == pytest.approx(1.05 * g_bis, rel=1e-12)
+    with pytest.raises(InfeasibleError, match=r"no margin at these rates \(t\* = .*\); this does not show"):
+        bld.minimal_gamma(3.0, 0.9)
+
+
+def test_dilated_builder_refuses_bad_input() -> None:
+    """Every option is validated before anything is built, the message naming it."""
+    prob = _scalar("A")
+    with pytest.raises(ValueError, match="problem must be a SampledConsensusProblem, got dict"):
+        SampledHinfSynthesis({})  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="mode must be 'ADS' or 'MS', got 'XX'"):
+        SampledHinfSynthesis(prob, mode="XX")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="gamma_backoff must be >= 1, got 0.9"):
+        SampledHinfSynthesis(prob, gamma_backoff=0.9)
+    for kw, name in ((dict(margin=0.0), "margin"), (dict(supply_scale=-1.0), "supply_scale"),
+                     (dict(gamma_backoff=-1.0), "gamma_backoff")):
+        with pytest.raises(ValueError, match=f"^{name} must be"):
+            SampledHinfSynthesis(prob, **kw)  # type: ignore[arg-type]
+    unstab = SampledConsensusProblem.create(np.diag([1.0, -1.0]), [[0.0], [1.0]], np.eye(2), np.eye(2), 1.0, 0.1,
+                                            (0.0, 0.1), 0.9, form="generic")
+    with pytest.raises(ValueError, match="not stabilisable"):
+        SampledHinfSynthesis(unstab)
+    bld = SampledHinfSynthesis(prob)
+    with pytest.raises(ValueError, match="alpha_2 is required for mode='ADS'"):
+        bld.solve(1.05)
+    with pytest.raises(ValueError, match="^alpha_1 must be"):
+        bld.solve(-1.05, 0.9)
+    with pytest.raises(ValueError, match="^alpha_2 must be"):
+        bld.margin_at(1.05, 0.0)
+    with pytest.raises(ValueError, match="^gamma must be"):
+        bld.margin_at(1.05, 0.9, gamma=-2.0)
+    ms = SampledHinfSynthesis(prob, mode="MS")
+    with pytest.raises(ValueError, match="mode='MS' has one rate alpha_ms; pass alpha_2=None"):
+        ms.solve(1.05, 0.9)
+
+
+def test_dilated_options_scale_and_backoff() -> None:
+    """gamma_backoff sets gamma = backoff gamma_min; the exact rescalings (inputs, T rows) change
+    neither the feasible rates nor gamma_min beyond the margin's effect (mu = 1e-6 in scaled
+    units: 1e-3 relative here); a larger supply scale is the same inequality with P scaled, so
+    gamma_min is unchanged too."""
+    prob = _scalar("A")
+    a = (1.05, 0.9)
+    base = SampledHinfSynthesis(prob, gamma_backoff=1.2).solve(*a)
+    assert base.gamma == pytest.approx(1.2 * base.gamma_min, rel=1e-14)
+    for kw in (dict(scale_inputs=False), dict(t_scale=False), dict(supply_scale=0.05)):
+        other = SampledHinfSynthesis(prob, **kw).solve(*a)  # type: ignore[arg-type]
+        assert other.gamma_min == pytest.approx(base.gamma_min, rel=1e-3), kw
+    cap = SampledHinfSynthesis(prob, gamma_cap=0.1 * base.gamma_min)
+    assert not cap.feasible(*a) and SampledHinfSynthesis(prob).feasible(*a)
+
+
+def test_dilated_cross_check_reports_the_second_solver() -> None:
+    """cross_check solves the max-margin problem with another solver and reports its status and
+    margin (SCS: first-order, ~1e-4 accuracy); it does not change the Clarabel solution."""
+    prob = _scalar("A")
+    bld = SampledHinfSynthesis(prob)
+    sol = bld.solve(1.05, 0.9)
+    rep = bld.cross_check(1.05, 0.9, sol.gamma, solver="SCS")
+    assert rep.solver == "SCS" and rep.status in ("optimal", "optimal_inaccurate")
+    assert rep.value == pytest.approx(sol.margin, abs=1e-3)
+    rep2 = bld.cross_check(1.05, 0.9, sol.gamma, solver="NO_SUCH_SOLVER")
+    assert rep2.solver == "NO_SUCH_SOLVER"
