@@ -269,6 +269,9 @@ def test_stacked_x0_and_graphs_without_spanning_tree():
     a = simulate(DOUBLE_A, DOUBLE_B, K, ring, x0, 0.2, 1.0)
     b = simulate(DOUBLE_A, DOUBLE_B, K, ring, x0.ravel(), 0.2, 1.0)
     assert np.array_equal(a.x, b.x) and a.x.shape == (a.t.size, 3, 2)
+    assert np.array_equal(
+        x0, [[1.0, 0.0], [0.0, 0.5], [-0.5, 0.3]]
+    )  # the caller's array is untouched
     split = [[0, 0], [0, 0]]  # two isolated agents: no spanning tree
     res = simulate(
         [[0.0]], [[1.0]], [[1.0]], split, [[1.0], [0.0]], 0.1, 1.0, require_spanning_tree=False
@@ -319,6 +322,13 @@ def test_decay_rate_fit_windows_envelopes_and_refusals():
     # an oscillation's upper envelope: |e^{-0.2 t} cos(3 t)| peaks lie on e^{-0.2 t} (within the grid)
     osc = np.exp(-0.2 * t) * np.cos(3.0 * t)
     assert fitted_decay_rate(t, osc) == pytest.approx(0.2, rel=2e-3)
+    # exactly three peaks (t ~ 1.05, 2.09, 3.14 in [0, 3.2]) are an envelope; two (in [0, 2.2]) are not,
+    # and every point is fitted (the zeros of cos pull log |y| down: 0.12 instead of 0.2)
+    assert fitted_decay_rate(t, osc, t_end=3.2) == pytest.approx(0.2, rel=5e-3)
+    m = t <= 2.2
+    every = -np.polyfit(t[m], np.log(np.abs(osc[m])), 1)[0]
+    assert every < 0.15
+    assert fitted_decay_rate(t, osc, t_end=2.2) == pytest.approx(every, rel=1e-12)
     # a fit on every point of |cos| is 20x further off (the zeros pull log |y| down)
     lv = np.log(np.abs(osc))
     assert abs(-np.polyfit(t, lv, 1)[0] - 0.2) > 0.005

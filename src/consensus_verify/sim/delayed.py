@@ -147,7 +147,7 @@ def simulate(
             "the graph has no directed spanning tree: the agents cannot reach consensus under "
             "(S.1) for any gain or delay (pass require_spanning_tree=False to simulate anyway)"
         )
-    x0a = np.asarray(x0, dtype=float) if not isinstance(x0, np.ndarray) else x0.astype(float)
+    x0a = np.asarray(x0, dtype=float)  # never written to: a view of the caller's array is fine
     if x0a.shape == (N * n,):
         x0a = x0a.reshape(N, n)
     x0m = as_matrix(x0a, "x0", rows=N, cols=n)
