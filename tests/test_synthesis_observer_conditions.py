@@ -14,10 +14,12 @@ import numpy as np
 import pytest
 
 from consensus_verify import graphs
+from consensus_verify.certificate import DEFAULT_MARGIN
 from consensus_verify.synthesis.observer_consensus import (
     ControllerLMIData,
     check_condition14,
     check_condition15,
+    check_q_above_identity,
     check_theorem1,
     condition14_matrix,
     condition15_matrix,
@@ -114,7 +116,7 @@ def test_check_theorem1_kappa_is_flagged_not_enclosed() -> None:
     )  # fmt: skip
     (kap,) = [s for s in cert.scalars if s[0] == "kappa > 0"]
     v = kap.verification
-    assert v.status == "not-enclosed" and v.margin is None and not v.verified
+    assert v.status == "not-enclosed" and v.margin is None and v.method == "" and not v.verified
     assert v.reason.startswith("kappa = 2 mu a - mu^2 zeta_M ||L||^2")
     assert "no enclosure of a(L), ||L||" in v.reason
     assert v.reason.endswith("(15) is proved for the computed constants only")
@@ -244,3 +246,23 @@ def test_check_condition14_reads_integer_gamma_and_q_as_float() -> None:
     assert c.valid, c.failures()
     m = {x.name: x.margin for x in c.checks}
     assert (m["Gamma > 0"], m["Q > 0"]) == (100.0, 100.0)
+
+
+def test_laplacian_and_q_errors_state_the_rule() -> None:
+    """A refused Laplacian is told the rule it breaks (L = D - A), and the stand-alone Q > I check
+    names Q when it is not square."""
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    Lob, C = np.eye(2), np.eye(2)
+    with pytest.raises(
+        ValueError, match=r"^laplacian must have nonpositive off-diagonal entries \(L = D - A\)$"
+    ):
+        theorem1_constants(-L, 0.1, Lob, C)
+    with pytest.raises(ValueError, match=r"^laplacian must have zero row sums \(L = D - A\)$"):
+        theorem1_constants(L + np.eye(3), 0.1, Lob, C)
+    with pytest.raises(ValueError, match=r"^the graph is not strongly connected: .*Assumption 2"):
+        theorem1_constants(graphs.laplacian(np.array([[0, 0], [1, 0]], dtype=float)), 0.1, Lob, C)
+    with pytest.raises(ValueError, match="^Q must be square"):
+        check_q_above_identity(np.ones((2, 3)))
+    # Q = (1 + 2 tol) I passes with margin 2 tol, Q = (1 + tol/2) I fails (default tol)
+    assert check_q_above_identity((1 + 2 * DEFAULT_MARGIN) * np.eye(2)).passed
+    assert not check_q_above_identity((1 + DEFAULT_MARGIN / 2) * np.eye(2)).passed
