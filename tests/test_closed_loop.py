@@ -484,7 +484,12 @@ def test_subsystem_matrices_and_messages() -> None:
     np.testing.assert_array_equal(d.B1, ref.B1)
     with pytest.raises(ValueError, match="^lam must be a real eigenvalue"):
         subsystem_input_matrix(B2, 1 + 0j)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="^lam = 0.0 must be > 0"):
+    for z in (np.complex64(2.0), np.array(2.0 + 0j)):  # numpy complex, not a Python complex
+        with pytest.raises(
+            ValueError, match="^lam must be a real eigenvalue of the reduced Laplacian"
+        ):
+            subsystem_input_matrix(B2, z)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"^lam = 0.0 must be > 0 \(.*with a spanning tree\)$"):
         subsystem_input_matrix(B2, 0.0)
     with pytest.raises(ValueError, match="^lam must be finite"):
         subsystem_input_matrix(B2, float("inf"))
