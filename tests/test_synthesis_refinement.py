@@ -222,3 +222,165 @@ def test_fixed_gain_point_refusals_name_the_cause(problem):
         FixedGainLMI(problem, [[0.75]], mode="XX")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="K must have 1 columns"):
         FixedGainLMI(problem, [[0.75, 1.0]])
+
+
+# ---------------------------------------------------------------------------------------------
+# the alternation (refine_gain) and the alpha_2 search (best_rate_fixed_gain) on stand-in LMIs
+# ---------------------------------------------------------------------------------------------
+
+
+def _c(k: float) -> float:
+    """Stand-in boundary: (R.1) for the gain k is feasible iff log alpha_1 <= 0.5 - (k - 1)^2."""
+    return 0.5 - (k - 1.0) ** 2
+
+
+class _Stubs:
+    """Stand-ins for FixedGainLMI, FixedLyapunovLMI and certify inside refine.py.
+
+    (R.1) for gain k: feasible iff log a1 <= _c(k) + shift(a2); its point is P = [[k]], s = 0.3,
+    gamma = 2. (R.2) for that P: feasible iff log a1 <= _c(k') with the improved gain
+    k' = (k + 1) / 2, which gain() returns. certify passes iff log alpha_1 <= cert_max."""
+
+    def __init__(self, cert_max: float = math.inf, flat: bool = False, margin_ok: bool = True) -> None:
+        self.cert_max, self.flat, self.margin_ok = cert_max, flat, margin_ok
+        self.cert_calls: list[tuple] = []
+        self.built: list[float] = []
+        stubs = self
+
+        def bound(k: float, a2: float | None) -> float:
+            shift = 0.0 if a2 is None else -4.0 * (math.log(a2) + 0.3) ** 2  # best alpha_2 = e^-0.3
+            return (0.5 if stubs.flat else _c(k)) + shift
+
+        class FG:
+            mu = REFINE_MARGIN_STUB
+
+            def __init__(self, problem: object, K: object, **kw: object) -> None:
+                self.k = float(np.asarray(K)[0, 0])
+                stubs.built.append(self.k)
+
+            def feasible(self, a1: float, a2: float | None = None) -> bool:
+                return math.log(a1) <= bound(self.k, a2)
+
+            def margin_at(self, a1: float, a2: float | None = None) -> float:
+                return 1.0 if stubs.margin_ok and self.feasible(a1, a2) else 0.0
+
+            def point(self) -> tuple:
+                return np.array([[self.k]]), 0.3, 2.0
+
+        class FL:
+            def __init__(self, problem: object, P: object, **kw: object) -> None:
+                self.k = (float(np.asarray(P)[0, 0]) + 1.0) / 2.0
+
+            def feasible(self, a1: float, a2: float | None = None) -> bool:
+                return math.log(a1) <= bound(self.k, a2)
+
+            def gain(self) -> np.ndarray:
+                return np.array([[self.k]])
+
+        self.FG, self.FL = FG, FL
+
+    def certify(self, problem: object, K: object, P: object, gamma: float, a1: float, a2: float | None,
+                **kw: object) -> object:
+        from consensus_verify.certificate import Certificate, check_definite
+
+        self.cert_calls.append((np.asarray(K).tolist(), gamma, a1, a2, kw))
+        c = Certificate()
+        c.add(check_definite(np.array([[1.0 if math.log(a1) <= self.cert_max else -1.0]]), "stand-in", sense="pos"))
+        return c
+
+    def install(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        from consensus_verify.synthesis.sampled_hinf import refine
+
+        monkeypatch.setattr(refine, "FixedGainLMI", self.FG)
+        monkeypatch.setattr(refine, "FixedLyapunovLMI", self.FL)
+        monkeypatch.setattr(refine, "certify", self.certify)
+
+
+REFINE_MARGIN_STUB = 2e-7
+
+
+def test_refine_gain_alternation_follows_the_improving_gains(monkeypatch, problem):
+    """Each round: (R.1)'s P for the current gain, (R.2)'s gain for that P, (R.1) again; the history
+    records both boundaries; the best gain is kept; the final rate is log-backed-off by 0.999 and
+    certified with gamma * 1.001 and the point's supply scale."""
+    st = _Stubs()
+    st.install(monkeypatch)
+    r = refine_gain(problem, [[0.2]], None, mode="MS", iterations=2, rtol=1e-6, n_grid=7)
+    ks = [0.2, 0.6, 0.6, 0.8, 0.8]  # k0, then (R.2)'s k' = (k + 1)/2 twice
+    assert [s for s, _ in r.history] == ["P", "K", "P", "K", "P"]
+    for (_, a), k in zip(r.history, ks, strict=True):
+        assert _c(k) - 1e-6 * 1.1 * abs(_c(k)) <= math.log(a) <= _c(k)
+    assert r.K.tolist() == [[0.8]] and r.alpha_2 is None
+    a_best = r.history[-1][1]
+    assert r.alpha_1 == pytest.approx(math.exp(math.log(a_best) * 0.999), rel=1e-14) and r.rate == r.alpha_1
+    assert r.gamma == pytest.approx(2.0 * 1.001, rel=1e-14) and r.supply_scale == 0.3 and r.P.tolist() == [[0.8]]
+    ((Kc, gc, a1c, a2c, kw),) = st.cert_calls
+    assert Kc == [[0.8]] and gc == r.gamma and a1c == r.alpha_1 and a2c is None
+    assert kw == {"mode": "MS", "supply_scale": 0.3, "n_grid": 7} and r.certificate.valid
+
+
+def test_refine_gain_stops_when_the_rate_stalls_and_backs_off_further(monkeypatch, problem):
+    """A flat boundary: the first round gains nothing, so the loop stops after it (iterations = 5);
+    iterations = 0 keeps K0; a certificate passing only further inside is met by the next back-off
+    (0.99, 0.95, 0.9 in log alpha_1); one failing everywhere is an InfeasibleError naming it."""
+    st = _Stubs(flat=True)
+    st.install(monkeypatch)
+    r = refine_gain(problem, [[0.2]], None, mode="MS", iterations=5, rtol=1e-6)
+    assert [s for s, _ in r.history] == ["P", "K", "P"]
+    r0 = refine_gain(problem, [[0.2]], None, mode="MS", iterations=0, rtol=1e-6)
+    assert len(r0.history) == 1 and r0.K.tolist() == [[0.2]]
+    a_best = r0.history[0][1]
+    for bo in (0.99, 0.95, 0.9):
+        st2 = _Stubs(flat=True, cert_max=math.log(a_best) * (bo + 0.001))
+        st2.install(monkeypatch)
+        r2 = refine_gain(problem, [[0.2]], None, mode="MS", iterations=0, rtol=1e-6)
+        assert r2.alpha_1 == pytest.approx(math.exp(math.log(a_best) * bo), rel=1e-14)
+        assert len(st2.cert_calls) == {0.99: 2, 0.95: 3, 0.9: 4}[bo]
+    _Stubs(flat=True, cert_max=0.0).install(monkeypatch)
+    with pytest.raises(InfeasibleError, match=r"fixed-gain LMI \(R\.1\): the solver point failed the certificate: \['stand-in"):
+        refine_gain(problem, [[0.2]], None, mode="MS", iterations=0)
+    _Stubs(flat=True, margin_ok=False).install(monkeypatch)
+    with pytest.raises(InfeasibleError, match=r"no margin at the backed-off rate \(0\.000e\+00\)"):
+        refine_gain(problem, [[0.2]], None, mode="MS", iterations=0)
+
+
+def test_refine_gain_below_rate_one_and_refusals(monkeypatch, problem):
+    """A best rate below 1 is backed off multiplicatively (alpha * 0.999); a gain for which (R.1) is
+    nowhere feasible raises; iterations must be a non-negative integer."""
+    st = _Stubs()
+    st.install(monkeypatch)
+    r = refine_gain(problem, [[0.1]], None, mode="MS", iterations=0, rtol=1e-6)  # _c(0.1) = -0.31
+    a_best = r.history[0][1]
+    assert a_best < 1 and r.alpha_1 == pytest.approx(a_best * 0.999, rel=1e-14)
+    with pytest.raises(InfeasibleError, match=r"infeasible for the given gain at every alpha_1 tried \(alpha_2 = None\)"):
+        refine_gain(problem, [[-3.0]], None, mode="MS", iterations=0)  # _c(-3) = -15.5: beyond 8 steps down
+    for bad in (-1, 1.5):
+        with pytest.raises(ValueError, match=f"iterations must be a non-negative integer, got {bad}"):
+            refine_gain(problem, [[0.2]], None, iterations=bad)  # type: ignore[arg-type]
+
+
+def test_best_rate_fixed_gain_finds_the_best_alpha_2(monkeypatch, problem):
+    """The stand-in (R.1) boundary log a1 <= 0.5 - (k-1)^2 - 4 (log a2 + 0.3)^2: the rate
+    0.6 log a1 + 0.4 log a2 is largest at log a2 = -0.3 + 0.4 / (2 * 0.6 * 4) = -0.2167; the grid's
+    best point, refined by golden sections, is returned with its alpha_1 (bisection, rtol)."""
+    from consensus_verify.synthesis.sampled_hinf import best_rate_fixed_gain
+
+    _Stubs().install(monkeypatch)
+    grid = [0.5, 0.7, 0.8, 0.95]
+    for steps in (0, 4):
+        rate, a1, a2 = best_rate_fixed_gain(problem, [[1.0]], grid, golden_steps=steps)
+        assert rate == pytest.approx(a1**0.6 * a2**0.4, rel=1e-14)
+        assert 0.5 - 4 * (math.log(a2) + 0.3) ** 2 - 1.1e-4 * 0.5 <= math.log(a1) <= 0.5 - 4 * (math.log(a2) + 0.3) ** 2
+        if steps == 0:
+            assert a2 == 0.8  # log 0.8 = -0.223, the grid point nearest -0.2167
+        else:
+            assert abs(math.log(a2) + 0.2167) < 0.02
+    # defaults: 4 golden steps, rtol 1e-4 (alpha_1 within 1e-4 |log alpha_1| of its boundary)
+    rate, a1, a2 = best_rate_fixed_gain(problem, [[1.0]], grid)
+    lb = 0.5 - 4 * (math.log(a2) + 0.3) ** 2
+    assert lb - 1.1e-4 * abs(lb) <= math.log(a1) <= lb and abs(math.log(a2) + 0.2167) < 0.02
+    assert best_rate_fixed_gain(problem, [[-3.0]], grid) [0] == 0.0  # nothing feasible: rate 0
+    with pytest.raises(ValueError, match="alpha2_grid is empty"):
+        best_rate_fixed_gain(problem, [[1.0]], [])
+    with pytest.raises(ValueError, match="alpha_2"):
+        best_rate_fixed_gain(problem, [[1.0]], [0.5, -0.1])
