@@ -40,7 +40,8 @@ from consensus_verify.certificate import (
     solve_checked,
 )
 from consensus_verify.verified import IMat
-from consensus_verify.verified.checks import METHOD_DEFINITE
+from consensus_verify.verified.checks import METHOD_DEFINITE, definite_verification
+from consensus_verify.verified.definite import verify_positive_definite
 
 # eigvalsh is backward stable: the computed eigenvalues of a matrix with entries O(1) are
 # within ~10 * machine eps of the exact ones.  Boundary cases sit 1e-3 relative (>= 1e-10
@@ -489,10 +490,14 @@ def test_enclosure_verification_is_proved_rigorous_and_tight(sense: str) -> None
     v = chk.verifier()
     assert (v.status, v.method, v.reason) == ("proved", METHOD_DEFINITE, "")
     assert v.margin is not None and _E_MIN * (1 - TIGHT) <= v.margin <= _E_MIN
+    # unscaled, the margin is the verified Cholesky test's own bound, not rounded once more
+    sign = 1.0 if sense == "pos" else -1.0
+    own = definite_verification(verify_positive_definite(IMat(_E).sym(), estimate=[chk.margin])[0])
+    assert v == own and sign * chk.extreme_eigenvalue == chk.margin
 
 
 @pytest.mark.parametrize("sense", ["pos", "neg"])
-@pytest.mark.parametrize("scale", [4.0, 3.0, 0.1])
+@pytest.mark.parametrize("scale", [2.0, 4.0, 3.0, 0.1])
 def test_enclosure_margin_is_divided_by_the_scale_and_rounded_down(
     sense: str, scale: float
 ) -> None:
@@ -514,7 +519,7 @@ def test_enclosure_scale_must_be_positive_and_not_both_verifiers() -> None:
     for bad in (0.0, -1.0):  # at the boundary and past it
         with pytest.raises(ValueError, match=rf"scale must be > 0, got {bad}"):
             check_definite(_E, "E", sense="pos", enclosure=lambda: IMat(_E), margin_scale=bad)
-    with pytest.raises(ValueError, match="give either enclosure or verifier, not both"):
+    with pytest.raises(ValueError, match="^give either enclosure or verifier, not both$"):
         check_definite(
             _E, "E", sense="pos", enclosure=lambda: IMat(_E), verifier=lambda: NOT_ENCLOSED
         )
