@@ -509,10 +509,11 @@ def test_disagreement_gain_rank_floor_boundary() -> None:
     """sigma* is refused as zero below 1e3 N eps max(1, ||L||): accepted at 1.5x, refused at 0.5x.
 
     The 2-agent graph of the previous test has sigma* = sqrt(2) w and ||L|| = sqrt(2) w < 1, so
-    the floor is 2e3 eps; w is chosen to put sigma* at 1.5x or 0.5x of it.
+    the floor is 2e3 eps; w is chosen to put sigma* at a given multiple of it.
     """
     floor = 1e3 * 2 * np.finfo(float).eps
-    for factor in (1.5, 0.5):
+    # 1.5x / 0.5x, and a tight pair 1.0005x / 0.9995x (sigma* is exact to ~1e-15 relative here)
+    for factor in (1.5, 0.5, 1.0005, 0.9995):
         w = factor * floor / math.sqrt(2)
         adj = np.array([[0.0, w], [0.0, 0.0]])
         if factor > 1:
@@ -623,6 +624,16 @@ def test_zeno_bound_defaults_and_the_nonlinearity_gain() -> None:
     np.testing.assert_allclose(
         corrected.What0 - no_slope.What0, 2 * d * 0.4 * corrected.W0 / sig, rtol=1e-10
     )
+    # (49): the amplitude is sqrt(pi_i h_i(0) / ||Bhat||) / What_0,i: h_i(0) = 4 doubles it, and
+    # per-agent h_i(0) = [1, 4, 9, ...] scales agent i by sqrt(h_i(0))
+    h0 = np.array([1.0, 4.0, 9.0, 16.0, 25.0, 36.0])
+    per_agent = zeno_bound(
+        DynamicTrigger(rule.bhat_norm, pi=1.0, beta=0.6, nu=0.5, h0=h0), **_zeno_kwargs()
+    )
+    np.testing.assert_allclose(per_agent.amplitude, np.sqrt(h0) * corrected.amplitude, rtol=1e-14)
+    np.testing.assert_allclose(
+        per_agent.What0, corrected.What0, rtol=1e-15
+    )  # What_0 does not depend on h0
     # shapes: one value per agent, the bound at one time is a vector of N, at T times (T, N)
     assert corrected.What0.shape == corrected.amplitude.shape == corrected.rate.shape == (6,)
     assert corrected(1.0).shape == (6,)

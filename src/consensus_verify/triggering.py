@@ -467,7 +467,7 @@ class RelativeStaticTrigger:
     :class:`ZeroThresholdTrigger` (the same deletion in the sigma-free reading) right after
     an event ``g_i = -sigma_i zeta_i ||s_i||^2 < 0`` while ``s_i != 0``, so the rule
     is simulable; no positive inter-event time is guaranteed near consensus
-    (``s_i -> 0``).  ``sigma`` in ``(0, 1)``; ``zeta > 0``.
+    (``s_i -> 0``).  ``sigma`` in ``(0, 1)``; ``zeta > 0``, one entry per agent (a 1-D array).
     """
 
     kind: Literal["relative_static"] = "relative_static"
@@ -478,6 +478,8 @@ class RelativeStaticTrigger:
         if np.any(self.sigma >= 1):
             raise ValueError(f"sigma must lie in (0, 1) for every agent, got {self.sigma.tolist()}")
         self.zeta = _positive_per_agent(zeta, "zeta")
+        if self.zeta.ndim != 1:  # as in MixedTrigger: a scalar zeta would fail later, unnamed
+            raise ValueError("zeta must be a 1-D array with one entry per agent")
         self.n_agents = _agents_of(self.zeta, self.sigma)
 
     def initial_h(self, n_agents: int) -> FloatArray:
