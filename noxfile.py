@@ -247,3 +247,16 @@ def mutants(session: nox.Session) -> None:
     install_locked(session)
     session.install("mutmut==3.10.0")  # not in the lock: only this session needs it
     session.run("python", "tests/mutants_run.py", *session.posargs)
+
+
+@nox.session(venv_backend="none")
+def nightly(session: nox.Session) -> None:
+    """The long checks CI leaves out: thorough properties, benchmarks, every mutant.
+
+    Queues ``properties`` (10x the examples), ``bench`` (speed targets) and ``mutants``
+    (every group whole, hours on 2 cores; ``tests/mutants_record.json`` is then refreshed
+    with ``--record``: commit it).  Arguments after ``--`` go to the mutants run.
+    """
+    session.notify("properties")
+    session.notify("bench")
+    session.notify("mutants", ["--record", "--jobs", str(os.cpu_count() or 1), *session.posargs])
