@@ -414,3 +414,19 @@ def test_step_by_hand_and_its_messages() -> None:
         d.step([np.nan], [un], [uo])
     with pytest.raises(ValueError, match="^w given but the discretisation was built without G"):
         discretize_delayed([[-1.0]], [[1.0]], 1.0, 0.5).step([1.0], [0.0], [0.0], w=[1.0])
+
+
+def test_delay_case_snapping_tolerance_is_16_eps() -> None:
+    """tau/T within 16 eps (relative) of an integer is snapped to it; just outside it is not.
+
+    T = 1 and q = 7 + k ulp (ulp = 4 eps on [4, 8)): 16 eps q = 112 eps = 28 ulps, so k = 28 is
+    snapped (case 7, tau' = T) and k = 29 is case 8 with tau' = 29 ulps (exact arithmetic)."""
+    eps = np.finfo(float).eps
+    assert delay_case(7.0 + 28 * 4 * eps, 1.0) == (7, 1.0)
+    m, frac = delay_case(7.0 + 29 * 4 * eps, 1.0)
+    assert m == 8 and frac == 29 * 4 * eps
+    # from below: q = 3 - k ulp (ulp = 2 eps on [2, 4)), 16 eps q is just under 48 eps = 24 ulps
+    # (q < 3): k = 23 is snapped up (case 3 with tau' = T), k = 24 is not (case 3 with
+    # tau' = q - 2 = 1 - 48 eps, exact)
+    assert delay_case(3.0 - 23 * 2 * eps, 1.0) == (3, 1.0)
+    assert delay_case(3.0 - 24 * 2 * eps, 1.0) == (3, 1.0 - 24 * 2 * eps)
