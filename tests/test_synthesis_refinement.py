@@ -384,3 +384,127 @@ def test_best_rate_fixed_gain_finds_the_best_alpha_2(monkeypatch, problem):
         best_rate_fixed_gain(problem, [[1.0]], [])
     with pytest.raises(ValueError, match="alpha_2"):
         best_rate_fixed_gain(problem, [[1.0]], [0.5, -0.1])
+
+
+# ---------------------------------------------------------------------------------------------
+# (R.1) and (R.2) re-assembled in numpy at the solver's point (the module docstring's forms)
+# ---------------------------------------------------------------------------------------------
+
+
+def _schur_lmi(problem, P, a, s, h, blocks, unc):
+    """The scaled Schur form of (E.1) (``< 0``) as the refine module's docstring writes it.
+
+    ``blocks``: (weight, Psi, uncertain); ``unc``: None, ("R1", delta, Eb) or ("R2", eps, Eb)."""
+    from consensus_verify.synthesis.sampled_hinf import input_normalisation
+
+    su, _ = input_normalisation(problem)
+    ucl = problem.uncertain_loop(su)
+    Gt, Ct, Db = ucl.Gtil, ucl.Ctil, ucl.Dbar
+    N, q, nb = P.shape[0], Gt.shape[1], len(blocks)
+    extra = 0 if unc is None else (Db.shape[1] if unc[0] == "R1" else unc[2].shape[0])
+    dim = N + q + nb * N + extra
+    M = np.zeros((dim, dim))
+    M[:N, :N] = -(a * P - s * Ct.T @ Ct)
+    M[N : N + q, N : N + q] = -h * np.eye(q)
+    for i, (w, Psi, _) in enumerate(blocks):
+        o = N + q + i * N
+        M[o : o + N, :N] = w * P @ Psi
+        M[o : o + N, N : N + q] = w * P @ Gt
+        M[o : o + N, o : o + N] = -P
+    if unc is not None:
+        kind, mult, Eb = unc
+        iu, (wu, _, _) = next((i, b) for i, b in enumerate(blocks) if b[2])
+        o = N + q + iu * N
+        if kind == "R1":  # Schur complement of -delta I: delta Eb^T Eb and the column P Dbar
+            M[:N, :N] += mult * Eb.T @ Eb
+            M[dim - extra :, o : o + N] = wu * Db.T @ P
+        else:  # eps U U^T in the Psi block, Eb (K) in the extra row
+            M[o : o + N, o : o + N] += mult * wu**2 * P @ Db @ Db.T @ P
+            M[dim - extra :, :N] = Eb
+        M[dim - extra :, dim - extra :] = -mult * np.eye(extra)
+    M = np.tril(M) + np.tril(M, -1).T
+    W = np.eye(dim)
+    W[:N, :N] = np.eye(N) / math.sqrt(problem.T)
+    for i, (w, _, _) in enumerate(blocks):
+        W[:N, N + q + i * N : N + q + (i + 1) * N] = w * np.eye(N) / math.sqrt(problem.T)
+    return W @ M @ W.T
+
+
+def _blocks(problem, mode, Kh):
+    from consensus_verify.synthesis.sampled_hinf import input_normalisation
+
+    ucl = problem.uncertain_loop(input_normalisation(problem)[0])
+    psi1, psi2 = ucl.psi1_nominal(Kh), ucl.psi2(Kh)
+    if mode == "MS":
+        return [(math.sqrt(problem.eta), psi1, True), (math.sqrt(1 - problem.eta), psi2, False)], psi2, ucl
+    return [(1.0, psi1, True)], psi2, ucl
+
+
+# lambda_max at the solver's point vs its margin t: Clarabel's feasibility tolerance ~1e-8 on
+# these O(1)-scaled blocks; 1e-6 leaves room for badly scaled optima and still separates a
+# wrong block (the perturbed gain below moves lambda_max by > 1e-3)
+SOLVER_ATOL = 1e-6
+
+
+@pytest.mark.parametrize(("mode", "alphas"), [("ADS", ALPHA), ("MS", (1.02, None))])
+def test_fixed_gain_lmi_point_reassembled_has_the_reported_margin(problem, mode, alphas):
+    """(R.1) at the solver's (P, delta, s, h): every LMI has lambda_max <= -t, the largest = -t;
+    P <= I, s in [1e-7 T, T], h <= gamma_cap^2 s; point() maps P back (W_c^T P W_c), gamma = sqrt(h/s)."""
+    from consensus_verify.synthesis.sampled_hinf import input_normalisation
+
+    K = np.array([[0.75]])
+    lmi = FixedGainLMI(problem, K, mode=mode)
+    t = lmi.margin_at(*alphas)
+    su, Wc = input_normalisation(problem)
+    Kh = su[:, None] * K
+    blocks, psi2, ucl = _blocks(problem, mode, Kh)
+    P, d, s, h = (np.asarray(v.value, dtype=float) for v in (lmi.P, lmi.delta, lmi.s, lmi.h))
+    P = (P + P.T) / 2
+    lm = [_lmax(_schur_lmi(problem, P, alphas[0] ** -2, s, h, blocks, ("R1", float(d), ucl.Ebar_of(Kh))))]
+    if mode == "ADS":
+        lm.append(_lmax(_schur_lmi(problem, P, alphas[1] ** -2, s, h, [(1.0, psi2, False)], None)))
+    assert max(lm) == pytest.approx(-t, abs=SOLVER_ATOL) and t > lmi.mu
+    assert _lmax(P) <= 1 + 1e-7 and problem.T * 1e-7 * (1 - 1e-6) <= s <= problem.T * (1 + 1e-9)
+    Po, so, go = lmi.point()
+    assert np.allclose(Po, Wc.T @ P @ Wc, rtol=1e-12, atol=1e-14) and so == float(s)
+    assert go == pytest.approx(math.sqrt(float(h) / float(s)), rel=1e-12)
+    # a wrong gain in the re-assembly is seen (the check can fail)
+    bad, _, _ = _blocks(problem, mode, 1.5 * Kh)
+    assert _lmax(_schur_lmi(problem, P, alphas[0] ** -2, s, h, bad, ("R1", float(d), ucl.Ebar_of(1.5 * Kh)))) > -t + 1e-3
+
+
+# the reproducer's P is a mean-square Lyapunov matrix for some gain only at alpha_ms < 1
+@pytest.mark.parametrize(("mode", "alphas"), [("ADS", ALPHA), ("MS", (0.9, None))])
+def test_fixed_lyapunov_lmi_point_reassembled_has_the_reported_margin(problem, mode, alphas):
+    """(R.2) for the reproducer's P (normalised to ||P_hat|| = 1): at the solver's (K, eps, s, h)
+    every LMI has lambda_max <= -t, the largest = -t; gain() maps K back; the gain certifies."""
+    from consensus_verify.synthesis.sampled_hinf import FixedLyapunovLMI, input_normalisation
+
+    su, Wc = input_normalisation(problem)
+    Wi = np.linalg.inv(Wc)
+    P0 = _reproducer_P()
+    lmi = FixedLyapunovLMI(problem, P0, mode=mode)
+    t = lmi.margin_at(*alphas)
+    Ph = Wi.T @ P0 @ Wi
+    Ph = Ph / np.linalg.norm(Ph, 2)
+    Kh = np.asarray(lmi.Kh.value, dtype=float)
+    e, s, h = (float(np.asarray(v.value)) for v in (lmi.eps, lmi.s, lmi.h))
+    blocks, psi2, ucl = _blocks(problem, mode, Kh)
+    lm = [_lmax(_schur_lmi(problem, Ph, alphas[0] ** -2, s, h, blocks, ("R2", e, ucl.Ebar_of(Kh))))]
+    if mode == "ADS":
+        lm.append(_lmax(_schur_lmi(problem, Ph, alphas[1] ** -2, s, h, [(1.0, psi2, False)], None)))
+    assert max(lm) == pytest.approx(-t, abs=SOLVER_ATOL) and t > lmi.mu and lmi.feasible(*alphas)
+    assert np.allclose(lmi.gain(), Kh / su[:, None], rtol=1e-14)
+    assert np.linalg.norm(Kh) <= 1e4 * (1 + 1e-9) and problem.T * 1e-7 * (1 - 1e-6) <= s <= problem.T * (1 + 1e-9)
+    # the gain is certified with that P (rescaled to the LMI's supply scale s)
+    cert = certify(problem, lmi.gain(), Wc.T @ Ph @ Wc, math.sqrt(h / s) * 1.001, *alphas, mode=mode,
+                   supply_scale=s, n_grid=11)
+    assert all(c.passed for c in cert.checks), cert.failures()
+    with pytest.raises(ValueError, match="alpha_2 is required for mode='ADS'"):
+        FixedLyapunovLMI(problem, P0).margin_at(1.1)
+    with pytest.raises(ValueError, match="P must be 2x2"):
+        FixedLyapunovLMI(problem, np.eye(3))
+
+
+def _lmax(M):
+    return float(np.linalg.eigvalsh(M)[-1])
