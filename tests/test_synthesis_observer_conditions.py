@@ -266,3 +266,35 @@ def test_laplacian_and_q_errors_state_the_rule() -> None:
     # Q = (1 + 2 tol) I passes with margin 2 tol, Q = (1 + tol/2) I fails (default tol)
     assert check_q_above_identity((1 + 2 * DEFAULT_MARGIN) * np.eye(2)).passed
     assert not check_q_above_identity((1 + DEFAULT_MARGIN / 2) * np.eye(2)).passed
+
+
+def test_row_sum_tolerance_scales_with_the_entries() -> None:
+    """The zero-row-sum check allows 1e-12 x max(1, max |L_ij|): for L = 1000 x (K3 Laplacian)
+    (entries up to 2000, tolerance 2e-9) a row sum of 1e-9 is accepted and 3e-9 refused."""
+    L = 1000.0 * graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    Lob, C = np.eye(2), np.eye(2)
+    ok = L.copy()
+    ok[0, 0] += 1e-9
+    theorem1_constants(ok, 1e-4, Lob, C)
+    bad = L.copy()
+    bad[0, 0] += 3e-9
+    with pytest.raises(ValueError, match="^laplacian must have zero row sums"):
+        theorem1_constants(bad, 1e-4, Lob, C)
+
+
+def test_check_theorem1_passes_the_normalisation_and_states_the_mu_range() -> None:
+    """check_theorem1 uses the requested zeta normalisation (kappa scales as 1/c under zeta -> c zeta:
+    on K3 'sum' gives zeta_M = 1/3, 'l2' 1/sqrt 3); a mu outside the range is refused with the
+    paper's condition spelled out at the end of the message."""
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    Lob = np.vstack([0.05 * I3, 0.05**2 / 4 * I3])
+    kw = dict(U=1e-4, L_ob=Lob, Gamma=np.eye(6), Q=2 * np.eye(6), eps=1.0, P=np.eye(6), theta=0.1)
+    cert = check_theorem1(DI_A, DI_B, DI_C, DI_B, laplacian=L, mu=0.2, normalization="sum", **kw)
+    (kap,) = [s for s in cert.scalars if s[0] == "kappa > 0"]
+    assert kap[1] == pytest.approx(2 * 0.2 * 3.0 - 0.04 * 9 / 3.0, rel=1e-10)  # a = 3, ||L||^2 = 9
+    with pytest.raises(
+        ValueError,
+        match=r"^mu = 5\.0 lies outside \(0\.0, [0-9.e+-]+\) "
+        r"\(Arsal et al\. \(2024\) Thm 1 needs 0 < mu < 2 a\(L\) / \(zeta_M \|\|L\|\|\^2\)\)$",
+    ):
+        check_theorem1(DI_A, DI_B, DI_C, DI_B, laplacian=L, mu=5.0, **kw)
