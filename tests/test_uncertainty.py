@@ -417,25 +417,25 @@ def test_compare_forms_numbers_are_the_definitions(B: list[list[float]]) -> None
     p = res["paper"]
     assert not p.ok and p.form == "paper" and "divides by the eigenvalue" in (p.error or "")
     assert np.isnan(p.envelope) and np.isnan(p.envelope_balanced) and np.isnan(p.center_distance)
-    assert p.variation == pytest.approx(variation, rel=1e-12)
-    assert p.B0_size == pytest.approx(size, rel=1e-12)
+    assert p.variation == pytest.approx(variation, rel=1e-12, abs=0.0)
+    assert p.B0_size == pytest.approx(size, rel=1e-12, abs=0.0)
     for form in ("centred", "generic"):
         r = res[form]
         unc = delay_uncertainty(A, B, T, rng, form=form)  # type: ignore[arg-type]
         bal = unc.balanced()
         assert r.ok and r.error is None and r.form == form
-        assert r.variation == pytest.approx(variation, rel=1e-12)
-        assert r.B0_size == pytest.approx(size, rel=1e-12)
+        assert r.variation == pytest.approx(variation, rel=1e-12, abs=0.0)
+        assert r.B0_size == pytest.approx(size, rel=1e-12, abs=0.0)
         assert r.envelope == pytest.approx(
-            np.linalg.norm(unc.D, 2) * np.linalg.norm(unc.E, 2), rel=1e-12
+            np.linalg.norm(unc.D, 2) * np.linalg.norm(unc.E, 2), rel=1e-12, abs=0.0
         )
         assert r.envelope_balanced == pytest.approx(
-            np.linalg.norm(bal.D, 2) * np.linalg.norm(bal.E, 2), rel=1e-12
+            np.linalg.norm(bal.D, 2) * np.linalg.norm(bal.E, 2), rel=1e-12, abs=0.0
         )
         dist = min(float(np.linalg.norm(unc.B0bar - b, 2)) for b in B0s)
         assert r.center_distance == pytest.approx(dist, rel=1e-9, abs=1e-15)
         assert r.envelope >= r.variation * (1 - 1e-9)  # an envelope covers the variation
-        assert r.envelope_ratio == pytest.approx(r.envelope / variation, rel=1e-12)
+        assert r.envelope_ratio == pytest.approx(r.envelope / variation, rel=1e-12, abs=0.0)
     assert set(compare_forms(A, B, T, rng, forms=("generic",), n_grid=5)) == {"generic"}
     # a constant delay: no variation, so the ratio is undefined (NaN, not a division by zero)
     const = compare_forms(A, B, T, (0.05, 0.05), forms=("centred",), n_grid=3)["centred"]
@@ -463,7 +463,7 @@ def test_balanced_keeps_every_field_and_equalises_the_norms(form: str) -> None:
             np.linalg.norm(unc.D[:, i : i + size]) > 0
             and np.linalg.norm(unc.E[i : i + size, :]) > 0
         ):
-            assert dn == pytest.approx(en, rel=1e-12)
+            assert dn == pytest.approx(en, rel=1e-12, abs=0.0)
         i += size
     np.testing.assert_allclose(bal.D @ bal.E, unc.D @ unc.E, rtol=1e-12, atol=1e-15)
     for name in (
@@ -698,7 +698,8 @@ def test_paper_form_zero_threshold_and_unreliable_message() -> None:
         with pytest.raises(
             ValueError,
             match=r"^form='paper' is numerically unreliable for this A: relative reconstruction "
-            r"error \S+ > 1e-09 \(cond\(S\) = 1\.00e\+00\); use form='generic'",
+            r"error \S+ > 1e-09 \(cond\(S\) = 1\.00e\+00\); use form='generic' "
+            r"\(or 'centred' for a nearly zero eigenvalue\)$",
         ):
             delay_uncertainty(above, B, T, rng, form="paper", zero_eigenvalues=ze)  # type: ignore[arg-type]
 
@@ -719,7 +720,7 @@ def test_paper_hybrid_zero_entries_are_centred() -> None:
     np.testing.assert_allclose(unc.D[:, 1], unc.S[:, 1] * 0.03, rtol=1e-12, atol=1e-16)
     assert np.isnan(unc.a[1]) and unc.a[0] == pytest.approx(T - hi, abs=1e-15)
     # the nonzero entry keeps the paper's F = e^{lambda (T - tau - a)} with a = T - tau_max
-    assert unc.F(lo)[0, 0] == pytest.approx(np.exp(-2.0 * (hi - lo)), rel=1e-12)
+    assert unc.F(lo)[0, 0] == pytest.approx(np.exp(-2.0 * (hi - lo)), rel=1e-12, abs=0.0)
     _check_reconstruction(unc, [lo, 0.05, hi])
     const = delay_uncertainty(A, B, T, (0.05, 0.05), form="paper", zero_eigenvalues="centred")
     assert const.F(0.05)[1, 1] == 0.0
@@ -738,7 +739,7 @@ def _check_balanced(unc: DelayUncertainty) -> None:
         dn = np.linalg.norm(bal.D[:, i : i + size])
         en = np.linalg.norm(bal.E[i : i + size, :])
         if d0 > 0 and e0 > 0:
-            assert dn == pytest.approx(en, rel=1e-12)
+            assert dn == pytest.approx(en, rel=1e-12, abs=0.0)
             # the scale is a positive scalar per block: D's block is a positive multiple
             s = np.sqrt(e0 / d0)
             np.testing.assert_allclose(
@@ -803,7 +804,7 @@ def test_reconstruction_error_is_the_relative_2_norm_error() -> None:
             bad = replace(bad, **{other_name: getattr(bad, other_name) + other})
             scale = max(float(np.linalg.norm(BT + 1.5 * P, 2)), b0max)
             # exact decomposition error (~1e-16) plus the planted one, relative 1e-9
-            assert bad.reconstruction_error(taus) == pytest.approx(3e-3 / scale, rel=1e-9)
+            assert bad.reconstruction_error(taus) == pytest.approx(3e-3 / scale, rel=1e-9, abs=0.0)
         assert unc.reconstruction_error(taus) <= 1e-13
 
 
@@ -899,20 +900,20 @@ def test_generic_delta_bound_is_the_documented_grid_construction() -> None:
     for n_grid in (2, 9, 40):
         delta, grid_max = generic_delta_bound(A, B, T, (lo, hi), n_grid=n_grid)
         ref_delta, ref_max = _documented_grid_bound(A, B, T, lo, hi, n_grid)
-        assert delta == pytest.approx(ref_delta, rel=1e-12), n_grid
-        assert grid_max == pytest.approx(ref_max, rel=1e-12), n_grid
+        assert delta == pytest.approx(ref_delta, rel=1e-12, abs=0.0), n_grid
+        assert grid_max == pytest.approx(ref_max, rel=1e-12, abs=0.0), n_grid
     # a range of width 4e-9 T ending at T: B0 = O(width), so it carries no cancellation and the
     # rounding term 2 ulp(T) max M (~2e-7 of delta here) is visible at relative 1e-9
     near = (T - 4e-9 * T, T)
     delta, grid_max = generic_delta_bound(A, B, T, near, n_grid=5)
     ref_delta, ref_max = _documented_grid_bound(A, B, T, *near, 5)
-    assert delta == pytest.approx(ref_delta, rel=1e-9)
-    assert grid_max == pytest.approx(ref_max, rel=1e-9)
+    assert delta == pytest.approx(ref_delta, rel=1e-9, abs=0.0)
+    assert grid_max == pytest.approx(ref_max, rel=1e-9, abs=0.0)
     # a range of width 1e-8 T in the middle: the 1e-12 max ||B0|| allowance is ~1e-4 of delta;
     # the distances carry ~eps T ||B|| / width ~ 1e-8 relative cancellation error
     mid = (0.25, 0.25 + 1e-8 * T)
     delta, _ = generic_delta_bound(A, B, T, mid, n_grid=5)
-    assert delta == pytest.approx(_documented_grid_bound(A, B, T, *mid, 5)[0], rel=1e-6)
+    assert delta == pytest.approx(_documented_grid_bound(A, B, T, *mid, 5)[0], rel=1e-6, abs=0.0)
     b0c = zoh_integral(A, B, T - 0.5 * (lo + hi))[1]
     fine = np.linspace(lo, hi, 401)
     true_max = max(float(np.linalg.norm(zoh_integral(A, B, T - t)[1] - b0c, 2)) for t in fine)
@@ -931,11 +932,11 @@ def test_generic_delta_bound_constant_delay_is_the_rounding_allowance() -> None:
     T = 0.5
     delta, grid_max = generic_delta_bound(A, B, T, (T, T))
     assert grid_max == 0.0
-    assert delta == pytest.approx(2 * np.spacing(T) * 3.0, rel=1e-12)
+    assert delta == pytest.approx(2 * np.spacing(T) * 3.0, rel=1e-12, abs=0.0)
     # tau = 0.2: h = 0.3, e^{A h} B = diag(3 e^{-0.3}, e^{-0.6}), B0c = diag(3(1 - e^{-0.3}), (1 - e^{-0.6})/2)
     delta, grid_max = generic_delta_bound(A, B, T, (0.2, 0.2))
     expected = 2 * np.spacing(T) * 3 * np.exp(-0.3) + 1e-12 * 3 * -np.expm1(-0.3)
-    assert grid_max == 0.0 and delta == pytest.approx(expected, rel=1e-12)
+    assert grid_max == 0.0 and delta == pytest.approx(expected, rel=1e-12, abs=0.0)
 
 
 def test_generic_delta_bound_tiny_range_is_tight() -> None:
@@ -974,7 +975,7 @@ def test_generic_delta_bound_is_homogeneous_in_B(rng: tuple[float, float]) -> No
     d1, g1 = generic_delta_bound(A, B, T, rng, n_grid=9)
     for c in (1e-6, 1e6):
         dc, gc = generic_delta_bound(A, c * B, T, rng, n_grid=9)
-        assert dc == pytest.approx(c * d1, rel=1e-9), c
+        assert dc == pytest.approx(c * d1, rel=1e-9, abs=0.0), c
         assert gc == pytest.approx(c * g1, rel=1e-9, abs=0.0), c
 
 
@@ -1074,3 +1075,45 @@ def test_paper_hybrid_ignores_a_on_zero_entries() -> None:
         _check_reconstruction(unc, [0.02, 0.08])
     with pytest.raises(ValueError, match=r"a\[0\] = 0.05 breaks"):
         delay_uncertainty(A, B, T, rng, "paper", a=[0.05, 0.0], zero_eigenvalues="centred")
+
+
+def test_paper_constants_inside_the_slack_never_give_norm_above_one() -> None:
+    """A user a_i up to 1e-12 T past T - tau_max passes the admissibility test, but F exceeds norm
+    1 there by ~|lambda| T 1e-12: with lambda T = -100 that is 9e-11 (accepted, ||F|| <= 1 + 1e-9),
+    with lambda T = -1e4 it is 9e-9 and the self-check refuses the decomposition, naming ||F||."""
+    T, rng, a = 1.0, (0.1, 0.3), 0.7 + 0.9e-12
+    ok = delay_uncertainty([[-100.0]], [[1.0]], T, rng, form="paper", a=a)
+    assert 1.0 < ok.max_F_norm([0.3]) <= 1.0 + 1e-9
+    with pytest.raises(ValueError, match=r"^form='paper': \|\|F\(tau\)\|\| = 1\.0000000\d+ > 1"):
+        delay_uncertainty([[-1e4]], [[1.0]], T, rng, form="paper", a=a)
+
+
+def test_real_jordan_repeated_complex_pair() -> None:
+    """A semisimple repeated complex pair (blockdiag(J, J), LAPACK returns the same eigenvalue
+    twice): the tie in the (sigma, omega) order is harmless, both pairs get their 2x2 block."""
+    J = np.array([[-0.5, 2.0], [-2.0, -0.5]])
+    A = np.kron(np.eye(2), J)
+    unc = delay_uncertainty(
+        A, np.array([[1.0], [0.0], [2.0], [1.0]]), 0.5, (0.1, 0.4), "real_jordan"
+    )
+    np.testing.assert_allclose(np.asarray(unc.eigenvalues), [-0.5 + 2j, -0.5 - 2j] * 2, atol=1e-14)
+    assert unc._block_sizes == (2, 2)
+    _check_reconstruction(unc, [0.1, 0.3, 0.4])
+
+
+def test_generic_delta_bound_constant_branch_growth_uses_the_spectral_norm() -> None:
+    """Constant-delay branch with A = -1e4 I (||A||_2 = 1e4, ||A||_F = 1.41e4), width 5e-10 T
+    ending at T: ``delta = reach e^{||A||_2 w} ||B||_2 + 1e-12 ||B0(tau_c)||_2`` (the growth factor
+    e^{||A|| w} ~ 1 + 5e-6 is visible at relative 1e-12; every factor is computed in closed form:
+    e^{A 0} = I and B0(tau_c) = diag(3, 1) (-expm1(-1e4 h))/1e4)."""
+    a, T = 1e4, 1.0
+    A = -a * np.eye(2)
+    B = np.diag([3.0, 1.0])
+    lo, hi = T - 5e-10 * T, T
+    delta, grid_max = generic_delta_bound(A, B, T, (lo, hi))
+    tc = 0.5 * (lo + hi)
+    reach = max(tc - lo, hi - tc) + 2 * np.spacing(T)
+    b0c = 3.0 * -np.expm1(-a * (T - tc)) / a
+    expected = reach * np.exp(a * (hi - lo)) * 3.0 + 1e-12 * b0c
+    assert grid_max == 0.0
+    assert delta == pytest.approx(expected, rel=1e-12, abs=0.0)
