@@ -1723,3 +1723,47 @@ def test_dilated_cross_check_reports_the_second_solver() -> None:
     assert rep.value == pytest.approx(sol.margin, abs=1e-3)
     rep2 = bld.cross_check(1.05, 0.9, sol.gamma, solver="NO_SUCH_SOLVER")
     assert rep2.solver == "NO_SUCH_SOLVER"
+
+
+def test_synthesize_case_a_and_b_pass_their_options_through() -> None:
+    """synthesize_case_a/b build the problem (case checked, form and form_options kept) and pass
+    alphas, mode and the builder/search options on: the certified result on the scalar plant has
+    the requested rates, n_grid delays in its certificate and gamma = gamma_backoff gamma_min."""
+    from consensus_verify.synthesis.sampled_hinf import synthesize_case_a, synthesize_case_b
+
+    data = ([[-1.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, 0.5)
+    ra = synthesize_case_a(*data, (0.1, 0.45), 0.6, alphas=(1.3, 0.95), n_grid=5, gamma_backoff=1.2,
+                           form="generic")
+    assert (ra.alpha_1, ra.alpha_2, ra.m, ra.mode) == (1.3, 0.95, 1, "ADS") and ra.certificate.valid
+    assert ra.problem.form == "generic" and ra.problem.tau_range == (0.1, 0.45) and ra.problem.eta == 0.6
+    assert sum(c.name.startswith("S1 dissipation") for c in ra.certificate.checks) == 5
+    assert ra.gamma == pytest.approx(1.2 * ra.gamma_min, rel=1e-14)
+    rb = synthesize_case_b(*data, (0.6, 0.9), 0.6, alphas=1.02, mode="MS", n_grid=4,
+                           form_options={"zero_eigenvalues": "centred"})
+    assert (rb.alpha_1, rb.alpha_2, rb.m, rb.mode) == (1.02, None, 2, "MS") and rb.certificate.valid
+    assert rb.problem.form_options == {"zero_eigenvalues": "centred"} and rb.problem.frac_range == pytest.approx((0.1, 0.4))
+    assert sum(c.name.startswith("mean-square dissipation") for c in rb.certificate.checks) == 4
+    assert rb.gamma == pytest.approx(1.05 * rb.gamma_min, rel=1e-14)
+    assert rb.ms_radius is not None and rb.ms_radius < 1 and "MS m=2" in rb.summary()
+
+
+def test_paper_structure_obstruction_refusals_and_delays() -> None:
+    """The obstruction refuses a P that is not positive definite and case B, and evaluates S1 at the
+    delays given (the worst ratio kept: a longer list never lowers it)."""
+    prob = _scalar("A")
+    K = np.array([[0.4]])
+    with pytest.raises(ValueError, match="P must be symmetric positive definite"):
+        paper_structure_obstruction(np.array([[-1.0]]), K, prob)
+    with pytest.raises(ValueError, match=r"case A \(eqs\. \(10\), \(11\)\)"):
+        paper_structure_obstruction(np.eye(1), K, _scalar("B"))
+    lo, hi = prob.frac_range
+    one = paper_structure_obstruction(np.eye(1) * 2.0, K, prob, taus=[lo])
+    many = paper_structure_obstruction(np.eye(1) * 2.0, K, prob, taus=[lo, 0.3, hi])
+    assert many.ratio_1 >= one.ratio_1 and many.holds and one.holds
+    # scalar z, P = p: the witness [1; 0] has ratio (Psi11^2 p + p) / p = Psi11^2 + 1 at that delay
+    md = case_a_modes(prob.discretization(lo), K, coords="paper")
+    assert one.ratio_1 == pytest.approx(md.psi1[0, 0] ** 2 + 1.0, rel=1e-12)
+    assert one.min_ratio_1 == pytest.approx(md.psi1[0, 0] ** 2 + 1.0, rel=1e-12)
+    assert one.alpha1_bound == pytest.approx(one.ratio_1**-0.5, rel=1e-14)
+    assert one.rate_bound == pytest.approx(one.alpha1_bound**0.6 * one.alpha2_bound**0.4, rel=1e-14)
+    assert one.witness_2_null is None and one.ratio_2_null is None  # K = 0.4 has no null space
