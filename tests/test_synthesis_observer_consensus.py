@@ -1144,3 +1144,301 @@ def test_more_condition_inputs_are_named() -> None:
     ok = L.copy()
     ok[0, 0] += 0.5e-12
     theorem1_constants(ok, 0.1, Lob, AUV_C)
+
+
+# ------------------------------------------------------------------ closed forms of the helpers
+#
+# Small cases worked by hand (in the comments), so that the numbers the synthesis layer reports
+# (H-inf norms, bounded-real certificates, obstructions, PBH verdicts) are pinned independently.
+
+
+def test_hinf_norm_closed_forms() -> None:
+    """||G||_inf and its peak frequency for transfer functions with known peaks:
+    G = 1/(s^2 + 2 z s + 1), z = 0.1: peak 1/(2 z sqrt(1 - z^2)) at w = sqrt(1 - 2 z^2);
+    G = 2/(s + 4): peak 1/2 at w = 0; G = s (s^2 + 1)/(s + 1)^4 (controllable canonical form):
+    |G(jw)| = w |1 - w^2| / (1 + w^2)^2, zero at w = 0 and at the pole magnitude 1 (the starting
+    candidates), maximal 1/4 at w = sqrt 2 -+ 1.  The iteration returns a lower bound within
+    2 rtol = 2e-10 of the norm."""
+    z = 0.1
+    g, w = hinf_norm_peak([[0.0, 1.0], [-1.0, -2 * z]], [[0.0], [1.0]], [[1.0, 0.0]])
+    assert g == pytest.approx(1 / (2 * z * np.sqrt(1 - z**2)), rel=3e-10)
+    assert g <= 1 / (2 * z * np.sqrt(1 - z**2)) * (1 + 1e-14)  # a lower bound (attained value)
+    assert w == pytest.approx(np.sqrt(1 - 2 * z**2), rel=1e-4)  # flat peak: w error ~ sqrt(rtol)
+    assert hinf_norm_peak([[-4.0]], [[2.0]], [[1.0]]) == pytest.approx((0.5, 0.0), rel=1e-12)
+    A4 = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [-1, -4, -6, -4]], dtype=float)
+    B4, C4 = np.array([[0.0], [0.0], [0.0], [1.0]]), np.array([[0.0, 1.0, 0.0, 1.0]])
+    g4, w4 = hinf_norm_peak(A4, B4, C4)
+    assert g4 == pytest.approx(0.25, rel=3e-10)
+    assert min(abs(w4 - (np.sqrt(2) - 1)), abs(w4 - (np.sqrt(2) + 1))) < 1e-4 * w4
+    # a coarse rtol is honoured: within 2 rtol below the norm, never above
+    gc = hinf_norm(A4, B4, C4, rtol=1e-3)
+    assert 0.25 * (1 - 2.1e-3) <= gc <= 0.25 * (1 + 1e-12)
+
+
+def test_hinf_norm_zero_system_and_hurwitz_boundary() -> None:
+    """G == 0 (B = 0, C = 0, or no mode both controllable and observable) gives (0, 0); an
+    eigenvalue on the imaginary axis (max Re = 0, the boundary) is refused with its value."""
+    A = np.diag([-1.0, -2.0])
+    assert hinf_norm_peak(A, np.zeros((2, 1)), np.eye(2)) == (0.0, 0.0)
+    assert hinf_norm_peak(A, np.ones((2, 1)), np.zeros((1, 2))) == (0.0, 0.0)
+    # mode 1 controllable only, mode 2 observable only: C A^j B = 0 for all j
+    assert hinf_norm_peak(A, [[1.0], [0.0]], [[0.0, 1.0]]) == (0.0, 0.0)
+    with pytest.raises(
+        ValueError, match=r"^A must be Hurwitz for the H-infinity norm; max Re eig\(A\) = 0$"
+    ):
+        hinf_norm_peak(np.diag([-1.0, 0.0]), np.ones((2, 1)), np.eye(2))
+    with pytest.raises(ValueError, match="^B must have 2 rows"):
+        hinf_norm_peak(A, np.ones((3, 1)), np.eye(2))
+    with pytest.raises(ValueError, match="^C must have 2 columns"):
+        hinf_norm_peak(A, np.ones((2, 1)), np.eye(3))
+    with pytest.raises(ValueError, match="^A must be square"):
+        hinf_norm_peak(np.ones((2, 3)), np.ones((2, 1)), np.eye(2))
+
+
+def test_analyze_observer_gain_scalar_closed_form() -> None:
+    """A = 1, C = 1, H = 1: L_ob = 3 gives A_c = -2, ||1/(s + 2)||_inf = 1/2 at w = 0, U_sup = 2;
+    L_ob = 1 gives A_c = 0 (not Hurwitz: U_sup = 0, norm inf); H = 0 gives norm 0, U_sup = inf."""
+    an = analyze_observer_gain([[1.0]], [[1.0]], [[1.0]], [[3.0]])
+    assert an.hurwitz and an.spectral_abscissa == -2.0
+    np.testing.assert_array_equal(an.eigenvalues, [-2.0])
+    assert (an.hinf, an.peak_frequency, an.U_sup) == pytest.approx((0.5, 0.0, 2.0), rel=1e-12)
+    crit = analyze_observer_gain([[1.0]], [[1.0]], [[1.0]], [[1.0]])
+    assert not crit.hurwitz and crit.spectral_abscissa == 0.0
+    assert crit.hinf == np.inf and np.isnan(crit.peak_frequency) and crit.U_sup == 0.0
+    free = analyze_observer_gain([[1.0]], [[1.0]], [[0.0]], [[3.0]])
+    assert free.hurwitz and free.hinf == 0.0 and free.U_sup == np.inf
+    with pytest.raises(ValueError, match="^L_ob must have 1 rows"):
+        analyze_observer_gain([[1.0]], [[1.0]], [[1.0]], [[3.0], [1.0]])
+
+
+def test_bounded_real_certificate_scalar_closed_form() -> None:
+    """A = C = H = 1, L_ob = 3 (A_c = -2, gamma = 1/2), U = 1: delta = (1/gamma^2 - U^2)/2 = 3/2;
+    the stabilising root of X^2 - 4 X + (U^2 + delta) = 0 (A_c + X < 0) is X = 2 - sqrt(3/2);
+    the scale is c = max(2 q_lower/delta, 1e-3/-lambda_max) = 2.002/1.5, so Gamma = c X,
+    Q = c delta/2 = 1.001 (= q_lower: Q > I just holds), eps = c, Y = Gamma L_ob."""
+    d = bounded_real_certificate([[1.0]], [[1.0]], [[1.0]], [[3.0]], 1.0)
+    c = 2 * 1.001 / 1.5
+    assert d.eps == pytest.approx(c, rel=1e-12)
+    assert d.Gamma[0, 0] == pytest.approx(c * (2 - np.sqrt(1.5)), rel=1e-10)  # Riccati solve ~1e-15
+    assert d.Q[0, 0] == pytest.approx(1.001, rel=1e-12)
+    assert d.Y[0, 0] == pytest.approx(3 * d.Gamma[0, 0], rel=1e-12)
+    assert d.U == 1.0 and d.L_ob[0, 0] == 3.0 and d.report is None
+    assert d.certificate.valid and [x.name for x in d.certificate.checks][-1].startswith("Q - I")
+    # with q_lower <= 1 the flagged Q > I check is not asked for
+    d0 = bounded_real_certificate([[1.0]], [[1.0]], [[1.0]], [[3.0]], 1.0, q_lower=0.5)
+    assert d0.eps == pytest.approx(2 * 0.5 / 1.5, rel=1e-12)
+    assert not any(x.name.startswith("Q - I") for x in d0.certificate.checks)
+    # H = 0: gamma = 0, any U is tolerated (delta = 1); the Riccati equation is linear: X = (U^2 + 1)/4
+    d1 = bounded_real_certificate([[1.0]], [[1.0]], [[0.0]], [[3.0]], 1.0)
+    assert d1.certificate.valid
+    assert d1.Gamma[0, 0] / d1.eps == pytest.approx(2.0 / 4, rel=1e-10)
+
+
+def test_bounded_real_boundary_and_reasons() -> None:
+    """U gamma = 1 exactly (U = U_sup = 2 in the scalar case) is infeasible, with the numbers in the
+    reason; just below it the certificate exists.  A non-Hurwitz A_c is refused with its abscissa."""
+    with pytest.raises(InfeasibleError) as exc:
+        bounded_real_certificate([[1.0]], [[1.0]], [[1.0]], [[3.0]], 2.0)
+    assert exc.value.reason == (
+        "U ||(sI - A_c)^-1 H||_inf = 2 * 0.5 = 1 >= 1 (bounded-real lemma; U must be < 2)"
+    )
+    assert str(exc.value).startswith("(14) is infeasible for this L_ob: ")
+    assert bounded_real_certificate([[1.0]], [[1.0]], [[1.0]], [[3.0]], 1.99).certificate.valid
+    with pytest.raises(InfeasibleError) as exc2:
+        certify_observer_gain([[1.0]], [[1.0]], [[1.0]], [[0.5]], 0.1)
+    assert exc2.value.reason == "A - L_ob C is not Hurwitz (max Re eig = 0.5)"
+    with pytest.raises(ValueError, match="^q_lower must be > 0"):
+        bounded_real_certificate([[1.0]], [[1.0]], [[1.0]], [[3.0]], 1.0, q_lower=0.0)
+    with pytest.raises(ValueError, match="^U must be >= 0"):
+        bounded_real_certificate([[1.0]], [[1.0]], [[1.0]], [[3.0]], -1.0)
+    with pytest.raises(ValueError, match="^L_ob must have 1 columns"):
+        bounded_real_certificate([[1.0]], [[1.0]], [[1.0]], [[3.0, 1.0]], 1.0)
+
+
+def _pbh_threshold_delta(a: np.ndarray, c0: float, rtol: float) -> tuple[float, float]:
+    """For A = diag(a), C = [[c0, delta]]: the delta at which sigma_min([lam I - A; C]) at lam = a[1]
+    equals rtol * max(1, ||[A; C]||_2), from the (linear in delta) singular value at delta = 1e-3."""
+    A = np.diag(a)
+
+    def smin(delta: float) -> float:
+        M = np.vstack([a[1] * np.eye(2) - A, [[c0, delta]]])
+        return float(np.linalg.svd(M, compute_uv=False)[-1])
+
+    slope = smin(1e-3) / 1e-3
+    scale = max(1.0, float(np.linalg.norm(np.vstack([A, [[c0, 1e-6]]]), 2)))
+    return rtol * scale / slope, scale
+
+
+@pytest.mark.parametrize("a, c0", [((-0.1, -0.2), 0.5), ((-1.0, -3.0), 1.0)])
+def test_check_observable_pbh_boundary(a: tuple[float, float], c0: float) -> None:
+    """The PBH threshold is 1e-6 x max(1, ||[A; C]||_2): with the second mode observed through
+    delta only, delta at 1.2x the threshold is accepted and 0.8x refused, naming the eigenvalue
+    (first plant: norm < 1, so the max(1, .) floor applies; second: norm 3)."""
+    d_star, scale = _pbh_threshold_delta(np.array(a), c0, 1e-6)
+    A = np.diag(a)
+    check_observable(A, [[c0, 1.2 * d_star]])
+    with pytest.raises(ValueError) as exc:
+        check_observable(A, [[c0, 0.8 * d_star]])
+    msg = str(exc.value)
+    assert msg.startswith(f"(A, C) is not observable (PBH test): eigenvalue {a[1]:.6g}")
+    assert f"<= 1e-06 * {scale:.3g}" in msg and msg.endswith(
+        "Arsal et al. (2024) Assumption 1 fails"
+    )
+    with pytest.raises(ValueError, match="^C must have 2 columns"):
+        check_observable(A, [[1.0, 1.0, 1.0]])
+
+
+def test_obstruction_closed_forms() -> None:
+    """controller_lmi_obstruction on cases by hand (zeta_M = 0.8, zeta_m = 0.4, Lambda = 0.25, U = 0.6):
+    * A = diag(1, -1), B = e2, H = (0.5, 0.3): the unstable mode w = e1 has B^T w = 0, so
+      congruence w^* M0 w = zeta_M Lambda + zeta_M 0.25 = 0.4, printed 0.2 + 0.64 x 0.25 + 0.36/0.4
+      = 1.26 -- obstructed whatever kappa;
+    * A = rotation (eigenvalues +-j), B = I, H = 0: value zeta_M Lambda - kappa = 0.2 - kappa,
+      decided by kappa on either side of 0.2; the eigenvalue reported is +j."""
+    d = ControllerLMIData(kappa=5.0, zeta_max=0.8, zeta_min=0.4, Lambda=0.25, U=0.6)
+    A, B, H = np.diag([1.0, -1.0]), np.array([[0.0], [1.0]]), np.array([[0.5], [0.3]])
+    ob = controller_lmi_obstruction(A, B, H, d)
+    assert ob.obstructed and ob.form == "congruence" and ob.eigenvalue == 1.0
+    assert ob.value == pytest.approx(0.4, rel=1e-12)
+    np.testing.assert_allclose(np.abs(ob.w), [1.0, 0.0], atol=1e-15)
+    assert ob.terms == pytest.approx(
+        {"zeta_M Lambda ||w||^2": 0.2, "w^* (zeta_M H H^T) w": 0.2, "kappa ||B^T w||^2": 0.0},
+        abs=1e-12,
+    )
+    assert ob.reason.startswith(
+        "(45, congruence form) is infeasible for every S > 0: for A^T w = 1 w"
+    )
+    assert "w^* M0 w = 0.4 >= 0" in ob.reason and ob.reason.endswith("w^*(zeta_M H H^T)w = 0.4")
+    pr = controller_lmi_obstruction(A, B, H, d, form="printed")
+    assert pr.obstructed and pr.value == pytest.approx(1.26, rel=1e-12)
+    assert pr.terms["w^* (zeta_M^2 H H^T + U^2/zeta_m I) w"] == pytest.approx(1.06, rel=1e-12)
+    rot = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    for kappa, obstructed in [(0.2 - 1e-9, True), (0.2 + 1e-9, False)]:
+        dk = ControllerLMIData(kappa=kappa, zeta_max=0.8, zeta_min=0.4, Lambda=0.25, U=0.6)
+        o = controller_lmi_obstruction(rot, np.eye(2), np.zeros((2, 1)), dk)
+        assert o.obstructed is obstructed and o.eigenvalue == 1j
+        assert o.value == pytest.approx(0.2 - kappa, abs=1e-14)
+        assert np.linalg.norm(rot.T @ o.w - 1j * o.w) < 1e-14 and np.linalg.norm(
+            o.w
+        ) == pytest.approx(1.0)
+    ok = controller_lmi_obstruction(rot, np.eye(2), np.zeros((2, 1)), d)
+    assert ok.reason == (
+        "no obstruction: on every eigenspace of A^T with Re lam >= 0 the S-independent part is "
+        "negative (worst -4.8 at lam = 0+1j)"
+    )
+    with pytest.raises(ValueError, match="^form must be one of"):
+        controller_lmi_obstruction(A, B, H, d, form="paper")  # type: ignore[arg-type]
+
+
+def test_consensus_spectral_abscissa_closed_form_and_gain_completion() -> None:
+    """Scalar agents x' = u on K3 (Laplacian eigenvalues 0, 3, 3), K = 1: the disagreement modes are
+    A - 3 B K = -3.  The completion of K = mu B^T P with a given P22 is that P itself."""
+    L = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    assert consensus_spectral_abscissa([[0.0]], [[1.0]], [[1.0]], L) == pytest.approx(
+        -3.0, rel=1e-12
+    )
+    assert consensus_spectral_abscissa([[0.5]], [[1.0]], [[2.0]], L) == pytest.approx(
+        -5.5, rel=1e-12
+    )
+    P = np.array([[2.0, 0.5], [0.5, 3.0]])
+    B = np.array([[0.0], [1.0]])
+    f = factor_consensus_gain(0.5 * B.T @ P, B, 0.5)
+    # U1 = e2 (up to sign), U2 = e1 (up to sign): P~22 = P_11 = 2 reproduces P exactly
+    np.testing.assert_allclose(f.completion([[2.0]]), P, atol=1e-14)
+    assert f.P22_min[0, 0] == pytest.approx(0.5**2 / 3.0, rel=1e-12)  # P12^2 / P22 (Schur)
+    np.testing.assert_allclose(
+        f.completion(), [[2 * 0.5**2 / 3.0 + 1.0, 0.5], [0.5, 3.0]], atol=1e-14
+    )
+    with pytest.raises(ValueError, match="^P22_tilde must be 1x1"):
+        f.completion(np.eye(2))
+    with pytest.raises(ValueError, match="^K must have 1 rows"):
+        factor_consensus_gain(np.ones((2, 2)), B, 0.5)
+    with pytest.raises(ValueError, match="^K must have 2 rows"):
+        consensus_spectral_abscissa(np.zeros((2, 2)), np.ones((2, 2)), np.ones((1, 2)), L)
+
+
+def test_observer_synthesis_scalar_min_norm_band() -> None:
+    """Scalar (44) with A = C = H = U = 1, Gamma >= 1, Q >= 1.001: by Schur, (44) < 0 needs
+    y > g + (e + q + g^2/e)/2 >= 2 g + q/2 >= 2.5005 (e = g, g = 1, q = 1.001), so f* = min |Y| = 2.5005
+    (up to the 1e-6 solver margin).  The min_Y design lies in the band f* < |Y| <= 1.05 f* (backoff);
+    its reported L_ob = Gamma^-1 Y, U and certificate match a recomputation, and the certificate
+    is proved with a positive margin."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        d = synthesize_observer([[1.0]], [[1.0]], [[1.0]], 1.0)
+    f_star = 2.5005
+    assert f_star - 1e-5 < abs(d.Y[0, 0]) <= 1.05 * f_star + 1e-5  # 1e-5: margin 1e-6 + solver 1e-8
+    assert d.L_ob[0, 0] == pytest.approx(d.Y[0, 0] / d.Gamma[0, 0], rel=1e-12)
+    assert d.Gamma[0, 0] >= 1.0 - 1e-7 and d.Q[0, 0] >= 1.001 - 1e-7 and d.U == 1.0
+    again = check_condition14([[1.0]], [[1.0]], [[1.0]], d.L_ob, d.Gamma, d.Q, d.eps, 1.0)
+    assert again.valid and again.min_margin == pytest.approx(d.certificate.min_margin, rel=1e-12)
+    assert d.certificate.min_margin > 1e-7 and d.report is not None and d.report.status == "optimal"
+    # backoff = 0.5 widens the band to (f*, 1.5 f*]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        d2 = synthesize_observer([[1.0]], [[1.0]], [[1.0]], 1.0, backoff=0.5)
+    assert f_star - 1e-5 < abs(d2.Y[0, 0]) <= 1.5 * f_star + 1e-5 and d2.certificate.valid
+
+
+def test_synthesis_arguments_are_checked_before_solving() -> None:
+    """Bad arguments of the synthesis functions are refused by name before any solve."""
+    A, C, H = AUV_A, AUV_C, AUV_H
+    with pytest.raises(ValueError, match="^U must be >= 0"):
+        synthesize_observer(A, C, H, -0.1)
+    with pytest.raises(ValueError, match="^q_lower must be > 0"):
+        synthesize_observer(A, C, H, 0.1, q_lower=0.0)
+    with pytest.raises(ValueError, match="^gamma_lower must be > 0"):
+        synthesize_observer(A, C, H, 0.1, gamma_lower=-1.0)
+    with pytest.raises(ValueError, match="^objective must be 'min_Y' or 'feasibility', got 'max'$"):
+        synthesize_observer(A, C, H, 0.1, objective="max")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="^backoff must be > 0"):
+        synthesize_observer(A, C, H, 0.1, backoff=0.0)
+    with pytest.raises(ValueError, match="^H must have 6 rows"):
+        synthesize_observer(A, C, np.ones((5, 3)), 0.1)
+    with pytest.raises(ValueError, match="^C must have 6 columns"):
+        synthesize_observer(A, np.ones((3, 5)), H, 0.1)
+    with pytest.raises(ValueError, match="^A must be square"):
+        certify_observer_gain(np.ones((6, 5)), C, H, np.ones((6, 3)), 0.1)
+    with pytest.raises(ValueError, match="^L_ob must have 3 columns"):
+        certify_observer_gain(A, C, H, np.ones((6, 2)), 0.1)
+    with pytest.raises(ValueError, match="^U must be >= 0"):
+        certify_observer_gain(A, C, H, np.ones((6, 3)), -0.1)
+    d = ControllerLMIData(kappa=1.0, zeta_max=0.5, zeta_min=0.3, Lambda=0.1, U=0.2)
+    with pytest.raises(ValueError, match="^mu must be > 0"):
+        synthesize_controller(A, AUV_B, H, d, 0.0)
+    with pytest.raises(ValueError, match="^backoff must be > 0"):
+        synthesize_controller(A, AUV_B, H, d, 0.1, backoff=-1.0)
+    with pytest.raises(ValueError, match="^form must be one of"):
+        synthesize_controller(A, AUV_B, H, d, 0.1, form="paper")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="^B must have 6 rows"):
+        synthesize_controller(A, np.ones((5, 3)), H, d, 0.1)
+    with pytest.raises(
+        ValueError, match="^objective must be 'feasibility' or 'min_theta_bar', got 'max'$"
+    ):
+        synthesize_controller(-np.eye(2), np.eye(2), np.eye(2), d, 0.1, objective="max")  # type: ignore[arg-type]
+
+
+def test_controller_infeasible_reasons() -> None:
+    """Each route to 'infeasible' names its cause (scalar/2-state LMIs, solved in milliseconds):
+    * A = diag(1, -1), B = e2: the analytic obstruction (w = e1, B^T w = 0) refuses without a
+      solve, and with check_obstruction=False the solver's verdict carries the same reason;
+    * A = -1, B = H = 0, zeta_M = zeta_m = Lambda = 1, U = 1.5: (15) needs
+      U^2/zeta_m < 2p - zeta_M Lambda p^2 <= 1 for some p > 0, impossible (2.25 > 1), while
+      A is Hurwitz, so no analytic reason exists and the error says so."""
+    d = ControllerLMIData(kappa=5.0, zeta_max=0.8, zeta_min=0.4, Lambda=0.25, U=0.6)
+    A, B, H = np.diag([1.0, -1.0]), np.array([[0.0], [1.0]]), np.array([[0.5], [0.3]])
+    why = controller_lmi_obstruction(A, B, H, d).reason
+    with pytest.raises(InfeasibleError) as e1:
+        synthesize_controller(A, B, H, d, 0.1)
+    assert e1.value.reason == why and str(e1.value).startswith(
+        "controller LMI (45, congruence form) is infeasible: "
+    )
+    with pytest.raises(InfeasibleError) as e2:
+        synthesize_controller(A, B, H, d, 0.1, check_obstruction=False)
+    assert e2.value.reason == why and "status 'infeasible'" in str(e2.value)
+    d2 = ControllerLMIData(kappa=0.0, zeta_max=1.0, zeta_min=1.0, Lambda=1.0, U=1.5)
+    with pytest.raises(InfeasibleError) as e3:
+        synthesize_controller([[-1.0]], [[0.0]], [[0.0]], d2, 0.1)
+    assert e3.value.reason == (
+        "no analytic reason found (A has no eigenvalue with Re >= 0: every direction of (45) depends on S)"
+    )
