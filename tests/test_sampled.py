@@ -389,6 +389,8 @@ def test_noise_input_closed_form_scalar() -> None:
     np.testing.assert_allclose(Gd2, Phi @ G2, rtol=1e-14)
     with pytest.raises(ValueError, match="^G must have 2 rows"):
         discretize(A, B, 0.3, G=np.ones((3, 1)))
+    with pytest.raises(ValueError, match="^T must be > 0, got 0.0"):
+        discretize(A, B, 0.0)
 
 
 def test_step_by_hand_and_its_messages() -> None:
@@ -430,3 +432,7 @@ def test_delay_case_snapping_tolerance_is_16_eps() -> None:
     # tau' = q - 2 = 1 - 48 eps, exact)
     assert delay_case(3.0 - 23 * 2 * eps, 1.0) == (3, 1.0)
     assert delay_case(3.0 - 24 * 2 * eps, 1.0) == (3, 1.0 - 24 * 2 * eps)
+    # the first multiple is snapped too: tau/T = 1 + 4 eps (<= 16 eps) is case 1 with tau' = T,
+    # not case 2 with tau' = 4 eps; 1 + 40 eps is case 2 (ulp = eps on [1, 2): exact)
+    assert delay_case(1.0 + 4 * eps, 1.0) == (1, 1.0)
+    assert delay_case(1.0 + 40 * eps, 1.0) == (2, 40 * eps)
