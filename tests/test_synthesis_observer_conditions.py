@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from consensus_verify import graphs
-from consensus_verify.certificate import DEFAULT_MARGIN
+from consensus_verify.certificate import DEFAULT_MARGIN, Certificate
 from consensus_verify.synthesis.observer_consensus import (
     ControllerLMIData,
     check_condition14,
@@ -259,7 +259,13 @@ def test_laplacian_and_q_errors_state_the_rule() -> None:
         theorem1_constants(-L, 0.1, Lob, C)
     with pytest.raises(ValueError, match=r"^laplacian must have zero row sums \(L = D - A\)$"):
         theorem1_constants(L + np.eye(3), 0.1, Lob, C)
-    with pytest.raises(ValueError, match=r"^the graph is not strongly connected: .*Assumption 2"):
+    with pytest.raises(ValueError, match="^laplacian must be square"):
+        theorem1_constants(np.ones((2, 3)), 0.1, Lob, C)
+    with pytest.raises(
+        ValueError,
+        match=r"^the graph is not strongly connected: Arsal et al\. \(2024\) Theorem 1 needs "
+        r"Assumption 2 \(a positive left null vector zeta of L\)$",
+    ):
         theorem1_constants(graphs.laplacian(np.array([[0, 0], [1, 0]], dtype=float)), 0.1, Lob, C)
     with pytest.raises(ValueError, match="^Q must be square"):
         check_q_above_identity(np.ones((2, 3)))
@@ -298,3 +304,48 @@ def test_check_theorem1_passes_the_normalisation_and_states_the_mu_range() -> No
         r"\(Arsal et al\. \(2024\) Thm 1 needs 0 < mu < 2 a\(L\) / \(zeta_M \|\|L\|\|\^2\)\)$",
     ):
         check_theorem1(DI_A, DI_B, DI_C, DI_B, laplacian=L, mu=5.0, **kw)
+
+
+def _failing(cert: Certificate) -> list[str]:
+    return [c.name for c in cert.checks if not c.passed] + [s[0] for s in cert.scalars if not s[3]]
+
+
+@pytest.mark.parametrize("rel, ok", [(1 + 1e-3, True), (1 - 1e-3, False)])
+def test_q_positive_uses_the_given_tolerance(rel: float, ok: bool) -> None:
+    """'Q > 0' is decided with the caller's tol (1e-3 here, far above the default 1e-7): Q's smallest
+    eigenvalue at tol (1 +- 1e-3) on a coordinate where (14) has room (A_c = -2 I, U = 0)."""
+    tol = 1e-3
+    A, C, H = -2.0 * np.eye(2), np.eye(2), 0.1 * np.eye(2)
+    Q = np.diag([1.5, tol * rel])
+    cert = check_condition14(
+        A, C, H, np.zeros((2, 2)), np.eye(2), Q, 1.0, 0.0, require_q_above_identity=False, tol=tol
+    )
+    assert {c.name: c.margin for c in cert.checks}["Q > 0"] == pytest.approx(tol * rel, rel=1e-12)
+    assert _failing(cert) == ([] if ok else ["Q > 0"])
+
+
+def test_side_checks_are_proved_rigorously_with_their_shift() -> None:
+    """The rigorous verifier encloses each side condition with its own matrix: Q > I is enclosed as
+    Q - I (shift 1), so Q = 0.5 I is disproved and Q = 2 I proved with margin 1; Gamma > 0, Q > 0,
+    P > 0 and (14), (15) of a valid certificate are all proved with margins equal to the float ones
+    (exact small data: the enclosures are a few ulps wide)."""
+    for q, status, margin in [(0.5, "disproved", -0.5), (2.0, "proved", 1.0)]:
+        c = Certificate()
+        c.add(check_q_above_identity(q * np.eye(2)))
+        v = c.check_verification(0)
+        assert v.status == status
+        assert v.margin == pytest.approx(margin, abs=1e-12)
+    A, C, H = -np.eye(2), np.eye(2), 0.1 * np.eye(2)
+    c14 = check_condition14(
+        A, C, H, np.zeros((2, 2)), np.diag([1.0, 2.0]), np.diag([1.5, 3.0]), 1.0, 0.1
+    )
+    d = ControllerLMIData(kappa=0.0, zeta_max=0.5, zeta_min=0.25, Lambda=0.0, U=0.5)
+    c15 = check_condition15(
+        -3.0 * np.eye(2), np.eye(2), np.zeros((2, 1)), np.diag([0.5, 1.0]), 0.25, d
+    )
+    for cert in (c14, c15):
+        assert cert.valid
+        for i, chk in enumerate(cert.checks):
+            v = cert.check_verification(i)
+            assert v.status == "proved", (chk.name, v)
+            assert v.margin == pytest.approx(chk.margin, abs=1e-12), chk.name
