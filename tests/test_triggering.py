@@ -499,10 +499,12 @@ def test_disagreement_gain_needs_two_agents() -> None:
     with pytest.raises(ValueError, match=_starts("the network needs at least 2 agents") + "$"):
         disagreement_gain(np.zeros((1, 1)))
     # two agents, agent 1 hears agent 2 with weight w: L = [[w, -w], [0, 0]], Q = [1, -1]/sqrt(2),
-    # so sigma* = ||L Q|| = sqrt(2) w
-    assert disagreement_gain(np.array([[0.0, 0.5], [0.0, 0.0]])) == pytest.approx(
-        math.sqrt(2) * 0.5, rel=1e-14
-    )
+    # so sigma* = ||L Q|| = sqrt(2) w; computed without any warning (e.g. a numpy deprecation,
+    # which a later numpy turns into an error)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sig = disagreement_gain(np.array([[0.0, 0.5], [0.0, 0.0]]))
+    assert sig == pytest.approx(math.sqrt(2) * 0.5, rel=1e-14)
 
 
 def test_disagreement_gain_rank_floor_boundary() -> None:
