@@ -1634,17 +1634,26 @@ def test_dilated_solution_reassembled_has_the_reported_margin(case: str, mode: s
     assert min(_lmin(M) for M in _dilated_lmis(prob, sol, mode)) < sol.margin - 1e-4
 
 
-def test_dilated_gamma_min_is_the_boundary_and_bisection_agrees(monkeypatch: pytest.MonkeyPatch) -> None:
-    """gamma_min: at 1 % above it the max-margin problem has a margin > mu, at 1 % below none;
-    the bisection fallback (taken when the direct minimisation is inaccurate) finds the same
-    gamma to its relative tolerance 1e-4 (plus the solvers' ~1e-6)."""
+@pytest.mark.parametrize(("case", "mode", "a"), [("A", "ADS", (1.05, 0.9)), ("B", "ADS", (1.02, 0.95)),
+                                               ("A", "MS", (1.05, None))])
+def test_dilated_gamma_min_is_the_lmi_boundary(case: str, mode: str, a: tuple) -> None:
+    """gamma_min (direct minimisation) is where the max-margin problem at fixed gamma crosses mu:
+    1e-4 above it the margin exceeds mu, 1e-4 below it does not (the margin moves by ~2e-5 there,
+    Clarabel's accuracy is ~1e-8)."""
+    bld = SampledHinfSynthesis(_scalar(case), mode=mode)  # type: ignore[arg-type]
+    g_min, how, reports = bld.minimal_gamma(*a)
+    assert how == "direct" and len(reports) == 1 and g_min > 0
+    assert bld.margin_at(*a, gamma=g_min * (1 + 1e-4)) > bld.mu
+    assert bld.margin_at(*a, gamma=g_min * (1 - 1e-4)) <= bld.mu
+
+
+def test_dilated_bisection_fallback_agrees_with_the_direct_minimum(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The bisection fallback (taken when the direct minimisation is inaccurate) finds the direct
+    gamma_min to its relative tolerance 1e-4 (plus the solvers' ~1e-6); infeasible rates raise."""
     prob = _scalar("A")
     bld = SampledHinfSynthesis(prob)
     a = (1.05, 0.9)
-    g_min, how, reports = bld.minimal_gamma(*a)
-    assert how == "direct" and len(reports) == 1 and g_min > 0
-    assert bld.margin_at(*a, gamma=g_min * 1.01) > bld.mu
-    assert bld.margin_at(*a, gamma=g_min * 0.99) <= bld.mu
+    g_min, _, _ = bld.minimal_gamma(*a)
     assert bld.feasible(*a) and not bld.feasible(3.0, 0.9)
     from consensus_verify.synthesis.sampled_hinf import dilated
 
