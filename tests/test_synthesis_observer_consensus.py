@@ -1442,3 +1442,34 @@ def test_controller_infeasible_reasons() -> None:
     assert e3.value.reason == (
         "no analytic reason found (A has no eigenvalue with Re >= 0: every direction of (45) depends on S)"
     )
+
+
+def test_observer_synthesis_infeasible_beyond_the_dc_gain_bound() -> None:
+    """Double integrator measured in position with the disturbance on the measured state
+    (A = [[0, 1], [0, 0]], C = [1, 0], H = e1): the error transfer is [s; -l2]/(s^2 + l1 s + l2),
+    whose second entry is exactly 1 at w = 0 for EVERY stabilising L_ob, so ||.||_inf >= 1 and (44)
+    is infeasible for U >= 1 (with the bounded-real reason, 1/U in it); U = 0.9 is feasible
+    (L_ob = (10, 1) reaches the norm 1), and the returned gain meets U ||.||_inf < 1 when re-analysed."""
+    A, C, H = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[1.0, 0.0]]), np.array([[1.0], [0.0]])
+    reason = (
+        "equivalently (bounded-real lemma) no L_ob gives A - L_ob C Hurwitz with "
+        "||(sI - A + L_ob C)^-1 H||_inf < 1/U = 0.833333"
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(InfeasibleError) as e1:
+            synthesize_observer(A, C, H, 1.2)
+        assert e1.value.reason == reason and str(e1.value).startswith(
+            "observer LMI (44), min ||Y|| is infeasible"
+        )
+        with pytest.raises(InfeasibleError) as e2:
+            synthesize_observer(A, C, H, 1.2, objective="feasibility")
+        assert e2.value.reason == reason and str(e2.value).startswith(
+            "observer LMI (44) is infeasible"
+        )
+        d = synthesize_observer(A, C, H, 0.9)
+    assert analyze_observer_gain(A, C, H, np.array([[10.0], [1.0]])).hinf == pytest.approx(
+        1.0, rel=1e-9
+    )
+    an = analyze_observer_gain(A, C, H, d.L_ob)
+    assert an.hurwitz and 0.9 * an.hinf < 1.0 and d.certificate.min_margin > 1e-7
