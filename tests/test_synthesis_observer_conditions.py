@@ -349,3 +349,18 @@ def test_side_checks_are_proved_rigorously_with_their_shift() -> None:
             v = cert.check_verification(i)
             assert v.status == "proved", (chk.name, v)
             assert v.margin == pytest.approx(chk.margin, abs=1e-12), chk.name
+
+
+@pytest.mark.parametrize("rel, ok", [(1 + 1e-3, True), (1 - 1e-3, False)])
+def test_p_positive_uses_the_given_tolerance(rel: float, ok: bool) -> None:
+    """'P > 0' is decided with the caller's tol (1e-3): A = -3 I, kappa = Lambda = U = 0, H = 0 give
+    LHS(15) = -6 P, so with P = diag(1, tol rel) and theta = 1e-4 the (15) margin is
+    6 tol rel - 1e-4 > tol, and P's smallest eigenvalue tol (1 +- 1e-3) decides alone."""
+    tol = 1e-3
+    d = ControllerLMIData(kappa=0.0, zeta_max=0.5, zeta_min=0.25, Lambda=0.0, U=0.0)
+    P = np.diag([1.0, tol * rel])
+    cert = check_condition15(-3.0 * np.eye(2), np.eye(2), np.zeros((2, 1)), P, 1e-4, d, tol=tol)
+    m = {c.name: c.margin for c in cert.checks}
+    assert m["P > 0"] == pytest.approx(tol * rel, rel=1e-12)
+    assert m["(15) LHS + theta I"] == pytest.approx(6 * tol * rel - 1e-4, rel=1e-9)
+    assert _failing(cert) == ([] if ok else ["P > 0"])
