@@ -34,6 +34,10 @@ from consensus_verify.uncertainty import (
     generic_delta_bound,
 )
 
+# the library must not warn on ordinary input (a deprecated numpy call, a division by zero in a
+# discarded branch or an overflow would be a latent bug): every warning fails these tests
+pytestmark = pytest.mark.filterwarnings("error")
+
 REC_TOL = 1e-10
 F_TOL = 1e-12
 PERIODS = st.sampled_from([0.01, 0.1, 0.5])
@@ -338,7 +342,10 @@ def test_paper_form_user_constants() -> None:
         delay_uncertainty(A, B, T, rng, form="paper", a=[0.25, 0.5])
     with pytest.raises(ValueError, match=r"a\[1\].*need a_i >= T - tau_min"):
         delay_uncertainty(A, B, T, rng, form="paper", a=[0.0, 0.0])
-    with pytest.raises(ValueError, match="a must be a scalar or have length 2"):
+    with pytest.raises(
+        ValueError,
+        match=r"^a must be a scalar or have length 2 \(one per eigenvalue\), got shape \(3,\)$",
+    ):
         delay_uncertainty(A, B, T, rng, form="paper", a=[0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="has no constants"):
         delay_uncertainty(A, B, T, rng, form="centred", a=0.0)
@@ -633,16 +640,26 @@ def test_real_jordan_user_constants() -> None:
     assert ok.a is not None and np.array_equal(ok.a, [0.0, 0.45])
     _check_reconstruction(ok, [lo, 0.2, hi])
     with pytest.raises(
-        ValueError, match=r"a\[0\] = 0.2 breaks .* complex pair with real part -0.5 < 0"
+        ValueError,
+        match=r"^a\[0\] = 0.2 breaks F\^T F <= I for the complex pair with real part -0.5 < 0: "
+        r"need a_i <= T - tau_max = 0.09999999999999998$",
     ):
         delay_uncertainty(A, B, T, (lo, hi), form="real_jordan", a=[0.2, 0.45])
     with pytest.raises(
-        ValueError, match=r"a\[1\] = 0.3 breaks .* complex pair with real part 0.4 > 0"
+        ValueError,
+        match=r"^a\[1\] = 0.3 breaks F\^T F <= I for the complex pair with real part 0.4 > 0: "
+        r"need a_i >= T - tau_min = 0.4$",
     ):
         delay_uncertainty(A, B, T, (lo, hi), form="real_jordan", a=[0.0, 0.3])
-    with pytest.raises(ValueError, match=r"length 2 \(one per complex pair\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"^a must be a scalar or have length 2 \(one per complex pair\), got shape \(1,\)$",
+    ):
         delay_uncertainty(A, B, T, (lo, hi), form="real_jordan", a=[0.0])
-    with pytest.raises(ValueError, match="no complex eigenvalue pairs"):
+    with pytest.raises(
+        ValueError,
+        match=r"^a was given but A has no complex eigenvalue pairs \(real ones use the centred rule\)$",
+    ):
         delay_uncertainty(np.diag([-1.0, -2.0]), np.ones((2, 1)), T, (lo, hi), "real_jordan", a=0.0)
     real = delay_uncertainty(np.diag([-1.0, -2.0]), np.ones((2, 1)), T, (lo, hi), "real_jordan")
     assert real.a is None
@@ -659,7 +676,7 @@ def test_paper_form_constants_scalar_nan_and_slack() -> None:
     neg = delay_uncertainty(np.diag([-2.0, -1.0]), B, T, (lo, hi), form="paper", a=0.15)
     assert neg.a is not None and np.array_equal(neg.a, [0.15, 0.15])
     _check_reconstruction(neg, [lo, 0.2, hi])
-    with pytest.raises(ValueError, match="a contains NaN or inf"):
+    with pytest.raises(ValueError, match="^a contains NaN or inf$"):
         delay_uncertainty(A, B, T, (lo, hi), form="paper", a=[np.nan, 0.4])
     inside = delay_uncertainty(
         A, B, T, (lo, hi), form="paper", a=[T - hi + 0.5 * slack, T - lo - 0.5 * slack]
@@ -667,12 +684,14 @@ def test_paper_form_constants_scalar_nan_and_slack() -> None:
     assert inside.max_F_norm([lo, hi]) <= 1.0 + 1e-12
     with pytest.raises(
         ValueError,
-        match=r"a\[0\] = .* for the eigenvalue with real part -2 < 0: need a_i <= T - tau_max = 0.2",
+        match=r"^a\[0\] = \S+ breaks F\^T F <= I for the eigenvalue with real part -2 < 0: "
+        r"need a_i <= T - tau_max = 0.2$",
     ):
         delay_uncertainty(A, B, T, (lo, hi), form="paper", a=[T - hi + 2 * slack, T - lo])
     with pytest.raises(
         ValueError,
-        match=r"a\[1\] = .* for the eigenvalue with real part 1 > 0: need a_i >= T - tau_min = 0.4",
+        match=r"^a\[1\] = \S+ breaks F\^T F <= I for the eigenvalue with real part 1 > 0: "
+        r"need a_i >= T - tau_min = 0.4$",
     ):
         delay_uncertainty(A, B, T, (lo, hi), form="paper", a=[T - hi, T - lo - 2 * slack])
 
@@ -694,6 +713,12 @@ def test_paper_form_zero_threshold_and_unreliable_message() -> None:
         np.diag([-4.0, 65 * EPS]), B, T, rng, "paper", zero_eigenvalues="centred"
     )
     _check_reconstruction(hyb4, [0.1, 0.3])
+    # ... measured with the spectral norm (Frobenius would be 8 here, a threshold of 512 eps)
+    with pytest.raises(ValueError, match="numerically unreliable"):
+        delay_uncertainty(np.diag([-4.0] * 4 + [300 * EPS]), np.ones((5, 1)), T, rng, "paper")
+    # ... and never below 64 eps: with ||A||_2 = 0.5, 63 eps is still zero
+    with pytest.raises(ValueError, match="divides by the eigenvalue"):
+        delay_uncertainty(np.diag([-0.5, 63 * EPS]), B, T, rng, form="paper")
     for ze in ("raise", "centred"):
         with pytest.raises(
             ValueError,
@@ -1021,11 +1046,11 @@ def test_defective_A_messages_name_the_form_and_cond(form: str) -> None:
 def test_complex_eigenvalue_message(form: str) -> None:
     """paper/centred refuse complex eigenvalues naming the form, the eigenvalue and the forms that
     handle it."""
-    A = np.array([[-1.0, 2.0], [-2.0, -1.0]])
+    A = np.array([[-1.25, 2.5], [-2.5, -1.25]])
     with pytest.raises(
         ValueError,
         match=rf"^form='{form}' needs real eigenvalues, but A has complex eigenvalues "
-        r"\[\(-1\+2j\)\] \(and conjugates\); use form='real_jordan' or form='generic'$",
+        r"\[\(-1\.25\+2\.5j\)\] \(and conjugates\); use form='real_jordan' or form='generic'$",
     ):
         delay_uncertainty(A, np.ones((2, 1)), 0.1, (0.0, 0.1), form=form)  # type: ignore[arg-type]
 
