@@ -287,7 +287,11 @@ def test_case_b_refuses_a_short_delay() -> None:
 
 
 def test_paper_coordinates_only_for_case_a() -> None:
-    with pytest.raises(ValueError, match="exists only for case A"):
+    with pytest.raises(
+        ValueError,
+        match=r"^coords='paper' exists only for case A; case B uses the minimal register "
+        r"coordinates \(which equal the paper's along loss-free sequences\)$",
+    ):
         closed_loop_modes(discretize_delayed([[0.0]], [[1.0]], T, 1.5 * T), [[1.0]], coords="paper")
 
 
@@ -508,10 +512,15 @@ def test_delay_case_of_range_values_and_boundaries() -> None:
     assert delay_case_of_range([0.02, 0.1], T) == (1, (0.02, 0.1))
     m, (lo, hi) = delay_case_of_range((0.1, 0.2), T)
     assert m == 2 and lo == 0.0 and hi == pytest.approx(T, rel=1e-15)
-    # T = 1: the numbers are exact in binary up to the 1e-12 offsets (rounding ~1e-16)
-    assert delay_case_of_range((1.0 - 5e-13, 1.5), 1.0) == (2, (0.0, 0.5))
+    # the allowance is relative to T: with T = 2 (case 2 is (2, 4]) tau_min = 2 - 1e-12
+    # (0.5e-12 T below) is accepted, 2 - 4e-12 (2e-12 T below) is not; the differences are
+    # exact (Sterbenz), their 1e-16 rounding in the offsets is irrelevant
+    assert delay_case_of_range((2.0 - 1e-12, 3.0), 2.0) == (2, (0.0, 1.0))
     with pytest.raises(ValueError, match="spans two delay cases"):
-        delay_case_of_range((1.0 - 2e-12, 1.5), 1.0)
+        delay_case_of_range((2.0 - 4e-12, 3.0), 2.0)
+    # tau_max = 0 is a valid number (>= 0) but no range: the range check names it
+    with pytest.raises(ValueError, match=r"^tau_range = \(0.0, 0.0\) must have tau_min < tau_max"):
+        delay_case_of_range((0.0, 0.0), T)
     with pytest.raises(ValueError, match=r"^tau_range must be a pair \(tau_min, tau_max\)"):
         delay_case_of_range((0.0, 0.05, 0.1), T)
     with pytest.raises(ValueError, match="^tau_min must be >= 0"):
