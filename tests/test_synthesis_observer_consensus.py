@@ -1473,3 +1473,118 @@ def test_observer_synthesis_infeasible_beyond_the_dc_gain_bound() -> None:
     )
     an = analyze_observer_gain(A, C, H, d.L_ob)
     assert an.hurwitz and 0.9 * an.hinf < 1.0 and d.certificate.min_margin > 1e-7
+
+
+def test_controller_min_theta_bar_scalar_band() -> None:
+    """Scalar (15) with A = -1, kappa = 0 (B irrelevant), H = 0, zeta_M = zeta_m = Lambda = 1, U = 0.5:
+    LHS + theta = -2p + p^2 + 0.25 + theta <= 0 for some p > 0 iff theta <= 0.75 (p = 1), so the
+    smallest thetabar is 4/3.  min_theta_bar returns thetabar in [4/3, 1.05 x 4/3] (backoff), and
+    every reported number is recomputed from the returned S: P = S^-1, K = mu B^T P,
+    theta = 1/thetabar, the (45) and (15) margins, theorem1_holds."""
+    d = ControllerLMIData(kappa=0.0, zeta_max=1.0, zeta_min=1.0, Lambda=1.0, U=0.5)
+    A, B, H = [[-1.0]], [[1.0]], [[0.0]]
+    des = synthesize_controller(A, B, H, d, 0.3, objective="min_theta_bar")
+    assert (
+        4 / 3 - 1e-5 <= des.theta_bar <= 1.05 * 4 / 3 + 1e-5
+    )  # 1e-5: LMI margin 1e-6, solver 1e-8
+    assert des.P[0, 0] == pytest.approx(1 / des.S[0, 0], rel=1e-12)
+    assert des.K[0, 0] == pytest.approx(0.3 * des.P[0, 0], rel=1e-12)
+    assert des.theta == 1 / des.theta_bar and des.form == "congruence" and des.theorem1_holds
+    assert [c.name for c in des.certificate.checks] == [
+        "(45) congruence",
+        "S > 0",
+        "(15) LHS + theta I",
+        "P > 0",
+    ]
+    m = {c.name: c.margin for c in des.certificate.checks}
+    assert m["(45) congruence"] == pytest.approx(
+        -_lmax(lmi45_matrix(A, B, H, des.S, des.theta_bar, d)), rel=1e-12
+    )
+    assert m["(45) congruence"] > 1e-7
+    p = des.P[0, 0]
+    assert m["(15) LHS + theta I"] == pytest.approx(2 * p - p**2 - 0.25 - des.theta, rel=1e-9)
+    assert des.report is not None and des.report.status == "optimal"
+    # the feasibility objective is not bound to the band, but is certified the same way
+    feas = synthesize_controller(A, B, H, d, 0.3)
+    assert feas.certificate.valid and feas.theta_bar >= 4 / 3 - 1e-5
+    # printed form: (45) holds at its solution but (15) does not (here); theorem1_holds reports
+    # exactly the recomputed (15) check
+    pr = synthesize_controller(A, B, H, d, 0.3, form="printed", objective="min_theta_bar")
+    assert pr.certificate.checks[0].name == "(45) printed" and pr.certificate.checks[0].passed
+    c15 = [c for c in pr.certificate.checks if c.name in ("(15) LHS + theta I", "P > 0")]
+    recheck = check_condition15(A, B, H, pr.P, pr.theta, d, tol=c15[0].tol)
+    assert pr.theorem1_holds == recheck.checks[0].passed == recheck.valid
+    assert pr.theorem1_holds is False and not pr.certificate.valid
+
+
+def test_bounded_real_margin_floor_and_certify_observer_gain_numbers() -> None:
+    """bounded_real_certificate scales to an eigenvalue margin of at least 1e-3: with q_lower = 1e-6
+    the Q floor is inactive and the (14) margin is exactly 1e-3.  certify_observer_gain reports
+    Y = Gamma L_ob and U as given, asks Q > I only for q_lower > 1, and without the precheck the
+    solver's own verdict above U_sup = 2 is 'infeasible'."""
+    one = [[1.0]]
+    d = bounded_real_certificate(one, one, one, [[3.0]], 1.0, q_lower=1e-6)
+    m = {c.name: c.margin for c in d.certificate.checks}
+    assert m["(14)"] == pytest.approx(1e-3, rel=1e-9)
+    # independently: c = 1e-3 / -lambda_max(M1), M1 = (14) at Gamma = X, Q = delta/2, eps = 1
+    X = 2 - np.sqrt(1.5)
+    c = 1e-3 / -_lmax(condition14_matrix(one, one, one, [[3.0]], [[X]], [[0.75]], 1.0, 1.0))
+    assert d.eps == pytest.approx(c, rel=1e-9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        g = certify_observer_gain(one, one, one, [[3.0]], 1.0)
+        assert g.Y[0, 0] == pytest.approx(3.0 * g.Gamma[0, 0], rel=1e-12) and g.U == 1.0
+        assert g.certificate.valid and g.certificate.min_margin > 1e-7
+        assert g.certificate.checks[-1].name.startswith("Q - I") and g.Q[0, 0] >= 1.001 - 1e-7
+        g2 = certify_observer_gain(one, one, one, [[3.0]], 1.0, q_lower=0.5)
+        assert [x.name for x in g2.certificate.checks] == ["(14)", "Gamma > 0", "Q > 0"]
+        with pytest.raises(
+            InfeasibleError, match=r"^condition \(14\) with L_ob fixed is infeasible"
+        ):
+            certify_observer_gain(one, one, one, [[3.0]], 2.5, precheck=False)
+
+
+def test_critical_eigenspace_threshold_and_no_critical_mode() -> None:
+    """Only eigenvalues with Re >= -1e-9 ||A|| count as critical: A = diag(-2e-9, -1) has none (the
+    obstruction reports so, with no witness), A = diag(0, -1) has the zero mode."""
+    d = ControllerLMIData(kappa=0.0, zeta_max=0.5, zeta_min=0.5, Lambda=1.0, U=0.0)
+    z = np.zeros((2, 1))
+    none = controller_lmi_obstruction(np.diag([-2e-9, -1.0]), z, z, d)
+    assert (
+        not none.obstructed and none.value == -np.inf and none.eigenvalue is None and none.w is None
+    )
+    assert none.terms == {} and none.reason == (
+        "A has no eigenvalue with Re >= 0: every direction of (45) depends on S"
+    )
+    zero = controller_lmi_obstruction(np.diag([0.0, -1.0]), z, z, d)
+    assert zero.obstructed and zero.eigenvalue == 0 and zero.value == pytest.approx(0.5, rel=1e-12)
+
+
+def test_gain_factorisation_boundaries() -> None:
+    """factor_consensus_gain: B = [0; I2], K = [I, M] with M = [[1, a], [0, 1]]: P~11 = M, so the
+    asymmetry is ||M - M^T||_F / ||M||_F = sqrt 2 a / sqrt(2 + a^2) and the residual of the symmetrised
+    factorisation ||(M - M^T)/2||_F / ||K||_F = (a / sqrt 2) / sqrt(4 + a^2); the default
+    asymmetry_tol 1e-3 decides a = 1e-3 (1 -+ 1e-2).  Rank: B = diag(1, s) is refused for
+    s = 1e-13 (below 1e-12 x max |R|) and accepted for s = 1e-11."""
+    B = np.vstack([np.zeros((2, 2)), np.eye(2)])
+    for a, ok in [(1e-3 * (1 - 1e-2), True), (1e-3 * (1 + 1e-2), False)]:
+        K = np.hstack([np.eye(2), np.array([[1.0, a], [0.0, 1.0]])])
+        f = factor_consensus_gain(K, B, 1.0)
+        assert f.asymmetry == pytest.approx(np.sqrt(2) * a / np.sqrt(2 + a**2), rel=1e-9)
+        assert f.residual == pytest.approx((a / np.sqrt(2)) / np.sqrt(4 + a**2), rel=1e-9)
+        assert f.factorisable is ok and f.lambda_min_P11 == pytest.approx(1 - a / 2, rel=1e-9)
+    # the caller's asymmetry_tol replaces the default on both sides
+    K_lo = np.hstack([np.eye(2), np.array([[1.0, 0.99e-3], [0.0, 1.0]])])
+    assert not factor_consensus_gain(K_lo, B, 1.0, asymmetry_tol=0.5e-3).factorisable
+    assert factor_consensus_gain(K, B, 1.0, asymmetry_tol=2e-3).factorisable  # a = 1.01e-3
+    K_indef = np.hstack([np.eye(2), np.diag([1.0, -1.0])])
+    assert np.isnan(factor_consensus_gain(K_indef, B, 1.0).P22_min).all()
+    with pytest.raises(ValueError, match=r"^B must have full column rank to factor K = mu B\^T P$"):
+        factor_consensus_gain(np.ones((2, 2)), np.diag([1.0, 1e-13]), 1.0)
+    assert factor_consensus_gain(np.diag([1.0, 1e-11]), np.diag([1.0, 1e-11]), 1.0).factorisable
+    adj = np.zeros((3, 3))
+    adj[0, 1] = 1.0  # node 2 isolated: two zero Laplacian eigenvalues
+    with pytest.raises(
+        ValueError, match=r"^the Laplacian has 2 zero eigenvalues; consensus needs exactly one"
+    ):
+        consensus_spectral_abscissa([[0.0]], [[1.0]], [[1.0]], graphs.laplacian(adj))
