@@ -8,7 +8,7 @@ which test kills which class.  ``tests/mutants_classes.toml`` is that note; this
 it a command that can be re-run and fails when a claim stops being true::
 
     python tests/mutants_classes.py              # every entry
-    python tests/mutants_classes.py --only 5     # the entries of class 5 (or --only 5b)
+    python tests/mutants_classes.py --only 5     # the entries of class 5 (or --only 5b, --only 5,7)
     python tests/mutants_classes.py --json /tmp/classes.json
 
 How a claim is checked (never touching the working tree, where other people work):
@@ -112,6 +112,9 @@ class Outcome:
     detail: str = ""
     tests: dict[str, str] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
+    #: per killed test, pytest's short summary line ("FAILED <node> - AssertionError ..."): the
+    #: record shows HOW the test failed (an assertion, not an import error)
+    reasons: dict[str, str] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -168,6 +171,7 @@ def environment(copy: Path) -> dict[str, str]:
     env = dict(os.environ)
     env["PYTHONPATH"] = str(copy / "src")
     env["PYTHONDONTWRITEBYTECODE"] = "1"
+    env["COLUMNS"] = "250"  # pytest's summary line keeps the exception ("FAILED node - Assert...")
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         env[var] = "1"
     return env
@@ -213,6 +217,12 @@ def run_pytest(copy: Path, env: dict[str, str], nodes: list[str]) -> tuple[str, 
     return word, dt, tail
 
 
+def failure_line(output: str) -> str:
+    """pytest's short test summary line of the first failure (``-ra`` is in pyproject.toml)."""
+    lines = [ln for ln in output.splitlines() if ln.startswith(("FAILED ", "ERROR "))]
+    return lines[0][:300] if lines else ""
+
+
 def apply(copy: Path, m: Mutant) -> tuple[dict[Path, bytes], str, str]:
     """Apply ``m``'s edits in the copy: (saved originals, status, detail); status '' = applied."""
     saved: dict[Path, bytes] = {}
@@ -253,9 +263,11 @@ def restore(saved: dict[Path, bytes]) -> None:
 def select(mutants: list[Mutant], only: str | None) -> list[Mutant]:
     if only is None:
         return mutants
-    chosen = [m for m in mutants if m.id == only or str(m.cls) == only]
-    if not chosen:
-        raise SystemExit(f"--only {only}: no entry has that id or class number")
+    keys = {k.strip() for k in only.split(",") if k.strip()}
+    chosen = [m for m in mutants if m.id in keys or str(m.cls) in keys]
+    unknown = keys - {m.id for m in mutants} - {str(m.cls) for m in mutants}
+    if unknown or not chosen:
+        raise SystemExit(f"--only {only}: no entry has the id or class number {sorted(unknown)}")
     return chosen
 
 
@@ -302,7 +314,8 @@ def git_state() -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument(
-        "--only", help="run only the entries with this id (e.g. 5b) or class number (e.g. 5)"
+        "--only",
+        help="only the entries with these ids or class numbers, comma-separated (e.g. 5b or 5,7)",
     )
     ap.add_argument("--json", type=Path, help="write the results as JSON to this path")
     ap.add_argument(
@@ -356,6 +369,8 @@ def main(argv: list[str] | None = None) -> int:
                         continue
                     word, dt, tail = run_pytest(copy, env, [node])
                     o.tests[node], o.seconds[node] = word, round(dt, 1)
+                    if word == KILLED:
+                        o.reasons[node] = failure_line(tail)
                     print(f"[{m.id}] {node}: {word} ({dt:.0f} s)", flush=True)
                     if word == ERROR:
                         print(tail, flush=True)
