@@ -1357,6 +1357,17 @@ def test_consensus_spectral_abscissa_closed_form_and_gain_completion() -> None:
         consensus_spectral_abscissa(np.zeros((2, 2)), np.ones((2, 2)), np.ones((1, 2)), L)
 
 
+def _assert_rigorously_proved(cert: object) -> None:
+    """Every item of a synthesis certificate is proved by the interval verifier, and each matrix
+    check's rigorous margin agrees with its float margin (exact small data: enclosures a few ulps
+    wide, so 1e-9 relative is generous)."""
+    assert cert.proved  # type: ignore[attr-defined]
+    for i, chk in enumerate(cert.checks):  # type: ignore[attr-defined]
+        v = cert.check_verification(i)  # type: ignore[attr-defined]
+        assert v.status == "proved", (chk.name, v)
+        assert v.margin == pytest.approx(chk.margin, rel=1e-9, abs=1e-12), chk.name
+
+
 def test_observer_synthesis_scalar_min_norm_band() -> None:
     """Scalar (44) with A = C = H = U = 1, Gamma >= 1, Q >= 1.001: by Schur, (44) < 0 needs
     y > g + (e + q + g^2/e)/2 >= 2 g + q/2 >= 2.5005 (e = g, g = 1, q = 1.001), so f* = min |Y| = 2.5005
@@ -1373,6 +1384,7 @@ def test_observer_synthesis_scalar_min_norm_band() -> None:
     again = check_condition14([[1.0]], [[1.0]], [[1.0]], d.L_ob, d.Gamma, d.Q, d.eps, 1.0)
     assert again.valid and again.min_margin == pytest.approx(d.certificate.min_margin, rel=1e-12)
     assert d.certificate.min_margin > 1e-7 and d.report is not None and d.report.status == "optimal"
+    _assert_rigorously_proved(d.certificate)
     # backoff = 0.5 widens the band to (f*, 1.5 f*]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -1504,6 +1516,7 @@ def test_controller_min_theta_bar_scalar_band() -> None:
     p = des.P[0, 0]
     assert m["(15) LHS + theta I"] == pytest.approx(2 * p - p**2 - 0.25 - des.theta, rel=1e-9)
     assert des.report is not None and des.report.status == "optimal"
+    _assert_rigorously_proved(des.certificate)
     # the feasibility objective is not bound to the band, but is certified the same way
     feas = synthesize_controller(A, B, H, d, 0.3)
     assert feas.certificate.valid and feas.theta_bar >= 4 / 3 - 1e-5
