@@ -1247,6 +1247,7 @@ def test_bounded_real_boundary_and_reasons() -> None:
     with pytest.raises(InfeasibleError) as exc2:
         certify_observer_gain([[1.0]], [[1.0]], [[1.0]], [[0.5]], 0.1)
     assert exc2.value.reason == "A - L_ob C is not Hurwitz (max Re eig = 0.5)"
+    assert str(exc2.value).startswith("(14) is infeasible for this L_ob: A - L_ob C")
     with pytest.raises(ValueError, match="^q_lower must be > 0"):
         bounded_real_certificate([[1.0]], [[1.0]], [[1.0]], [[3.0]], 1.0, q_lower=0.0)
     with pytest.raises(ValueError, match="^U must be >= 0"):
@@ -1384,6 +1385,7 @@ def test_observer_synthesis_scalar_min_norm_band() -> None:
     again = check_condition14([[1.0]], [[1.0]], [[1.0]], d.L_ob, d.Gamma, d.Q, d.eps, 1.0)
     assert again.valid and again.min_margin == pytest.approx(d.certificate.min_margin, rel=1e-12)
     assert d.certificate.min_margin > 1e-7 and d.report is not None and d.report.status == "optimal"
+    assert d.report.solver == "CLARABEL"
     _assert_rigorously_proved(d.certificate)
     # backoff = 0.5 widens the band to (f*, 1.5 f*]
     with warnings.catch_warnings():
@@ -1447,7 +1449,7 @@ def test_controller_infeasible_reasons() -> None:
     )
     with pytest.raises(InfeasibleError) as e2:
         synthesize_controller(A, B, H, d, 0.1, check_obstruction=False)
-    assert e2.value.reason == why and "status 'infeasible'" in str(e2.value)
+    assert e2.value.reason == why and "(solver CLARABEL, status 'infeasible')" in str(e2.value)
     d2 = ControllerLMIData(kappa=0.0, zeta_max=1.0, zeta_min=1.0, Lambda=1.0, U=1.5)
     with pytest.raises(InfeasibleError) as e3:
         synthesize_controller([[-1.0]], [[0.0]], [[0.0]], d2, 0.1)
@@ -1457,34 +1459,60 @@ def test_controller_infeasible_reasons() -> None:
 
 
 def test_observer_synthesis_infeasible_beyond_the_dc_gain_bound() -> None:
-    """Double integrator measured in position with the disturbance on the measured state
-    (A = [[0, 1], [0, 0]], C = [1, 0], H = e1): the error transfer is [s; -l2]/(s^2 + l1 s + l2),
-    whose second entry is exactly 1 at w = 0 for EVERY stabilising L_ob, so ||.||_inf >= 1 and (44)
-    is infeasible for U >= 1 (with the bounded-real reason, 1/U in it); U = 0.9 is feasible
-    (L_ob = (10, 1) reaches the norm 1), and the returned gain meets U ||.||_inf < 1 when re-analysed."""
-    A, C, H = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[1.0, 0.0]]), np.array([[1.0], [0.0]])
+    """Double integrator measured in position with the disturbance 2 d on the measured state
+    (A = [[0, 1], [0, 0]], C = [1, 0], H = 2 e1): the error transfer is 2 [s; -l2]/(s^2 + l1 s + l2),
+    whose second entry is exactly 2 at w = 0 for EVERY stabilising L_ob, so ||.||_inf >= 2 and (44)
+    is infeasible for U >= 1/2 (U = 0.8: the bounded-real reason with 1/U = 1.25, the solver's
+    verdict named); U = 0.45 is feasible (L_ob = (10, 1) reaches the norm 2), and the returned gain
+    meets U ||.||_inf < 1 when re-analysed."""
+    A, C, H = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[1.0, 0.0]]), np.array([[2.0], [0.0]])
     reason = (
         "equivalently (bounded-real lemma) no L_ob gives A - L_ob C Hurwitz with "
-        "||(sI - A + L_ob C)^-1 H||_inf < 1/U = 0.833333"
+        "||(sI - A + L_ob C)^-1 H||_inf < 1/U = 1.25"
     )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with pytest.raises(InfeasibleError) as e1:
-            synthesize_observer(A, C, H, 1.2)
-        assert e1.value.reason == reason and str(e1.value).startswith(
-            "observer LMI (44), min ||Y|| is infeasible"
+            synthesize_observer(A, C, H, 0.8)
+        assert e1.value.reason == reason
+        assert str(e1.value).startswith(
+            "observer LMI (44), min ||Y|| is infeasible (solver CLARABEL, status 'infeasible')"
         )
         with pytest.raises(InfeasibleError) as e2:
-            synthesize_observer(A, C, H, 1.2, objective="feasibility")
-        assert e2.value.reason == reason and str(e2.value).startswith(
-            "observer LMI (44) is infeasible"
+            synthesize_observer(A, C, H, 0.8, objective="feasibility")
+        assert e2.value.reason == reason
+        assert str(e2.value).startswith(
+            "observer LMI (44) is infeasible (solver CLARABEL, status 'infeasible')"
         )
-        d = synthesize_observer(A, C, H, 0.9)
+        d = synthesize_observer(A, C, H, 0.45)
     assert analyze_observer_gain(A, C, H, np.array([[10.0], [1.0]])).hinf == pytest.approx(
-        1.0, rel=1e-9
+        2.0, rel=1e-9
     )
     an = analyze_observer_gain(A, C, H, d.L_ob)
-    assert an.hurwitz and 0.9 * an.hinf < 1.0 and d.certificate.min_margin > 1e-7
+    assert an.hurwitz and 0.45 * an.hinf < 1.0 and d.certificate.min_margin > 1e-7
+
+
+def test_observer_designs_accept_u_zero_and_ask_q_above_identity_only_above_one() -> None:
+    """U = 0 (linear agents) is a valid input of all three observer designs; q_lower = 1 exactly
+    asks only Q >= I of the solver, so the flagged strict Q > I check is not added (it is for
+    q_lower > 1).  Scalar A = C = H = 1, L_ob = 3 (U_sup = 2)."""
+    one = [[1.0]]
+
+    def names(d: object) -> list[str]:
+        return [c.name for c in d.certificate.checks]  # type: ignore[attr-defined]
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for U in (0.0, 1.0):
+            designs = [
+                synthesize_observer(one, one, one, U, q_lower=1.0),
+                certify_observer_gain(one, one, one, [[3.0]], U, q_lower=1.0),
+                bounded_real_certificate(one, one, one, [[3.0]], U, q_lower=1.0),
+            ]
+            for d in designs:
+                assert d.U == U and d.certificate.valid, d.certificate.failures()
+                assert names(d) == ["(14)", "Gamma > 0", "Q > 0"]
+                assert d.Q[0, 0] >= 1.0 - 1e-7  # the solver's Q >= q_lower I (to its accuracy)
 
 
 def test_controller_min_theta_bar_scalar_band() -> None:
@@ -1515,7 +1543,11 @@ def test_controller_min_theta_bar_scalar_band() -> None:
     assert m["(45) congruence"] > 1e-7
     p = des.P[0, 0]
     assert m["(15) LHS + theta I"] == pytest.approx(2 * p - p**2 - 0.25 - des.theta, rel=1e-9)
-    assert des.report is not None and des.report.status == "optimal"
+    assert (
+        des.report is not None
+        and des.report.status == "optimal"
+        and des.report.solver == "CLARABEL"
+    )
     _assert_rigorously_proved(des.certificate)
     # the feasibility objective is not bound to the band, but is certified the same way
     feas = synthesize_controller(A, B, H, d, 0.3)
@@ -1551,8 +1583,10 @@ def test_bounded_real_margin_floor_and_certify_observer_gain_numbers() -> None:
         assert g.certificate.checks[-1].name.startswith("Q - I") and g.Q[0, 0] >= 1.001 - 1e-7
         g2 = certify_observer_gain(one, one, one, [[3.0]], 1.0, q_lower=0.5)
         assert [x.name for x in g2.certificate.checks] == ["(14)", "Gamma > 0", "Q > 0"]
+        assert g.report is not None and g.report.solver == "CLARABEL"
         with pytest.raises(
-            InfeasibleError, match=r"^condition \(14\) with L_ob fixed is infeasible"
+            InfeasibleError,
+            match=r"^condition \(14\) with L_ob fixed is infeasible \(solver CLARABEL, status 'infeasible'\)$",
         ):
             certify_observer_gain(one, one, one, [[3.0]], 2.5, precheck=False)
 
