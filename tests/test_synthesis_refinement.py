@@ -241,7 +241,9 @@ class _Stubs:
     gamma = 2. (R.2) for that P: feasible iff log a1 <= _c(k') with the improved gain
     k' = (k + 1) / 2, which gain() returns. certify passes iff log alpha_1 <= cert_max."""
 
-    def __init__(self, cert_max: float = math.inf, flat: bool = False, margin_ok: bool = True) -> None:
+    def __init__(
+        self, cert_max: float = math.inf, flat: bool = False, margin_ok: bool = True
+    ) -> None:
         self.cert_max, self.flat, self.margin_ok = cert_max, flat, margin_ok
         self.cert_calls: list[tuple] = []
         self.built: list[float] = []
@@ -279,13 +281,27 @@ class _Stubs:
 
         self.FG, self.FL = FG, FL
 
-    def certify(self, problem: object, K: object, P: object, gamma: float, a1: float, a2: float | None,
-                **kw: object) -> object:
+    def certify(
+        self,
+        problem: object,
+        K: object,
+        P: object,
+        gamma: float,
+        a1: float,
+        a2: float | None,
+        **kw: object,
+    ) -> object:
         from consensus_verify.certificate import Certificate, check_definite
 
         self.cert_calls.append((np.asarray(K).tolist(), gamma, a1, a2, kw))
         c = Certificate()
-        c.add(check_definite(np.array([[1.0 if math.log(a1) <= self.cert_max else -1.0]]), "stand-in", sense="pos"))
+        c.add(
+            check_definite(
+                np.array([[1.0 if math.log(a1) <= self.cert_max else -1.0]]),
+                "stand-in",
+                sense="pos",
+            )
+        )
         return c
 
     def install(self, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -312,8 +328,15 @@ def test_refine_gain_alternation_follows_the_improving_gains(monkeypatch, proble
         assert _c(k) - 1e-6 * 1.1 * abs(_c(k)) <= math.log(a) <= _c(k)
     assert r.K.tolist() == [[0.8]] and r.alpha_2 is None
     a_best = r.history[-1][1]
-    assert r.alpha_1 == pytest.approx(math.exp(math.log(a_best) * 0.999), rel=1e-14) and r.rate == r.alpha_1
-    assert r.gamma == pytest.approx(2.0 * 1.001, rel=1e-14) and r.supply_scale == 0.3 and r.P.tolist() == [[0.8]]
+    assert (
+        r.alpha_1 == pytest.approx(math.exp(math.log(a_best) * 0.999), rel=1e-14)
+        and r.rate == r.alpha_1
+    )
+    assert (
+        r.gamma == pytest.approx(2.0 * 1.001, rel=1e-14)
+        and r.supply_scale == 0.3
+        and r.P.tolist() == [[0.8]]
+    )
     ((Kc, gc, a1c, a2c, kw),) = st.cert_calls
     assert Kc == [[0.8]] and gc == r.gamma and a1c == r.alpha_1 and a2c is None
     assert kw == {"mode": "MS", "supply_scale": 0.3, "n_grid": 7} and r.certificate.valid
@@ -337,7 +360,10 @@ def test_refine_gain_stops_when_the_rate_stalls_and_backs_off_further(monkeypatc
         assert r2.alpha_1 == pytest.approx(math.exp(math.log(a_best) * bo), rel=1e-14)
         assert len(st2.cert_calls) == {0.99: 2, 0.95: 3, 0.9: 4}[bo]
     _Stubs(flat=True, cert_max=0.0).install(monkeypatch)
-    with pytest.raises(InfeasibleError, match=r"fixed-gain LMI \(R\.1\): the solver point failed the certificate: \['stand-in"):
+    with pytest.raises(
+        InfeasibleError,
+        match=r"fixed-gain LMI \(R\.1\): the solver point failed the certificate: \['stand-in",
+    ):
         refine_gain(problem, [[0.2]], None, mode="MS", iterations=0)
     _Stubs(flat=True, margin_ok=False).install(monkeypatch)
     with pytest.raises(InfeasibleError, match=r"no margin at the backed-off rate \(0\.000e\+00\)"):
@@ -352,10 +378,17 @@ def test_refine_gain_below_rate_one_and_refusals(monkeypatch, problem):
     r = refine_gain(problem, [[0.1]], None, mode="MS", iterations=0, rtol=1e-6)  # _c(0.1) = -0.31
     a_best = r.history[0][1]
     assert a_best < 1 and r.alpha_1 == pytest.approx(a_best * 0.999, rel=1e-14)
-    with pytest.raises(InfeasibleError, match=r"infeasible for the given gain at every alpha_1 tried \(alpha_2 = None\)"):
-        refine_gain(problem, [[-3.0]], None, mode="MS", iterations=0)  # _c(-3) = -15.5: beyond 8 steps down
+    with pytest.raises(
+        InfeasibleError,
+        match=r"infeasible for the given gain at every alpha_1 tried \(alpha_2 = None\)",
+    ):
+        refine_gain(
+            problem, [[-3.0]], None, mode="MS", iterations=0
+        )  # _c(-3) = -15.5: beyond 8 steps down
     for bad in (-1, 1.5):
-        with pytest.raises(ValueError, match=f"iterations must be a non-negative integer, got {bad}"):
+        with pytest.raises(
+            ValueError, match=f"iterations must be a non-negative integer, got {bad}"
+        ):
             refine_gain(problem, [[0.2]], None, iterations=bad)  # type: ignore[arg-type]
 
 
@@ -370,7 +403,11 @@ def test_best_rate_fixed_gain_finds_the_best_alpha_2(monkeypatch, problem):
     for steps in (0, 4):
         rate, a1, a2 = best_rate_fixed_gain(problem, [[1.0]], grid, golden_steps=steps)
         assert rate == pytest.approx(a1**0.6 * a2**0.4, rel=1e-14)
-        assert 0.5 - 4 * (math.log(a2) + 0.3) ** 2 - 1.1e-4 * 0.5 <= math.log(a1) <= 0.5 - 4 * (math.log(a2) + 0.3) ** 2
+        assert (
+            0.5 - 4 * (math.log(a2) + 0.3) ** 2 - 1.1e-4 * 0.5
+            <= math.log(a1)
+            <= 0.5 - 4 * (math.log(a2) + 0.3) ** 2
+        )
         if steps == 0:
             assert a2 == 0.8  # log 0.8 = -0.223, the grid point nearest -0.2167
         else:
@@ -379,7 +416,7 @@ def test_best_rate_fixed_gain_finds_the_best_alpha_2(monkeypatch, problem):
     rate, a1, a2 = best_rate_fixed_gain(problem, [[1.0]], grid)
     lb = 0.5 - 4 * (math.log(a2) + 0.3) ** 2
     assert lb - 1.1e-4 * abs(lb) <= math.log(a1) <= lb and abs(math.log(a2) + 0.2167) < 0.02
-    assert best_rate_fixed_gain(problem, [[-3.0]], grid) [0] == 0.0  # nothing feasible: rate 0
+    assert best_rate_fixed_gain(problem, [[-3.0]], grid)[0] == 0.0  # nothing feasible: rate 0
     with pytest.raises(ValueError, match="alpha2_grid is empty"):
         best_rate_fixed_gain(problem, [[1.0]], [])
     with pytest.raises(ValueError, match="alpha_2"):
@@ -436,7 +473,11 @@ def _blocks(problem, mode, Kh):
     ucl = problem.uncertain_loop(input_normalisation(problem)[0])
     psi1, psi2 = ucl.psi1_nominal(Kh), ucl.psi2(Kh)
     if mode == "MS":
-        return [(math.sqrt(problem.eta), psi1, True), (math.sqrt(1 - problem.eta), psi2, False)], psi2, ucl
+        return (
+            [(math.sqrt(problem.eta), psi1, True), (math.sqrt(1 - problem.eta), psi2, False)],
+            psi2,
+            ucl,
+        )
     return [(1.0, psi1, True)], psi2, ucl
 
 
@@ -460,7 +501,11 @@ def test_fixed_gain_lmi_point_reassembled_has_the_reported_margin(problem, mode,
     blocks, psi2, ucl = _blocks(problem, mode, Kh)
     P, d, s, h = (np.asarray(v.value, dtype=float) for v in (lmi.P, lmi.delta, lmi.s, lmi.h))
     P = (P + P.T) / 2
-    lm = [_lmax(_schur_lmi(problem, P, alphas[0] ** -2, s, h, blocks, ("R1", float(d), ucl.Ebar_of(Kh))))]
+    lm = [
+        _lmax(
+            _schur_lmi(problem, P, alphas[0] ** -2, s, h, blocks, ("R1", float(d), ucl.Ebar_of(Kh)))
+        )
+    ]
     if mode == "ADS":
         lm.append(_lmax(_schur_lmi(problem, P, alphas[1] ** -2, s, h, [(1.0, psi2, False)], None)))
     assert max(lm) == pytest.approx(-t, abs=SOLVER_ATOL) and t > lmi.mu
@@ -470,7 +515,14 @@ def test_fixed_gain_lmi_point_reassembled_has_the_reported_margin(problem, mode,
     assert go == pytest.approx(math.sqrt(float(h) / float(s)), rel=1e-12)
     # a wrong gain in the re-assembly is seen (the check can fail)
     bad, _, _ = _blocks(problem, mode, 1.5 * Kh)
-    assert _lmax(_schur_lmi(problem, P, alphas[0] ** -2, s, h, bad, ("R1", float(d), ucl.Ebar_of(1.5 * Kh)))) > -t + 1e-3
+    assert (
+        _lmax(
+            _schur_lmi(
+                problem, P, alphas[0] ** -2, s, h, bad, ("R1", float(d), ucl.Ebar_of(1.5 * Kh))
+            )
+        )
+        > -t + 1e-3
+    )
 
 
 # the reproducer's P is a mean-square Lyapunov matrix for some gain only at alpha_ms < 1
@@ -495,10 +547,20 @@ def test_fixed_lyapunov_lmi_point_reassembled_has_the_reported_margin(problem, m
         lm.append(_lmax(_schur_lmi(problem, Ph, alphas[1] ** -2, s, h, [(1.0, psi2, False)], None)))
     assert max(lm) == pytest.approx(-t, abs=SOLVER_ATOL) and t > lmi.mu and lmi.feasible(*alphas)
     assert np.allclose(lmi.gain(), Kh / su[:, None], rtol=1e-14)
-    assert np.linalg.norm(Kh) <= 1e4 * (1 + 1e-9) and problem.T * 1e-7 * (1 - 1e-6) <= s <= problem.T * (1 + 1e-9)
+    assert np.linalg.norm(Kh) <= 1e4 * (1 + 1e-9) and problem.T * 1e-7 * (
+        1 - 1e-6
+    ) <= s <= problem.T * (1 + 1e-9)
     # the gain is certified with that P (rescaled to the LMI's supply scale s)
-    cert = certify(problem, lmi.gain(), Wc.T @ Ph @ Wc, math.sqrt(h / s) * 1.001, *alphas, mode=mode,
-                   supply_scale=s, n_grid=11)
+    cert = certify(
+        problem,
+        lmi.gain(),
+        Wc.T @ Ph @ Wc,
+        math.sqrt(h / s) * 1.001,
+        *alphas,
+        mode=mode,
+        supply_scale=s,
+        n_grid=11,
+    )
     assert all(c.passed for c in cert.checks), cert.failures()
     with pytest.raises(ValueError, match="alpha_2 is required for mode='ADS'"):
         FixedLyapunovLMI(problem, P0).margin_at(1.1)

@@ -1320,18 +1320,31 @@ def test_refinement_start_backs_off_further_when_the_dilated_solve_fails(
 def test_problem_fields_and_delay_case() -> None:
     """create() stores the data as given, B_lambda = -lam B, the fractional range per case."""
     A, B = np.array([[0.0, 1.0], [0.0, -2.0]]), np.array([[0.0], [3.0]])
-    pa = SampledConsensusProblem.create(A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.05, 0.15), 0.7)
+    pa = SampledConsensusProblem.create(
+        A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.05, 0.15), 0.7
+    )
     assert np.array_equal(pa.A, A) and np.array_equal(pa.B, B) and pa.lam == 2.5 and pa.T == 0.2
     assert pa.C.tolist() == [[1.0, 0.0]] and pa.G.tolist() == [[1.0], [0.0]] and pa.eta == 0.7
     assert (pa.m, pa.tau_range, pa.frac_range) == (1, (0.05, 0.15), (0.05, 0.15))
     assert (pa.n_states, pa.n_inputs, pa.form, pa.form_options) == (2, 1, "centred", {})
     assert np.array_equal(pa.B_lambda, -2.5 * B)
-    pb = SampledConsensusProblem.create(A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.45, 0.55), 0.7, case="B")
+    pb = SampledConsensusProblem.create(
+        A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.45, 0.55), 0.7, case="B"
+    )
     assert pb.m == 3 and pb.frac_range == pytest.approx((0.05, 0.15), abs=1e-15)
-    with pytest.raises(ValueError, match=r"case A needs 0 <= tau <= T = 0\.2; tau_range = \(0\.45, 0\.55\) is a long delay \(m = 3\)"):
-        SampledConsensusProblem.create(A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.45, 0.55), 0.7, case="A")
-    with pytest.raises(ValueError, match=r"case B needs .*tau_range = \(0\.05, 0\.15\) lies in \[0, T = 0\.2\]"):
-        SampledConsensusProblem.create(A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.05, 0.15), 0.7, case="B")
+    with pytest.raises(
+        ValueError,
+        match=r"case A needs 0 <= tau <= T = 0\.2; tau_range = \(0\.45, 0\.55\) is a long delay \(m = 3\)",
+    ):
+        SampledConsensusProblem.create(
+            A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.45, 0.55), 0.7, case="A"
+        )
+    with pytest.raises(
+        ValueError, match=r"case B needs .*tau_range = \(0\.05, 0\.15\) lies in \[0, T = 0\.2\]"
+    ):
+        SampledConsensusProblem.create(
+            A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.05, 0.15), 0.7, case="B"
+        )
 
 
 @pytest.mark.parametrize(
@@ -1349,8 +1362,16 @@ def test_problem_fields_and_delay_case() -> None:
 )
 def test_problem_create_refuses_bad_data(kw: dict, match: str) -> None:
     """Every datum is validated when the problem is built, the error naming it."""
-    args = dict(A=[[0.0, 1.0], [0.0, -2.0]], B=[[0.0], [3.0]], C=[[1.0, 0.0]], G=[[1.0], [0.0]], lam=2.5,
-                T=0.2, tau_range=(0.05, 0.15), eta=0.7)
+    args = dict(
+        A=[[0.0, 1.0], [0.0, -2.0]],
+        B=[[0.0], [3.0]],
+        C=[[1.0, 0.0]],
+        G=[[1.0], [0.0]],
+        lam=2.5,
+        T=0.2,
+        tau_range=(0.05, 0.15),
+        eta=0.7,
+    )
     form = kw.pop("form", "centred")
     args.update(kw)
     with pytest.raises(ValueError, match=match):
@@ -1364,7 +1385,11 @@ def test_problem_discretization_and_modes_are_the_library_maps() -> None:
     from consensus_verify.closed_loop import closed_loop_modes
     from consensus_verify.sampled import discretize_delayed
 
-    A, B, G = np.array([[0.0, 1.0], [0.0, -2.0]]), np.array([[0.0], [3.0]]), np.array([[1.0], [0.0]])
+    A, B, G = (
+        np.array([[0.0, 1.0], [0.0, -2.0]]),
+        np.array([[0.0], [3.0]]),
+        np.array([[1.0], [0.0]]),
+    )
     for rng, m in (((0.05, 0.15), 1), ((0.25, 0.35), 2)):
         prob = SampledConsensusProblem.create(A, B, [[1.0, 0.0]], G, 2.5, 0.2, rng, 0.7)
         lo, hi = prob.frac_range
@@ -1373,13 +1398,19 @@ def test_problem_discretization_and_modes_are_the_library_maps() -> None:
             ref = discretize_delayed(A, -2.5 * B, 0.2, t, G)
             for f in ("Ad", "B0", "B1", "BT", "Gd"):
                 assert np.array_equal(getattr(d, f), getattr(ref, f)), f
-            assert d.m == m and d.tau == pytest.approx((m - 1) * 0.2 + t, abs=1e-15) and d.tau_frac == t
+            assert (
+                d.m == m
+                and d.tau == pytest.approx((m - 1) * 0.2 + t, abs=1e-15)
+                and d.tau_frac == t
+            )
             K = np.array([[0.3, -0.2]])
             md, mr = prob.modes(K, t), closed_loop_modes(ref if m == 1 else d, K, prob.C)
             assert np.array_equal(md.psi1, mr.psi1) and np.array_equal(md.psi2, mr.psi2)
         prob.discretization(hi + 0.5e-12 * 0.2)  # within the rounding allowance
         for bad in (hi + 2e-12 * 0.2, lo - 2e-12 * 0.2):
-            with pytest.raises(ValueError, match=r"tau_frac = .* lies outside the fractional range"):
+            with pytest.raises(
+                ValueError, match=r"tau_frac = .* lies outside the fractional range"
+            ):
                 prob.discretization(bad)
 
 
@@ -1396,8 +1427,17 @@ def test_problem_tau_grid_and_input_normalisation() -> None:
     su, Wc = input_normalisation(prob)
     assert su.tolist() == [7.5, 2.5]  # column norms of -2.5 B: 2.5 * 3 and 2.5 * 1
     assert np.array_equal(Wc, np.diag([1.0, 1.0, 7.5, 2.5, 7.5, 2.5]))  # m = 2: two input blocks
-    zero = SampledConsensusProblem.create(A, np.array([[0.0, 1.0], [0.0, 1.0]]), np.eye(2), np.eye(2), 1.0, 0.2,
-                                          (0.05, 0.15), 0.7, form="generic")
+    zero = SampledConsensusProblem.create(
+        A,
+        np.array([[0.0, 1.0], [0.0, 1.0]]),
+        np.eye(2),
+        np.eye(2),
+        1.0,
+        0.2,
+        (0.05, 0.15),
+        0.7,
+        form="generic",
+    )
     with pytest.raises(ValueError, match="B has a zero column"):
         input_normalisation(zero)
 
@@ -1408,10 +1448,14 @@ def test_problem_uncertain_loop_scales_the_inputs() -> None:
     from consensus_verify.uncertainty import delay_uncertainty
 
     A, B = np.array([[0.0, 1.0], [0.0, -2.0]]), np.array([[0.0], [3.0]])
-    prob = SampledConsensusProblem.create(A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.05, 0.15), 0.7)
+    prob = SampledConsensusProblem.create(
+        A, B, [[1.0, 0.0]], [[1.0], [0.0]], 2.5, 0.2, (0.05, 0.15), 0.7
+    )
     plain, scaled = prob.uncertain_loop(), prob.uncertain_loop(np.array([4.0]))
     ref = delay_uncertainty(A, -2.5 * B / 4.0, 0.2, (0.05, 0.15), form="centred")
-    assert np.allclose(scaled.unc.B0bar, ref.B0bar, rtol=1e-14, atol=0) and np.allclose(scaled.unc.E, ref.E, rtol=1e-14)
+    assert np.allclose(scaled.unc.B0bar, ref.B0bar, rtol=1e-14, atol=0) and np.allclose(
+        scaled.unc.E, ref.E, rtol=1e-14
+    )
     assert np.allclose(scaled.unc.B0bar * 4.0, plain.unc.B0bar, rtol=1e-14, atol=1e-300)
     assert np.allclose(scaled.unc.D, plain.unc.D, rtol=1e-14)
     assert scaled.Gtil is not None and plain.Ctil is not None and scaled.dim == plain.dim == 3
@@ -1433,7 +1477,9 @@ def test_check_stabilisable_at_its_boundaries() -> None:
     w = 3.0
     osc = np.array([[0.0, w], [-w, 0.0]])
     check_stabilisable(osc, B, T=1.0)
-    with pytest.raises(ValueError, match=r"sampled pair \(A_d, B_T\) at T = 2\.094.* \(pathological sampling\)"):
+    with pytest.raises(
+        ValueError, match=r"sampled pair \(A_d, B_T\) at T = 2\.094.* \(pathological sampling\)"
+    ):
         check_stabilisable(osc, B, T=2 * math.pi / w)
     with pytest.raises(ValueError, match="B must have 2 rows"):
         check_stabilisable(osc, np.ones((3, 1)))
@@ -1447,11 +1493,20 @@ def test_check_stabilisable_at_its_boundaries() -> None:
 def _scalar(case: str) -> SampledConsensusProblem:
     """x' = -x + u + xi, y = x, lambda = 1, T = 0.5 (N = 2 in case A): solves take ~0.1 s."""
     rng = (0.1, 0.45) if case == "A" else (0.6, 0.9)
-    return SampledConsensusProblem.create([[-1.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, 0.5, rng, 0.6, case=case)  # type: ignore[arg-type]
+    return SampledConsensusProblem.create(
+        [[-1.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, 0.5, rng, 0.6, case=case
+    )  # type: ignore[arg-type]
 
 
-def _paper_margins(prob: SampledConsensusProblem, K: np.ndarray, X: np.ndarray, a1: float, a2: float,
-                   gamma: float, s: float) -> list[float]:
+def _paper_margins(
+    prob: SampledConsensusProblem,
+    K: np.ndarray,
+    X: np.ndarray,
+    a1: float,
+    a2: float,
+    gamma: float,
+    s: float,
+) -> list[float]:
     """-lambda_max of (E.1) in the paper's coordinates [z; zbar], P~ = diag(P, P), P = X^-1, at
     the 21 delays of the certificate and for S2 (assembled here from case_a_modes)."""
     P = np.linalg.inv((X + X.T) / 2)
@@ -1473,24 +1528,41 @@ def test_paper_theorem_point_satisfies_e1_at_every_delay() -> None:
     prob = _scalar("A")
     a1, a2 = 0.6, 0.9
     res = paper_theorem_lmi(prob, a1, a2, gamma=2.0)
-    assert res.status == "optimal" and res.K is not None and res.X is not None and res.certificate is not None
-    assert (res.alpha_1, res.alpha_2) == (a1, a2) and res.rate == pytest.approx(a1**0.6 * a2**0.4, rel=1e-14)
+    assert (
+        res.status == "optimal"
+        and res.K is not None
+        and res.X is not None
+        and res.certificate is not None
+    )
+    assert (res.alpha_1, res.alpha_2) == (a1, a2) and res.rate == pytest.approx(
+        a1**0.6 * a2**0.4, rel=1e-14
+    )
     want = _paper_margins(prob, res.K, res.X, a1, a2, 2.0, prob.T)
     got = [c.margin for c in res.certificate.checks]
     assert got == pytest.approx(want, abs=1e-12) and min(got) > 0
     assert [c.name for c in res.certificate.checks][-1] == "paper S2 (E.1)"
-    assert res.certificate.failures() == [f for f in res.certificate.failures() if f.startswith("alpha_1^eta")]
+    assert res.certificate.failures() == [
+        f for f in res.certificate.failures() if f.startswith("alpha_1^eta")
+    ]
     assert len(res.certificate.failures()) == 1 and not res.feasible and len(res.reports) == 2
     assert res.max_margin > 1e-6
     free = paper_theorem_lmi(prob, a1, a2)
-    assert free.status == "optimal" and free.max_margin > res.max_margin + 1e-3  # gamma free: more room
+    assert (
+        free.status == "optimal" and free.max_margin > res.max_margin + 1e-3
+    )  # gamma free: more room
     # supply scale given: the certificate uses it (margins recomputed with s = 0.1)
     s01 = paper_theorem_lmi(prob, a1, a2, gamma=2.0, supply_scale=0.1)
     assert s01.K is not None and s01.X is not None and s01.certificate is not None
     assert [c.margin for c in s01.certificate.checks] == pytest.approx(
-        _paper_margins(prob, s01.K, s01.X, a1, a2, 2.0, 0.1), abs=1e-12)
+        _paper_margins(prob, s01.K, s01.X, a1, a2, 2.0, 0.1), abs=1e-12
+    )
     small = paper_theorem_lmi(prob, a1, a2, gamma=0.3)
-    assert small.status == "infeasible" and small.K is None and small.X is None and small.certificate is None
+    assert (
+        small.status == "infeasible"
+        and small.K is None
+        and small.X is None
+        and small.certificate is None
+    )
     assert small.max_margin < 0 and not small.feasible and len(small.reports) == 1
 
 
@@ -1498,15 +1570,26 @@ def test_paper_theorem_refuses_bad_input() -> None:
     prob = _scalar("A")
     with pytest.raises(ValueError, match=r"case A \(m = 1\)"):
         paper_theorem_lmi(_scalar("B"), 0.6, 0.9)
-    for kw, name in ((dict(alpha_1=-0.6), "alpha_1"), (dict(alpha_2=0.0), "alpha_2"), (dict(gamma=-1.0), "gamma"),
-                     (dict(supply_scale=0.0), "supply_scale")):
+    for kw, name in (
+        (dict(alpha_1=-0.6), "alpha_1"),
+        (dict(alpha_2=0.0), "alpha_2"),
+        (dict(gamma=-1.0), "gamma"),
+        (dict(supply_scale=0.0), "supply_scale"),
+    ):
         args = dict(alpha_1=0.6, alpha_2=0.9) | kw
         with pytest.raises(ValueError, match=f"^{name} must be"):
             paper_theorem_lmi(prob, **args)  # type: ignore[arg-type]
 
 
-def _theorem2_margins(prob: SampledConsensusProblem, Kbar: np.ndarray, P: np.ndarray, a1: float, a2: float,
-                      gamma: float, n_grid: int) -> list[float]:
+def _theorem2_margins(
+    prob: SampledConsensusProblem,
+    Kbar: np.ndarray,
+    P: np.ndarray,
+    a1: float,
+    a2: float,
+    gamma: float,
+    n_grid: int,
+) -> list[float]:
     """(E.1) margins of (Kbar, P) at the TRUE Psi1(tau) = H1 + B1 Kbar + Dbar F(tau) Ebar (and S2),
     scaled as documented: P / ||P||, s / ||P||, divided by T."""
     ucl = prob.uncertain_loop()
@@ -1514,9 +1597,15 @@ def _theorem2_margins(prob: SampledConsensusProblem, Kbar: np.ndarray, P: np.nda
     out = []
     for t in prob.tau_grid(n_grid):
         psi1 = ucl.H1 + ucl.B1bar @ Kbar + ucl.Dbar @ ucl.unc.F(float(t)) @ ucl.Ebar
-        out.append(-_lmax(pform_inequality(psi1, ucl.Gtil, ucl.Ctil, P / pn, a1**-2, gamma, prob.T / pn)) / prob.T)
+        out.append(
+            -_lmax(pform_inequality(psi1, ucl.Gtil, ucl.Ctil, P / pn, a1**-2, gamma, prob.T / pn))
+            / prob.T
+        )
     psi2 = ucl.H2 + ucl.B2bar @ Kbar
-    out.append(-_lmax(pform_inequality(psi2, ucl.Gtil, ucl.Ctil, P / pn, a2**-2, gamma, prob.T / pn)) / prob.T)
+    out.append(
+        -_lmax(pform_inequality(psi2, ucl.Gtil, ucl.Ctil, P / pn, a2**-2, gamma, prob.T / pn))
+        / prob.T
+    )
     return out
 
 
@@ -1531,7 +1620,12 @@ def test_paper_theorem2_point_satisfies_e1_at_every_delay(structured: bool) -> N
     prob = _scalar("B")
     a1, a2 = 0.9, 0.95
     res = paper_theorem2_lmi(prob, a1, a2, structured=structured, n_grid=4)
-    assert res.status == "optimal" and res.Kbar is not None and res.P is not None and res.certificate is not None
+    assert (
+        res.status == "optimal"
+        and res.Kbar is not None
+        and res.P is not None
+        and res.certificate is not None
+    )
     assert res.gamma is not None and res.max_margin > 1e-6
     want = _theorem2_margins(prob, res.Kbar, res.P, a1, a2, res.gamma, 4)
     got = [c.margin for c in res.certificate.checks]
@@ -1544,8 +1638,15 @@ def test_paper_theorem2_point_satisfies_e1_at_every_delay(structured: bool) -> N
         assert np.all(res.Kbar[:, n:] == 0.0) and res.past_input_ratio == 0.0
     else:
         assert res.past_input_ratio == pytest.approx(ratio, rel=1e-12) and ratio > 0.1
-    bad = paper_theorem2_lmi(prob, 3.0, 3.0, structured=structured, n_grid=4)  # a decay factor 1/3 per step
-    assert bad.status != "optimal" and bad.Kbar is None and bad.certificate is None and bad.gamma is None
+    bad = paper_theorem2_lmi(
+        prob, 3.0, 3.0, structured=structured, n_grid=4
+    )  # a decay factor 1/3 per step
+    assert (
+        bad.status != "optimal"
+        and bad.Kbar is None
+        and bad.certificate is None
+        and bad.gamma is None
+    )
     assert bad.max_margin < 0 and bad.past_input_ratio is None
 
 
@@ -1603,13 +1704,19 @@ def _dilated_lmis(prob: SampledConsensusProblem, sol: object, mode: str) -> list
         e = prob.eta
         return [lmi(a1, [(math.sqrt(e), psi1, True), (math.sqrt(1 - e), psi2, False)], True)]
     k_in_psi2 = bool(np.any(ucl.B2bar != 0))
-    return [lmi(a1, [(1.0, psi1, True)], True),
-            lmi(sol.alpha_2**-2, [(1.0, psi2 if k_in_psi2 else ucl.H2, False)], k_in_psi2)]  # type: ignore[attr-defined]
+    return [
+        lmi(a1, [(1.0, psi1, True)], True),
+        lmi(sol.alpha_2**-2, [(1.0, psi2 if k_in_psi2 else ucl.H2, False)], k_in_psi2),
+    ]  # type: ignore[attr-defined]
 
 
-@pytest.mark.parametrize(("case", "mode", "alphas"), [("A", "ADS", (1.05, 0.9)), ("B", "ADS", (1.02, 0.95)),
-                                                      ("A", "MS", (1.05, None))])
-def test_dilated_solution_reassembled_has_the_reported_margin(case: str, mode: str, alphas: tuple) -> None:
+@pytest.mark.parametrize(
+    ("case", "mode", "alphas"),
+    [("A", "ADS", (1.05, 0.9)), ("B", "ADS", (1.02, 0.95)), ("A", "MS", (1.05, None))],
+)
+def test_dilated_solution_reassembled_has_the_reported_margin(
+    case: str, mode: str, alphas: tuple
+) -> None:
     """The returned (K, X, G, epsilon, gamma) satisfy the LMIs of the docstring, re-assembled in
     numpy: every one has lambda_min >= the reported margin, the smallest equals it (the max-margin
     optimum; Clarabel's accuracy ~1e-8 on these O(1) blocks, 1e-6 allowed); P = X^-1; gamma is
@@ -1624,7 +1731,9 @@ def test_dilated_solution_reassembled_has_the_reported_margin(case: str, mode: s
     assert np.array_equal(sol.X, sol.X.T) and np.array_equal(sol.P, sol.P.T)
     n = prob.n_states
     assert np.all(sol.G[:n, n:] == 0.0)
-    assert sol.gamma == pytest.approx(1.05 * sol.gamma_min, rel=1e-14) and sol.gamma_method == "direct"
+    assert (
+        sol.gamma == pytest.approx(1.05 * sol.gamma_min, rel=1e-14) and sol.gamma_method == "direct"
+    )
     assert (sol.alpha_1, sol.alpha_2) == alphas and sol.epsilon > 0
     assert [r.status for r in sol.reports] == ["optimal", "optimal"]
     # every matrix inequality of the certificate passes (eq. (16) is not asked: rate < 1 here)
@@ -1634,8 +1743,10 @@ def test_dilated_solution_reassembled_has_the_reported_margin(case: str, mode: s
     assert min(_lmin(M) for M in _dilated_lmis(prob, sol, mode)) < sol.margin - 1e-4
 
 
-@pytest.mark.parametrize(("case", "mode", "a"), [("A", "ADS", (1.05, 0.9)), ("B", "ADS", (1.02, 0.95)),
-                                               ("A", "MS", (1.05, None))])
+@pytest.mark.parametrize(
+    ("case", "mode", "a"),
+    [("A", "ADS", (1.05, 0.9)), ("B", "ADS", (1.02, 0.95)), ("A", "MS", (1.05, None))],
+)
 def test_dilated_gamma_min_is_the_lmi_boundary(case: str, mode: str, a: tuple) -> None:
     """gamma_min (direct minimisation) is where the max-margin problem at fixed gamma crosses mu:
     1e-4 above it the margin exceeds mu, 1e-4 below it does not (the margin moves by ~2e-5 there,
@@ -1647,7 +1758,9 @@ def test_dilated_gamma_min_is_the_lmi_boundary(case: str, mode: str, a: tuple) -
     assert bld.margin_at(*a, gamma=g_min * (1 - 1e-4)) <= bld.mu
 
 
-def test_dilated_bisection_fallback_agrees_with_the_direct_minimum(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_dilated_bisection_fallback_agrees_with_the_direct_minimum(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     """The bisection fallback (taken when the direct minimisation is inaccurate) finds the direct
     gamma_min to its relative tolerance 1e-4 (plus the solvers' ~1e-6); infeasible rates raise."""
     prob = _scalar("A")
@@ -1659,9 +1772,13 @@ def test_dilated_bisection_fallback_agrees_with_the_direct_minimum(monkeypatch: 
 
     real = dilated.SampledHinfSynthesis._solve
 
-    def inaccurate(self: SampledHinfSynthesis, prob_: object, what: str, solver: str | None = None) -> object:
+    def inaccurate(
+        self: SampledHinfSynthesis, prob_: object, what: str, solver: str | None = None
+    ) -> object:
         if prob_ is self._p_gamma:
-            raise SynthesisError("minimise gamma^2: solver CLARABEL returned status 'optimal_inaccurate'")
+            raise SynthesisError(
+                "minimise gamma^2: solver CLARABEL returned status 'optimal_inaccurate'"
+            )
         return real(self, prob_, what, solver)
 
     monkeypatch.setattr(dilated.SampledHinfSynthesis, "_solve", inaccurate)
@@ -1670,7 +1787,9 @@ def test_dilated_bisection_fallback_agrees_with_the_direct_minimum(monkeypatch: 
     assert g_bis >= g_min * (1 - 1e-6) and g_bis <= g_min * (1 + 2e-4)
     sol = bld.solve(*a)
     assert sol.gamma_method == "bisection" and sol.gamma == pytest.approx(1.05 * g_bis, rel=1e-12)
-    with pytest.raises(InfeasibleError, match=r"no margin at these rates \(t\* = .*\); this does not show"):
+    with pytest.raises(
+        InfeasibleError, match=r"no margin at these rates \(t\* = .*\); this does not show"
+    ):
         bld.minimal_gamma(3.0, 0.9)
 
 
@@ -1683,12 +1802,24 @@ def test_dilated_builder_refuses_bad_input() -> None:
         SampledHinfSynthesis(prob, mode="XX")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="gamma_backoff must be >= 1, got 0.9"):
         SampledHinfSynthesis(prob, gamma_backoff=0.9)
-    for kw, name in ((dict(margin=0.0), "margin"), (dict(supply_scale=-1.0), "supply_scale"),
-                     (dict(gamma_backoff=-1.0), "gamma_backoff")):
+    for kw, name in (
+        (dict(margin=0.0), "margin"),
+        (dict(supply_scale=-1.0), "supply_scale"),
+        (dict(gamma_backoff=-1.0), "gamma_backoff"),
+    ):
         with pytest.raises(ValueError, match=f"^{name} must be"):
             SampledHinfSynthesis(prob, **kw)  # type: ignore[arg-type]
-    unstab = SampledConsensusProblem.create(np.diag([1.0, -1.0]), [[0.0], [1.0]], np.eye(2), np.eye(2), 1.0, 0.1,
-                                            (0.0, 0.1), 0.9, form="generic")
+    unstab = SampledConsensusProblem.create(
+        np.diag([1.0, -1.0]),
+        [[0.0], [1.0]],
+        np.eye(2),
+        np.eye(2),
+        1.0,
+        0.1,
+        (0.0, 0.1),
+        0.9,
+        form="generic",
+    )
     with pytest.raises(ValueError, match="not stabilisable"):
         SampledHinfSynthesis(unstab)
     bld = SampledHinfSynthesis(prob)
@@ -1741,16 +1872,30 @@ def test_synthesize_case_a_and_b_pass_their_options_through() -> None:
     from consensus_verify.synthesis.sampled_hinf import synthesize_case_a, synthesize_case_b
 
     data = ([[-1.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, 0.5)
-    ra = synthesize_case_a(*data, (0.1, 0.45), 0.6, alphas=(1.3, 0.95), n_grid=5, gamma_backoff=1.2,
-                           form="generic")
+    ra = synthesize_case_a(
+        *data, (0.1, 0.45), 0.6, alphas=(1.3, 0.95), n_grid=5, gamma_backoff=1.2, form="generic"
+    )
     assert (ra.alpha_1, ra.alpha_2, ra.m, ra.mode) == (1.3, 0.95, 1, "ADS") and ra.certificate.valid
-    assert ra.problem.form == "generic" and ra.problem.tau_range == (0.1, 0.45) and ra.problem.eta == 0.6
+    assert (
+        ra.problem.form == "generic"
+        and ra.problem.tau_range == (0.1, 0.45)
+        and ra.problem.eta == 0.6
+    )
     assert sum(c.name.startswith("S1 dissipation") for c in ra.certificate.checks) == 5
     assert ra.gamma == pytest.approx(1.2 * ra.gamma_min, rel=1e-14)
-    rb = synthesize_case_b(*data, (0.6, 0.9), 0.6, alphas=1.02, mode="MS", n_grid=4,
-                           form_options={"zero_eigenvalues": "centred"})
+    rb = synthesize_case_b(
+        *data,
+        (0.6, 0.9),
+        0.6,
+        alphas=1.02,
+        mode="MS",
+        n_grid=4,
+        form_options={"zero_eigenvalues": "centred"},
+    )
     assert (rb.alpha_1, rb.alpha_2, rb.m, rb.mode) == (1.02, None, 2, "MS") and rb.certificate.valid
-    assert rb.problem.form_options == {"zero_eigenvalues": "centred"} and rb.problem.frac_range == pytest.approx((0.1, 0.4))
+    assert rb.problem.form_options == {
+        "zero_eigenvalues": "centred"
+    } and rb.problem.frac_range == pytest.approx((0.1, 0.4))
     assert sum(c.name.startswith("mean-square dissipation") for c in rb.certificate.checks) == 4
     assert rb.gamma == pytest.approx(1.05 * rb.gamma_min, rel=1e-14)
     assert rb.ms_radius is not None and rb.ms_radius < 1 and "MS m=2" in rb.summary()
