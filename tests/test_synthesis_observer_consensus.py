@@ -1635,3 +1635,30 @@ def test_gain_factorisation_boundaries() -> None:
         ValueError, match=r"^the Laplacian has 2 zero eigenvalues; consensus needs exactly one"
     ):
         consensus_spectral_abscissa([[0.0]], [[1.0]], [[1.0]], graphs.laplacian(adj))
+
+
+def test_synthesis_certificates_use_the_callers_tol() -> None:
+    """A tol passed to the synthesis functions is the threshold of every check they certify (scalar
+    cases, milliseconds): the observer designs' (14), Gamma, Q, Q - I checks, and the controller's
+    (45) and S > 0 checks; its (15) check uses tol / ||S||^2 (floored at 1e-12 ||LHS||)."""
+    one, tol = (
+        [[1.0]],
+        1e-4,
+    )  # below the 1e-3 margins these designs have, far above the default 1e-7
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        designs = [
+            synthesize_observer(one, one, one, 1.0, tol=tol),
+            certify_observer_gain(one, one, one, [[3.0]], 1.0, tol=tol),
+            bounded_real_certificate(one, one, one, [[3.0]], 1.0, tol=tol),
+        ]
+    for d in designs:
+        assert [c.tol for c in d.certificate.checks] == [tol] * 4
+    dc = ControllerLMIData(kappa=0.0, zeta_max=1.0, zeta_min=1.0, Lambda=1.0, U=0.5)
+    des = synthesize_controller([[-1.0]], [[1.0]], [[0.0]], dc, 0.3, tol=tol)
+    tols = {c.name: c.tol for c in des.certificate.checks}
+    assert tols["(45) congruence"] == tol and tols["S > 0"] == tol
+    lhs = abs(condition15_matrix([[-1.0]], [[1.0]], [[0.0]], des.P, dc)[0, 0])
+    expected = max(tol / max(1.0, des.S[0, 0]) ** 2, 1e-12 * max(1.0, lhs))
+    assert tols["(15) LHS + theta I"] == pytest.approx(expected, rel=1e-12)
+    assert des.certificate.valid
