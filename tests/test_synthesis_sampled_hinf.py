@@ -1921,3 +1921,19 @@ def test_paper_structure_obstruction_refusals_and_delays() -> None:
     assert one.alpha1_bound == pytest.approx(one.ratio_1**-0.5, rel=1e-14)
     assert one.rate_bound == pytest.approx(one.alpha1_bound**0.6 * one.alpha2_bound**0.4, rel=1e-14)
     assert one.witness_2_null is None and one.ratio_2_null is None  # K = 0.4 has no null space
+
+
+def test_dilated_solve_refuses_a_point_without_margin(monkeypatch: pytest.MonkeyPatch) -> None:
+    """solve() re-solves at gamma = backoff * max(gamma_min, 1e-6); where that gamma leaves no
+    margin (here: a gamma_min far below the true one, handed in by a stand-in) it raises
+    InfeasibleError naming the margin, the gamma and the backoff -- never a point without margin."""
+    bld = SampledHinfSynthesis(_scalar("A"))
+    monkeypatch.setattr(bld, "minimal_gamma", lambda a1, a2=None: (0.0, "direct", []))
+    with pytest.raises(
+        InfeasibleError,
+        match=r"margin -.* <= 1\.0e-06 at gamma = 1\.05e-06 \(backoff 1\.05\); this does not",
+    ):
+        bld.solve(1.05, 0.9)
+    monkeypatch.setattr(bld, "minimal_gamma", lambda a1, a2=None: (0.01, "direct", []))
+    with pytest.raises(InfeasibleError, match=r"at gamma = 0\.0105 \(backoff 1\.05\)"):
+        bld.solve(1.05, 0.9)
