@@ -960,3 +960,16 @@ def test_lyapunov_along_values_and_a_zero_mode() -> None:
     np.testing.assert_array_equal(
         lyapunov_along(modes, P, [1.0, 1.0], np.array([1, 0]))[1:], [0.0, 0.0]
     )
+
+
+def test_ms_loss_threshold_radius_exactly_one_is_unstable() -> None:
+    """rho = 1 is not mean-square stable (the second moment does not decay): a = 1 gives
+    rho(0) = 1 exactly, so p* = 0 although rho(p) = 1 - 0.75 p < 1 for every p > 0 (b = 0.5)."""
+    th = ms_loss_threshold(np.array([[1.0]]), np.array([[0.5]]), n_scan=5)
+    assert th.rho_no_loss == 1.0
+    assert th.p_star == 0.0 and th.restabilises is True
+
+
+def test_corollary_names_psi1() -> None:
+    with pytest.raises(ValueError, match="^psi1 contains NaN"):
+        corollary_loss_bound(np.full((2, 2), np.nan), np.eye(2))
