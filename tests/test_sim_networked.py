@@ -1066,3 +1066,26 @@ def test_more_named_refusals_of_the_replay_models_and_the_noise_covariance() -> 
                    np.array([0.005, 0.015]))  # fmt: skip
     with pytest.raises(ValueError, match="^delay levels lie in different delay cases$"):
         simulate_reduced(A1, B1, K1, np.eye(2), np.zeros((2, 1)), **{**kw, "events": bad})  # type: ignore[arg-type]
+
+
+def test_noise_directions_down_to_1e_14_of_the_largest_are_kept() -> None:
+    """The noise factor keeps eigen-directions of W_d above 1e-14 of the largest eigenvalue: with
+    A = 0, W_d = T Q; Q = diag(1e-3, 1e-15) (ratio 1e-12) keeps the small direction, 1e-18 drops it."""
+    A0 = np.zeros((2, 2))
+    kw = dict(T=0.1, tau_range=(0.0, 0.1), eta=0.9, steps=1, runs=50, seed=1, G=np.eye(2))
+    for small, kept in ((1e-15, True), (1e-18, False)):
+        res = simulate_network(
+            A0,
+            np.eye(2),
+            np.zeros((2, 2)),
+            RING3,
+            np.zeros((3, 2)),
+            noise_intensity=np.diag([1e-3, small]),
+            **kw,
+        )  # type: ignore[arg-type]
+        assert np.all(res.final[..., 0] != 0.0)
+        second = res.final[..., 1]
+        if kept:  # 150 samples of N(0, 1e-16): all of them within 6 sigma and not all zero
+            assert np.all(second != 0.0) and np.abs(second).max() <= 6e-8
+        else:
+            assert np.all(second == 0.0)
