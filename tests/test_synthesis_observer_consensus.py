@@ -1662,3 +1662,19 @@ def test_synthesis_certificates_use_the_callers_tol() -> None:
     expected = max(tol / max(1.0, des.S[0, 0]) ** 2, 1e-12 * max(1.0, lhs))
     assert tols["(15) LHS + theta I"] == pytest.approx(expected, rel=1e-12)
     assert des.certificate.valid
+
+
+def test_hinf_norm_negligible_and_tiny_systems() -> None:
+    """A = diag(-1, -3), B = e1, C = [eps, 1]: G = eps/(s + 1) (the second mode is not excited), its
+    Markov parameters are eps (-1)^j, relative to ||B|| ||C|| ~ 1 (the j = 1 term is not scaled up by
+    ||A|| = 3: they are divided by ||A||^j); at or below the
+    round-off level 1e-14 (eps = 4e-15) G is taken as 0, above it (eps = 2.5e-14) the norm eps at
+    w = 0 is returned.  A tiny but genuine G = 1e-310/(s + 1) (B = C = 1e-155) evaluates to
+    subnormal numbers <= 1e-300 at the candidate frequencies, so the frequency-grid start is
+    used; the norm 1e-310 is still found (subnormals carry ~14 digits at 1e-310)."""
+    A = np.diag([-1.0, -3.0])
+    assert hinf_norm_peak(A, [[1.0], [0.0]], [[4e-15, 1.0]]) == (0.0, 0.0)
+    g, w = hinf_norm_peak(A, [[1.0], [0.0]], [[2.5e-14, 1.0]])
+    assert g == pytest.approx(2.5e-14, rel=1e-9) and w == 0.0
+    g, w = hinf_norm_peak([[-1.0]], [[1e-155]], [[1e-155]])
+    assert g == pytest.approx(1e-310, rel=1e-9) and 0.0 <= w < 1e-4
