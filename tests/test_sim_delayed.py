@@ -250,9 +250,11 @@ def _expected_chain(F_norm_h: float, G_norm_h: float, cap: int) -> int:
     return cap
 
 
-@pytest.mark.parametrize(("a", "horizon"), [(0.0, 5.0), (0.0, 2.0), (-0.4, 5.0)])
+@pytest.mark.parametrize(("a", "horizon"), [(0.0, 5.0), (0.0, 2.0), (-0.4, 5.0), (-40.0, 5.0)])
 def test_chain_length_is_the_documented_truncation(a, horizon):
-    """chain_terms J: the first neglected term E_{J+1} is below 1e-17 relative (or the chain covers the horizon)."""
+    """chain_terms J: the first neglected term E_{J+1} is below 1e-17 relative (or the chain covers the horizon).
+
+    a = -40: ||F|| h = 1 makes the e^{+-||F|| h} factors count (J = 9; with ||F|| ignored it would be 8)."""
     tau = 0.5
     res = simulate([[a]], [[1.0]], [[1.0]], [[0, 1], [1, 0]], [[1.0], [0.0]], tau, horizon)
     h = res.step
@@ -365,3 +367,30 @@ def test_oscillation_frequency_windows_components_and_refusals():
     assert math.isnan(oscillation_frequency(t[:2], y[:2]))  # fewer than 3 points
     with pytest.raises(ValueError, match="same length"):
         oscillation_frequency(t, y[:-1])
+
+
+def test_the_envelope_fit_uses_exactly_the_peaks():
+    """|y| = e^{-0.3 t} u(t) with u = 1 at every 10th sample and V-shaped dips of random depth in between:
+    the local maxima are exactly those samples, which lie on e^{-0.3 t}, so the fitted rate is 0.3 to
+    rounding (a fit shifted by one sample would see the random dips)."""
+    t = np.round(np.arange(101) * 0.1, 12)
+    depth = np.random.default_rng(4).uniform(0.3, 0.9, 10)
+    k = np.arange(101)
+    tri = 1.0 - np.abs((k % 10) - 5) / 5.0  # 0 at the peaks, 1 mid-way
+    u = 1.0 - depth[np.minimum(k // 10, 9)] * tri
+    y = np.exp(-0.3 * t) * u
+    assert fitted_decay_rate(t, y) == pytest.approx(0.3, rel=1e-12)
+
+
+def test_oscillation_window_start_and_exact_decimal_times():
+    """t_start cuts the signal: 2 rad/s before t = 10, 5 rad/s after; times may be given as decimals."""
+    from decimal import Decimal
+
+    t = np.linspace(0.0, 20.0, 20001)
+    y = np.where(t < 10.0, np.sin(2.0 * t), np.sin(5.0 * (t - 10.0)))
+    assert oscillation_frequency(t, y, t_start=10.5) == pytest.approx(5.0, rel=1e-4)
+    assert oscillation_frequency(t, y, t_end=9.5) == pytest.approx(2.0, rel=1e-4)
+    # exact decimal time stamps (e.g. read from a file), 0 .. 8 s
+    td = [Decimal(f"{v:.3f}") for v in t[:8001]]
+    assert oscillation_frequency(td, np.sin(2.0 * t[:8001])) == pytest.approx(2.0, rel=1e-4)
+    assert fitted_decay_rate(td, np.exp(-0.5 * t[:8001])) == pytest.approx(0.5, rel=1e-9)
