@@ -1319,9 +1319,11 @@ def test_obstruction_closed_forms() -> None:
         o = controller_lmi_obstruction(rot, np.eye(2), np.zeros((2, 1)), dk)
         assert o.obstructed is obstructed and o.eigenvalue == 1j
         assert o.value == pytest.approx(0.2 - kappa, abs=1e-14)
-        assert np.linalg.norm(rot.T @ o.w - 1j * o.w) < 1e-14 and np.linalg.norm(
-            o.w
-        ) == pytest.approx(1.0)
+        assert (
+            np.iscomplexobj(o.w)
+            and np.linalg.norm(rot.T @ o.w - 1j * o.w) < 1e-14
+            and np.linalg.norm(o.w) == pytest.approx(1.0)
+        )
     ok = controller_lmi_obstruction(rot, np.eye(2), np.zeros((2, 1)), d)
     assert ok.reason == (
         "no obstruction: on every eigenspace of A^T with Re lam >= 0 the S-independent part is "
@@ -1592,43 +1594,67 @@ def test_bounded_real_margin_floor_and_certify_observer_gain_numbers() -> None:
 
 
 def test_critical_eigenspace_threshold_and_no_critical_mode() -> None:
-    """Only eigenvalues with Re >= -1e-9 ||A|| count as critical: A = diag(-2e-9, -1) has none (the
-    obstruction reports so, with no witness), A = diag(0, -1) has the zero mode."""
+    """Only eigenvalues with Re >= -1e-9 ||A||_2 count as critical: A = diag(-1.5e-9, -1, -1, -1)
+    (||A||_2 = 1, Frobenius norm sqrt 3) has none -- the obstruction says so, with no witness;
+    A = diag(0, -1) has the zero mode, with a real witness.  With B = e1 and kappa = zeta_M Lambda
+    the S-independent part is exactly 0 on it, and 0 already obstructs ((45) needs < 0 there)."""
     d = ControllerLMIData(kappa=0.0, zeta_max=0.5, zeta_min=0.5, Lambda=1.0, U=0.0)
-    z = np.zeros((2, 1))
-    none = controller_lmi_obstruction(np.diag([-2e-9, -1.0]), z, z, d)
+    z4 = np.zeros((4, 1))
+    none = controller_lmi_obstruction(np.diag([-1.5e-9, -1.0, -1.0, -1.0]), z4, z4, d)
     assert (
         not none.obstructed and none.value == -np.inf and none.eigenvalue is None and none.w is None
     )
     assert none.terms == {} and none.reason == (
         "A has no eigenvalue with Re >= 0: every direction of (45) depends on S"
     )
+    z = np.zeros((2, 1))
     zero = controller_lmi_obstruction(np.diag([0.0, -1.0]), z, z, d)
     assert zero.obstructed and zero.eigenvalue == 0 and zero.value == pytest.approx(0.5, rel=1e-12)
+    assert np.isrealobj(zero.w) and abs(zero.w[0]) == pytest.approx(1.0, rel=1e-12)
+    tie = ControllerLMIData(kappa=0.5, zeta_max=0.5, zeta_min=0.5, Lambda=1.0, U=0.0)
+    at0 = controller_lmi_obstruction(np.diag([0.0, -1.0]), [[1.0], [0.0]], z, tie)
+    assert at0.value == 0.0 and at0.obstructed
 
 
 def test_gain_factorisation_boundaries() -> None:
-    """factor_consensus_gain: B = [0; I2], K = [I, M] with M = [[1, a], [0, 1]]: P~11 = M, so the
-    asymmetry is ||M - M^T||_F / ||M||_F = sqrt 2 a / sqrt(2 + a^2) and the residual of the symmetrised
-    factorisation ||(M - M^T)/2||_F / ||K||_F = (a / sqrt 2) / sqrt(4 + a^2); the default
-    asymmetry_tol 1e-3 decides a = 1e-3 (1 -+ 1e-2).  Rank: B = diag(1, s) is refused for
-    s = 1e-13 (below 1e-12 x max |R|) and accepted for s = 1e-11."""
+    """factor_consensus_gain: B = [0; I2], K = 0.1 [I, M] with M = [[1, a], [0, 1]], mu = 1:
+    P~11 = 0.1 M, so the asymmetry is ||M - M^T||_F / ||M||_F = sqrt 2 a / sqrt(2 + a^2) and the
+    residual of the symmetrised factorisation ||(M - M^T)/2||_F / ||[I, M]||_F
+    = (a / sqrt 2) / sqrt(4 + a^2) (both relative: the 0.1 puts ||P~11|| and ||K|| below 1, where
+    an absolute floor would show); the default asymmetry_tol 1e-3 decides a = 1e-3 (1 -+ 1e-2), and
+    lambda_min(P~11) = 0.1 (1 - a/2) is positive but below 1.  Rank: B = diag(1.5, s) is refused
+    at s = 1.2e-12 and accepted at 1.8e-12 (threshold 1e-12 x max(1, max |R|) = 1.5e-12)."""
     B = np.vstack([np.zeros((2, 2)), np.eye(2)])
     for a, ok in [(1e-3 * (1 - 1e-2), True), (1e-3 * (1 + 1e-2), False)]:
-        K = np.hstack([np.eye(2), np.array([[1.0, a], [0.0, 1.0]])])
+        K = 0.1 * np.hstack([np.eye(2), np.array([[1.0, a], [0.0, 1.0]])])
         f = factor_consensus_gain(K, B, 1.0)
         assert f.asymmetry == pytest.approx(np.sqrt(2) * a / np.sqrt(2 + a**2), rel=1e-9)
         assert f.residual == pytest.approx((a / np.sqrt(2)) / np.sqrt(4 + a**2), rel=1e-9)
-        assert f.factorisable is ok and f.lambda_min_P11 == pytest.approx(1 - a / 2, rel=1e-9)
+        assert f.factorisable is ok and f.lambda_min_P11 == pytest.approx(
+            0.1 * (1 - a / 2), rel=1e-9
+        )
+        assert np.isfinite(f.P22_min).all()  # P~11 > 0: the Schur bound exists
     # the caller's asymmetry_tol replaces the default on both sides
-    K_lo = np.hstack([np.eye(2), np.array([[1.0, 0.99e-3], [0.0, 1.0]])])
+    K_lo = 0.1 * np.hstack([np.eye(2), np.array([[1.0, 0.99e-3], [0.0, 1.0]])])
     assert not factor_consensus_gain(K_lo, B, 1.0, asymmetry_tol=0.5e-3).factorisable
     assert factor_consensus_gain(K, B, 1.0, asymmetry_tol=2e-3).factorisable  # a = 1.01e-3
     K_indef = np.hstack([np.eye(2), np.diag([1.0, -1.0])])
     assert np.isnan(factor_consensus_gain(K_indef, B, 1.0).P22_min).all()
+    K_sing = np.hstack([np.eye(2), np.diag([1.0, 0.0])])  # P~11 = diag(1, 0): only semidefinite
+    fs = factor_consensus_gain(K_sing, B, 1.0)
+    assert fs.lambda_min_P11 == 0.0 and not fs.factorisable
     with pytest.raises(ValueError, match=r"^B must have full column rank to factor K = mu B\^T P$"):
-        factor_consensus_gain(np.ones((2, 2)), np.diag([1.0, 1e-13]), 1.0)
-    assert factor_consensus_gain(np.diag([1.0, 1e-11]), np.diag([1.0, 1e-11]), 1.0).factorisable
+        factor_consensus_gain(np.ones((2, 2)), np.diag([1.5, 1.2e-12]), 1.0)
+    assert factor_consensus_gain(np.diag([1.5, 1.8e-12]), np.diag([1.5, 1.8e-12]), 1.0).factorisable
+    with pytest.raises(ValueError, match="^B must be a 2-D matrix"):
+        factor_consensus_gain(np.ones((1, 2)), np.ones(2), 1.0)
+    L3 = graphs.laplacian(np.ones((3, 3)) - np.eye(3))
+    with pytest.raises(ValueError, match="^A must be square"):
+        consensus_spectral_abscissa(np.ones((1, 2)), [[1.0]], [[1.0]], L3)
+    with pytest.raises(ValueError, match="^B must have 1 rows"):
+        consensus_spectral_abscissa([[0.0]], np.ones((2, 1)), [[1.0]], L3)
+    with pytest.raises(ValueError, match="^laplacian must be square"):
+        consensus_spectral_abscissa([[0.0]], [[1.0]], [[1.0]], np.ones((2, 3)))
     adj = np.zeros((3, 3))
     adj[0, 1] = 1.0  # node 2 isolated: two zero Laplacian eigenvalues
     with pytest.raises(
@@ -1641,10 +1667,8 @@ def test_synthesis_certificates_use_the_callers_tol() -> None:
     """A tol passed to the synthesis functions is the threshold of every check they certify (scalar
     cases, milliseconds): the observer designs' (14), Gamma, Q, Q - I checks, and the controller's
     (45) and S > 0 checks; its (15) check uses tol / ||S||^2 (floored at 1e-12 ||LHS||)."""
-    one, tol = (
-        [[1.0]],
-        1e-4,
-    )  # below the 1e-3 margins these designs have, far above the default 1e-7
+    # tol below the 1e-3 margins these designs have, far above the default 1e-7
+    one, tol = [[1.0]], 1e-4
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         designs = [
