@@ -1937,3 +1937,74 @@ def test_dilated_solve_refuses_a_point_without_margin(monkeypatch: pytest.Monkey
     monkeypatch.setattr(bld, "minimal_gamma", lambda a1, a2=None: (0.01, "direct", []))
     with pytest.raises(InfeasibleError, match=r"at gamma = 0\.0105 \(backoff 1\.05\)"):
         bld.solve(1.05, 0.9)
+
+
+def _paper_17r_18r(
+    prob: SampledConsensusProblem,
+    K: np.ndarray,
+    X: np.ndarray,
+    a1: float,
+    a2: float,
+    gamma: float,
+    eps: float,
+) -> list[np.ndarray]:
+    """-(17R) and -(18R) (T-scaled) at Y = K X, written out from paper_theorem_lmi's docstring."""
+    from consensus_verify.sampled import discretize_delayed
+    from consensus_verify.uncertainty import delay_uncertainty
+
+    n, T, s = prob.n_states, prob.T, prob.T
+    unc = delay_uncertainty(prob.A, prob.B_lambda, T, prob.frac_range, form=prob.form)  # type: ignore[arg-type]
+    d0 = discretize_delayed(prob.A, prob.B_lambda, T, 0.0, prob.G)
+    Y = K @ X
+    Z = np.zeros
+    Xt = np.kron(np.eye(2), X)
+    Gt = np.vstack([d0.Gd, Z((n, d0.Gd.shape[1]))])
+    Ct = np.hstack([prob.C, Z((prob.C.shape[0], n))])
+    Hh = np.vstack([unc.D, Z((n, unc.D.shape[1]))])
+    N, q, ny, r = 2 * n, Gt.shape[1], Ct.shape[0], unc.E.shape[0]
+    P1X = np.block([[d0.Ad @ X + unc.B0bar @ Y, unc.B1bar @ Y], [X, Z((n, n))]])
+    P2X = np.block([[d0.Ad @ X, d0.BT @ Y], [Z((n, n)), X]])
+    Nh = np.hstack([unc.E @ Y, -unc.E @ Y])
+    rs = math.sqrt(s)
+    M17 = np.block([
+        [-(a1**-2) * Xt, Z((N, q)), P1X.T, rs * Xt @ Ct.T, Nh.T],
+        [Z((q, N)), -s * gamma**2 * np.eye(q), Gt.T, Z((q, ny)), Z((q, r))],
+        [P1X, Gt, -Xt + eps * Hh @ Hh.T, Z((N, ny)), Z((N, r))],
+        [rs * Ct @ Xt, Z((ny, q)), Z((ny, N)), -np.eye(ny), Z((ny, r))],
+        [Nh, Z((r, q)), Z((r, N)), Z((r, ny)), -eps * np.eye(r)],
+    ])  # fmt: skip
+    M18 = np.block([
+        [-(a2**-2) * Xt, Z((N, q)), P2X.T, rs * Xt @ Ct.T],
+        [Z((q, N)), -s * gamma**2 * np.eye(q), Gt.T, Z((q, ny))],
+        [P2X, Gt, -Xt, Z((N, ny))],
+        [rs * Ct @ Xt, Z((ny, q)), Z((ny, N)), -np.eye(ny)],
+    ])  # fmt: skip
+    out = []
+    for M in (M17, M18):
+        W = np.eye(M.shape[0])
+        W[:N, N + q : 2 * N + q] = -np.eye(N)
+        W[:N] /= math.sqrt(T)
+        out.append(-(W @ M @ W.T))
+    return out
+
+
+@pytest.mark.paper("fan")
+def test_paper_theorem_point_satisfies_the_lmis_and_bounds_the_max_margin() -> None:
+    """The feasibility point (K, X) of (17R)/(18R) at a given gamma, with the best multiplier eps
+    (a scalar search here), has margin >= the strictness margin 1e-6 in the LMIs written out from
+    the docstring; no point beats the maximum margin the function reports (solver accuracy 1e-7)."""
+    import scipy.optimize
+
+    prob = _scalar("A")
+    a1, a2, g = 0.6, 0.9, 2.0
+    res = paper_theorem_lmi(prob, a1, a2, gamma=g)
+    assert res.K is not None and res.X is not None
+
+    def neg_t(le: float) -> float:
+        return -min(_lmin(M) for M in _paper_17r_18r(prob, res.K, res.X, a1, a2, g, math.exp(le)))  # type: ignore[arg-type]
+
+    best = scipy.optimize.minimize_scalar(
+        neg_t, bounds=(-20.0, 20.0), method="bounded", options={"xatol": 1e-8}
+    )
+    t_point = -float(best.fun)
+    assert 1e-6 - 1e-8 <= t_point <= res.max_margin + 1e-7
