@@ -1946,9 +1946,8 @@ def _paper_17r_18r(
     a1: float,
     a2: float,
     gamma: float,
-    eps: float,
-) -> list[np.ndarray]:
-    """-(17R) and -(18R) (T-scaled) at Y = K X, written out from paper_theorem_lmi's docstring."""
+) -> object:
+    """eps -> [-(17R), -(18R)] (T-scaled) at Y = K X, written out from paper_theorem_lmi's docstring."""
     from consensus_verify.sampled import discretize_delayed
     from consensus_verify.uncertainty import delay_uncertainty
 
@@ -1966,26 +1965,32 @@ def _paper_17r_18r(
     P2X = np.block([[d0.Ad @ X, d0.BT @ Y], [Z((n, n)), X]])
     Nh = np.hstack([unc.E @ Y, -unc.E @ Y])
     rs = math.sqrt(s)
-    M17 = np.block([
+
+    def at(eps: float) -> list[np.ndarray]:
+        return [_scaled(M17(eps)), _scaled(M18)]
+
+    def _scaled(M: np.ndarray) -> np.ndarray:
+        W = np.eye(M.shape[0])
+        W[:N, N + q : 2 * N + q] = -np.eye(N)
+        W[:N] /= math.sqrt(T)
+        return -(W @ M @ W.T)
+
+    def M17(eps: float) -> np.ndarray:
+        return np.block([
         [-(a1**-2) * Xt, Z((N, q)), P1X.T, rs * Xt @ Ct.T, Nh.T],
         [Z((q, N)), -s * gamma**2 * np.eye(q), Gt.T, Z((q, ny)), Z((q, r))],
         [P1X, Gt, -Xt + eps * Hh @ Hh.T, Z((N, ny)), Z((N, r))],
         [rs * Ct @ Xt, Z((ny, q)), Z((ny, N)), -np.eye(ny), Z((ny, r))],
         [Nh, Z((r, q)), Z((r, N)), Z((r, ny)), -eps * np.eye(r)],
     ])  # fmt: skip
+
     M18 = np.block([
         [-(a2**-2) * Xt, Z((N, q)), P2X.T, rs * Xt @ Ct.T],
         [Z((q, N)), -s * gamma**2 * np.eye(q), Gt.T, Z((q, ny))],
         [P2X, Gt, -Xt, Z((N, ny))],
         [rs * Ct @ Xt, Z((ny, q)), Z((ny, N)), -np.eye(ny)],
     ])  # fmt: skip
-    out = []
-    for M in (M17, M18):
-        W = np.eye(M.shape[0])
-        W[:N, N + q : 2 * N + q] = -np.eye(N)
-        W[:N] /= math.sqrt(T)
-        out.append(-(W @ M @ W.T))
-    return out
+    return at
 
 
 @pytest.mark.paper("fan")
@@ -1999,9 +2004,10 @@ def test_paper_theorem_point_satisfies_the_lmis_and_bounds_the_max_margin() -> N
     a1, a2, g = 0.6, 0.9, 2.0
     res = paper_theorem_lmi(prob, a1, a2, gamma=g)
     assert res.K is not None and res.X is not None
+    lmis = _paper_17r_18r(prob, res.K, res.X, a1, a2, g)
 
     def neg_t(le: float) -> float:
-        return -min(_lmin(M) for M in _paper_17r_18r(prob, res.K, res.X, a1, a2, g, math.exp(le)))  # type: ignore[arg-type]
+        return -min(_lmin(M) for M in lmis(math.exp(le)))  # type: ignore[operator]
 
     best = scipy.optimize.minimize_scalar(
         neg_t, bounds=(-20.0, 20.0), method="bounded", options={"xatol": 1e-8}
