@@ -432,6 +432,7 @@ def test_uncertain_closed_loop_bad_input_is_named() -> None:
         with pytest.raises(ValueError, match="^m must be an integer >= 1"):
             uncertain_closed_loop(unc, bad)  # type: ignore[arg-type]
     assert uncertain_closed_loop(unc, np.int64(2)).m == 2  # a numpy integer is an integer
+    assert uncertain_closed_loop(unc).m == 1  # the default is case A
     with pytest.raises(ValueError, match="^C must have 2 columns"):
         uncertain_closed_loop(unc, 1, C=np.ones((1, 3)))
     ucl = uncertain_closed_loop(unc, 1)
@@ -468,6 +469,10 @@ def test_case_a_fields_and_coordinates() -> None:
         case_a_modes(d, K2, np.ones((1, 3)))
     bare = case_a_modes(discretize_delayed(A2, Bl, T, 0.04), K2)
     assert bare.Gtil is None and bare.Ctil is None
+    with pytest.raises(ValueError, match="^K must have 1 rows"):
+        case_a_modes(d, np.ones((2, 2)))
+    with pytest.raises(ValueError, match="^K must have 1 rows"):
+        case_b_modes(discretize_delayed(A2, Bl, T, 1.5 * T), np.ones((2, 2)))
     with pytest.raises(ValueError, match="^disc must be a DelayedDiscretization"):
         case_a_modes(object(), K2)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="^K must be a 2-D matrix"):
@@ -518,6 +523,20 @@ def test_delay_case_of_range_values_and_boundaries() -> None:
     assert delay_case_of_range((2.0 - 1e-12, 3.0), 2.0) == (2, (0.0, 1.0))
     with pytest.raises(ValueError, match="spans two delay cases"):
         delay_case_of_range((2.0 - 4e-12, 3.0), 2.0)
+    # exactly at the allowance: T = 2^-40 / 1e-12 makes 1e-12 T = 2^-40 exactly, and
+    # tau_min = T - 2^-40 is exact (2^-40 is a multiple of the ulp of T ~ 0.91); the check is
+    # strict (<), so the end itself is accepted, twice as far below it is not
+    T40 = 2.0**-40 / 1e-12
+    assert 1e-12 * T40 == 2.0**-40 and (T40 - 2.0**-40) - T40 == -(2.0**-40)
+    assert delay_case_of_range((T40 - 2.0**-40, 1.5 * T40), T40)[0] == 2
+    with pytest.raises(ValueError, match="spans two delay cases"):
+        delay_case_of_range((T40 - 2.0**-39, 1.5 * T40), T40)
+    with pytest.raises(
+        ValueError,
+        match=r"^tau_range = \(0.25, 0.75\) spans two delay cases: tau_max is in case m = 2 "
+        r"\(0.5 < tau <= 1.0\) but tau_min = 0.25 < 0.5$",
+    ):
+        delay_case_of_range((0.25, 0.75), 0.5)
     # tau_max = 0 is a valid number (>= 0) but no range: the range check names it
     with pytest.raises(ValueError, match=r"^tau_range = \(0.0, 0.0\) must have tau_min < tau_max"):
         delay_case_of_range((0.0, 0.0), T)
