@@ -376,6 +376,8 @@ def test_noise_input_closed_form_scalar() -> None:
     assert Gd[0, 0] == pytest.approx(phi * g, rel=1e-14)
     for tau in (0.0, 0.2, 0.7):
         d = discretize_delayed([[a]], [[b]], T, tau, G=[[g]])
+        assert (d.T, d.tau, d.m) == (T, tau, 1 if tau <= T else 2)
+        assert d.tau_frac == pytest.approx(tau if tau <= T else tau - T, rel=1e-15)
         assert d.Gd is not None and d.Gd[0, 0] == pytest.approx(phi * g, rel=1e-14)
         assert d.BT[0, 0] == pytest.approx(phi * b, rel=1e-14)
     # two noise channels and two inputs: the split of the stacked [B, G] integral by columns
@@ -436,3 +438,5 @@ def test_delay_case_snapping_tolerance_is_16_eps() -> None:
     # not case 2 with tau' = 4 eps; 1 + 40 eps is case 2 (ulp = eps on [1, 2): exact)
     assert delay_case(1.0 + 4 * eps, 1.0) == (1, 1.0)
     assert delay_case(1.0 + 40 * eps, 1.0) == (2, 40 * eps)
+    # a fractional delay of exactly 1.0 (T = 2, tau = 3: case 2 with tau' = 1) is kept as it is
+    assert delay_case(3.0, 2.0) == (2, 1.0)
