@@ -554,32 +554,41 @@ def test_diagonal_forms_report_their_eigenbasis(form: str) -> None:
 
 
 @pytest.mark.parametrize(
-    ("spectrum", "seed"), [([-1.0, -1.0, -1.0, -2.0], 3), ([-1.0, -1.0, -2.0], 27)]
+    ("spectrum", "seed"),
+    [
+        ([-1.0, -1.0, -1.0, -2.0], 3),
+        ([-1.0, -1.0, -2.0], 27),
+        # ||A|| ~ 2.6e5: the round-off singular values (~1e-10) are small relative to ||A||
+        # (the test scales the tolerance by ||A||), not in absolute terms
+        ([-1e5, -1e5, -2e5], 8),
+    ],
 )
 def test_repeated_eigenvalue_split_by_round_off_is_one_real_cluster(
     spectrum: list[float], seed: int
 ) -> None:
-    """A diagonalisable non-normal A with eigenvalue -1 of multiplicity 3 (or 2): LAPACK returns
-    -1 +- ~1e-16 i for two of them (seeds 3 and 27; the real parts of that pair's eigenvectors
-    are parallel); the centred and real_jordan forms treat the copies as one real cluster
+    """A diagonalisable non-normal A with eigenvalue -1 of multiplicity 3 (or 2, or -1e5 twice):
+    LAPACK returns -1 +- ~1e-16 i for two of them (seeds 3, 27 and 8; the real parts of that pair's
+    eigenvectors are parallel); the centred and real_jordan forms treat the copies as one real cluster
     (equal eigenvalues, an eigenvector basis, no complex pair) and reconstruct B0, B1."""
     A = _nonnormal(spectrum, seed=seed)
     assert np.any(np.linalg.eigvals(A).imag != 0)  # the round-off split this test is about
     n = len(spectrum)
     B = np.array([[1.0], [0.0], [2.0], [-1.0]])[:n]
-    T, rng = 0.5, (0.1, 0.3)
+    c = abs(spectrum[0])  # time scale 1/|lambda|: T |lambda| = 0.5 in every case
+    T, rng = 0.5 / c, (0.1 / c, 0.3 / c)
     for form in ("centred", "real_jordan"):
         unc = delay_uncertainty(A, B, T, rng, form=form)  # type: ignore[arg-type]
         lam = np.asarray(unc.eigenvalues)
         assert lam.shape == (n,) and np.all(lam.imag == 0)
         # the cluster's value is one Rayleigh quotient, shared exactly by its members
         assert np.all(lam[1:] == lam[1])
-        np.testing.assert_allclose(lam.real, sorted(spectrum), rtol=0, atol=1e-12)
+        # eigenvalue round-off ~ cond(M) eps ||A||
+        np.testing.assert_allclose(lam.real, sorted(spectrum), rtol=0, atol=1e-12 * c)
         S = unc.S
         assert S is not None
-        np.testing.assert_allclose(A @ S, S @ np.diag(lam.real), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(A @ S, S @ np.diag(lam.real), rtol=0, atol=1e-12 * c)
         assert unc.a is None  # real_jordan without complex pairs has no constants a_j
-        _check_reconstruction(unc, [0.1, 0.17, 0.3])
+        _check_reconstruction(unc, [0.1 / c, 0.17 / c, 0.3 / c])
 
 
 def _two_pair_plant() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -639,6 +648,9 @@ def test_real_jordan_user_constants() -> None:
     ok = delay_uncertainty(A, B, T, (lo, hi), form="real_jordan", a=[0.0, 0.45])
     assert ok.a is not None and np.array_equal(ok.a, [0.0, 0.45])
     _check_reconstruction(ok, [lo, 0.2, hi])
+    # integer constants are stored as floats (the field is a float array)
+    ints = delay_uncertainty(A, B, T, (lo, hi), form="real_jordan", a=[0, 1])
+    assert ints.a is not None and ints.a.dtype == np.float64 and np.array_equal(ints.a, [0.0, 1.0])
     with pytest.raises(
         ValueError,
         match=r"^a\[0\] = 0.2 breaks F\^T F <= I for the complex pair with real part -0.5 < 0: "
@@ -1142,3 +1154,19 @@ def test_generic_delta_bound_constant_branch_growth_uses_the_spectral_norm() -> 
     expected = reach * np.exp(a * (hi - lo)) * 3.0 + 1e-12 * b0c
     assert grid_max == 0.0
     assert delta == pytest.approx(expected, rel=1e-12, abs=0.0)
+
+
+def test_imaginary_part_tolerance_is_relative_to_max_1_norm_A() -> None:
+    """|Im lambda| <= 1e-6 max(1, ||A||) counts as real: with ||A|| ~ 1, a rotation of 1.5e-6 is a
+    complex pair (centred refuses it as complex, real_jordan decomposes it) while 0.5e-6 is a
+    real -- and then defective-looking -- cluster (refused as not diagonalisable)."""
+    B = np.ones((2, 1))
+    T, rng = 0.5, (0.1, 0.3)
+    pair = np.array([[-1.0, 1.5e-6], [-1.5e-6, -1.0]])
+    with pytest.raises(ValueError, match="needs real eigenvalues"):
+        delay_uncertainty(pair, B, T, rng, form="centred")
+    _check_reconstruction(delay_uncertainty(pair, B, T, rng, form="real_jordan"), [0.1, 0.3])
+    near = np.array([[-1.0, 0.5e-6], [-0.5e-6, -1.0]])
+    for form in ("centred", "real_jordan"):
+        with pytest.raises(ValueError, match="needs a diagonalisable A"):
+            delay_uncertainty(near, B, T, rng, form=form)  # type: ignore[arg-type]
