@@ -289,6 +289,8 @@ def test_max_events_is_per_network_and_exact_at_its_boundary(kernel: str) -> Non
         [net, net], rule, np.stack([x0, x0]), np.stack([xh0, xh0]), 0.5, kernel=kernel
     )
     count = int(full[0].event_time.size)  # initial events included
+    # the documented defaults: 501 grid points, dt = 5 ms, xtol = 1e-10
+    assert full[0].t.size == 501 and full[0].stats["dt"] == 5e-3 and full[0].xtol == 1e-10
     ok = simulate_batch(
         [net, net],
         rule,

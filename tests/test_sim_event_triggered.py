@@ -1028,12 +1028,21 @@ def test_shared_input_checks_name_the_problem(kwargs: dict[str, object], match: 
             sim(**args)  # type: ignore[arg-type]
 
 
+def test_default_output_grid_is_501_points() -> None:
+    """n_eval defaults to 501 points on [0, t_final] in both simulators."""
+    x0, xh0 = _auv_initial()
+    for sim in (simulate, simulate_reference):
+        res = sim(_network(A_STAR), _rule(), x0, xh0, 0.05)
+        np.testing.assert_array_equal(res.t, np.linspace(0.0, 0.05, 501))
+
+
 def test_output_grid_boundaries() -> None:
     """t_eval may start at 0 and end at t_final (the final state); n_eval = 2 is [0, t_final]."""
     x0, xh0 = _auv_initial()
     net = _network(A_STAR)
     a = simulate(net, _rule(), x0, xh0, 0.3, t_eval=[0.0, 0.3])
     b = simulate(net, _rule(), x0, xh0, 0.3, n_eval=2)
+    assert b.stats["dt"] == 5e-3 and b.xtol == 1e-10  # the documented defaults
     np.testing.assert_array_equal(a.t, [0.0, 0.3])
     np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.x[0], x0)

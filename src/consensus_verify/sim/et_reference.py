@@ -137,9 +137,9 @@ def simulate_reference(
     events = [make_event(i) for i in range(N)] if coeffs is not None else None
 
     def g_events(t_now: float, zz: FloatArray) -> FloatArray:
-        """The trigger functions exactly as solve_ivp evaluates them (its event functions)."""
-        if events is None:
-            return np.full(N, -np.inf)
+        """The trigger functions exactly as solve_ivp evaluates them (its event functions);
+        only called for a state-dependent rule (a periodic sampler has no event functions)."""
+        assert events is not None
         return np.array([ev(t_now, zz) for ev in events])
 
     def fire(agents: Sequence[int], t: float, cause: int, zz: FloatArray) -> None:
