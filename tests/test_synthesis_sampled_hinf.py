@@ -1372,6 +1372,7 @@ def test_problem_create_refuses_bad_data(kw: dict, match: str) -> None:
         tau_range=(0.05, 0.15),
         eta=0.7,
     )
+    kw = dict(kw)  # the parametrize dict is shared between runs: never mutate it
     form = kw.pop("form", "centred")
     args.update(kw)
     with pytest.raises(ValueError, match=match):
