@@ -1273,13 +1273,14 @@ def _pbh_threshold_delta(a: np.ndarray, c0: float, rtol: float) -> tuple[float, 
 @pytest.mark.parametrize("a, c0", [((-0.1, -0.2), 0.5), ((-1.0, -3.0), 1.0)])
 def test_check_observable_pbh_boundary(a: tuple[float, float], c0: float) -> None:
     """The PBH threshold is 1e-6 x max(1, ||[A; C]||_2): with the second mode observed through
-    delta only, delta at 1.2x the threshold is accepted and 0.8x refused, naming the eigenvalue
-    (first plant: norm < 1, so the max(1, .) floor applies; second: norm 3)."""
+    delta only, delta at 1.03x the threshold is accepted and 0.97x refused, naming the eigenvalue
+    (first plant: norm < 1, so the max(1, .) floor applies; second: spectral norm 3, Frobenius
+    norm 3.3 -- 10 % apart, so the spectral norm is the one used)."""
     d_star, scale = _pbh_threshold_delta(np.array(a), c0, 1e-6)
     A = np.diag(a)
-    check_observable(A, [[c0, 1.2 * d_star]])
+    check_observable(A, [[c0, 1.03 * d_star]])
     with pytest.raises(ValueError) as exc:
-        check_observable(A, [[c0, 0.8 * d_star]])
+        check_observable(A, [[c0, 0.97 * d_star]])
     msg = str(exc.value)
     assert msg.startswith(f"(A, C) is not observable (PBH test): eigenvalue {a[1]:.6g}")
     assert f"<= 1e-06 * {scale:.3g}" in msg and msg.endswith(
@@ -1686,6 +1687,11 @@ def test_synthesis_certificates_use_the_callers_tol() -> None:
     expected = max(tol / max(1.0, des.S[0, 0]) ** 2, 1e-12 * max(1.0, lhs))
     assert tols["(15) LHS + theta I"] == pytest.approx(expected, rel=1e-12)
     assert des.certificate.valid
+    # a tiny tol: the (15) tol is then the round-off floor 1e-12 x max(1, ||LHS||) (||LHS|| < 1 here)
+    tiny = synthesize_controller([[-1.0]], [[1.0]], [[0.0]], dc, 0.3, tol=1e-14)
+    lhs_t = abs(condition15_matrix([[-1.0]], [[1.0]], [[0.0]], tiny.P, dc)[0, 0])
+    assert lhs_t < 1.0
+    assert {c.name: c.tol for c in tiny.certificate.checks}["(15) LHS + theta I"] == 1e-12
 
 
 def test_hinf_norm_negligible_and_tiny_systems() -> None:
@@ -1698,6 +1704,8 @@ def test_hinf_norm_negligible_and_tiny_systems() -> None:
     used; the norm 1e-310 is still found (subnormals carry ~14 digits at 1e-310)."""
     A = np.diag([-1.0, -3.0])
     assert hinf_norm_peak(A, [[1.0], [0.0]], [[4e-15, 1.0]]) == (0.0, 0.0)
+    # exactly at the threshold (||C B|| = 1e-14 = 1e-14 ||B|| ||C|| in floating point): still 0
+    assert hinf_norm_peak(A, [[1.0], [0.0]], [[1e-14, 1.0]]) == (0.0, 0.0)
     g, w = hinf_norm_peak(A, [[1.0], [0.0]], [[2.5e-14, 1.0]])
     assert g == pytest.approx(2.5e-14, rel=1e-9) and w == 0.0
     g, w = hinf_norm_peak([[-1.0]], [[1e-155]], [[1e-155]])
