@@ -973,3 +973,17 @@ def test_ms_loss_threshold_radius_exactly_one_is_unstable() -> None:
 def test_corollary_names_psi1() -> None:
     with pytest.raises(ValueError, match="^psi1 contains NaN"):
         corollary_loss_bound(np.full((2, 2), np.nan), np.eye(2))
+
+
+def test_ms_loss_threshold_midpoint_with_radius_exactly_one() -> None:
+    """a = 0.5, b = 1.5: rho(p) = 0.25 (1 - p) + 2.25 p = 1 exactly at p = 3/8 (dyadic: exact
+    arithmetic), the first bisection midpoint of the scan bracket [1/4, 1/2] (n_scan = 5).
+    rho = 1 is unstable, so 3/8 is the upper (unstable) end from then on: p_star is 3/8 exactly."""
+    th = ms_loss_threshold(np.array([[0.5]]), np.array([[1.5]]), n_scan=5, tol=1e-8)
+    np.testing.assert_array_equal(th.scan_rho, [0.25, 0.75, 1.25, 1.75, 2.25])
+    assert th.p_star == 0.375
+
+
+def test_lemma2_certificate_names_alpha() -> None:
+    with pytest.raises(ValueError, match="^alpha must be finite"):
+        lemma2_certificate([0.5 * np.eye(2)], np.eye(2), [1.5], [1.0], alpha=float("nan"))
