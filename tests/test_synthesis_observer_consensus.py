@@ -1205,6 +1205,7 @@ def test_analyze_observer_gain_scalar_closed_form() -> None:
     crit = analyze_observer_gain([[1.0]], [[1.0]], [[1.0]], [[1.0]])
     assert not crit.hurwitz and crit.spectral_abscissa == 0.0
     assert crit.hinf == np.inf and np.isnan(crit.peak_frequency) and crit.U_sup == 0.0
+    np.testing.assert_array_equal(crit.eigenvalues, [0.0])  # the spectrum is reported either way
     free = analyze_observer_gain([[1.0]], [[1.0]], [[0.0]], [[3.0]])
     assert free.hurwitz and free.hinf == 0.0 and free.U_sup == np.inf
     with pytest.raises(ValueError, match="^L_ob must have 1 rows"):
