@@ -578,3 +578,10 @@ def test_iterate_modes_noise_and_messages() -> None:
         iterate_modes([bare], [1], z0, np.ones((1, 1)))
     with pytest.raises(ValueError, match="^event must be 1 \\(received\\) or 2 \\(lost\\), got 0"):
         md.psi(0)
+
+
+def test_paper_state_from_history_is_a_float_vector() -> None:
+    """Z = [z; u(k-1); ...; u(k-m)] stacked in order, as floats even for integer data."""
+    Z = paper_state_from_history([1, 2], [[3], [4.5]])
+    assert Z.dtype == np.float64 and Z.tolist() == [1.0, 2.0, 3.0, 4.5]
+    assert paper_state_from_history(np.array([[1], [2]]), []).dtype == np.float64
