@@ -1058,11 +1058,12 @@ def test_defective_A_messages_name_the_form_and_cond(form: str) -> None:
 def test_complex_eigenvalue_message(form: str) -> None:
     """paper/centred refuse complex eigenvalues naming the form, the eigenvalue and the forms that
     handle it."""
-    A = np.array([[-1.25, 2.5], [-2.5, -1.25]])
+    # omega = 2.12345678 is reported rounded to 6 decimals
+    A = np.array([[-1.25, 2.12345678], [-2.12345678, -1.25]])
     with pytest.raises(
         ValueError,
         match=rf"^form='{form}' needs real eigenvalues, but A has complex eigenvalues "
-        r"\[\(-1\.25\+2\.5j\)\] \(and conjugates\); use form='real_jordan' or form='generic'$",
+        r"\[\(-1\.25\+2\.123457j\)\] \(and conjugates\); use form='real_jordan' or form='generic'$",
     ):
         delay_uncertainty(A, np.ones((2, 1)), 0.1, (0.0, 0.1), form=form)  # type: ignore[arg-type]
 
