@@ -1688,6 +1688,17 @@ def test_synthesis_certificates_use_the_callers_tol() -> None:
     expected = max(tol / max(1.0, des.S[0, 0]) ** 2, 1e-12 * max(1.0, lhs))
     assert tols["(15) LHS + theta I"] == pytest.approx(expected, rel=1e-12)
     assert des.certificate.valid
+    # two decoupled copies: S is 2x2 with ||S||_2 > 1, and its spectral (not Frobenius) norm scales tol
+    two = synthesize_controller(-np.eye(2), np.eye(2), np.zeros((2, 1)), dc, 0.3, tol=tol)
+    s2 = float(np.linalg.norm(two.S, 2))
+    lhs2 = float(
+        np.linalg.norm(condition15_matrix(-np.eye(2), np.eye(2), np.zeros((2, 1)), two.P, dc), 2)
+    )
+    assert s2 > 1.0 and np.linalg.norm(two.S) > 1.2 * s2  # the two norms are far apart here
+    expected2 = max(tol / s2**2, 1e-12 * max(1.0, lhs2))
+    assert {c.name: c.tol for c in two.certificate.checks}["(15) LHS + theta I"] == pytest.approx(
+        expected2, rel=1e-12
+    )
     # a tiny tol: the (15) tol is then the round-off floor 1e-12 x max(1, ||LHS||) (||LHS|| < 1 here)
     tiny = synthesize_controller([[-1.0]], [[1.0]], [[0.0]], dc, 0.3, tol=1e-14)
     lhs_t = abs(condition15_matrix([[-1.0]], [[1.0]], [[0.0]], tiny.P, dc)[0, 0])
