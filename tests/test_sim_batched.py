@@ -329,16 +329,20 @@ def _bernstein(b: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 def test_subdivision_matrix_gives_each_parts_coefficients() -> None:
     """_SUB: coefficients on [j/16, (j+1)/16] whose polynomial is the original there."""
-    from consensus_verify.sim.batched import _SUB, _bern_basis
+    from consensus_verify.sim.batched import _SUB, _bern_basis, _subdivision_matrix
 
     b = np.random.default_rng(0).standard_normal(7)
     x = np.linspace(0.0, 1.0, 5)
     np.testing.assert_allclose(_bern_basis(x) @ b, _bernstein(b, x), rtol=0, atol=1e-14)
-    parts = (b @ _SUB).reshape(_NSUB, 7)
-    for j in (0, 5, _NSUB - 1):
-        np.testing.assert_allclose(
-            _bernstein(parts[j], x), _bernstein(b, (j + x) / _NSUB), rtol=0, atol=1e-12
-        )
+    for n in (_NSUB, 3):  # a fresh matrix (the module's _SUB is built at import)
+        sub = _subdivision_matrix(n)
+        assert sub.shape == (7, 7 * n)
+        parts = (b @ sub).reshape(n, 7)
+        for j in (0, n // 2, n - 1):
+            np.testing.assert_allclose(
+                _bernstein(parts[j], x), _bernstein(b, (j + x) / n), rtol=0, atol=1e-12
+            )
+    np.testing.assert_array_equal(_SUB, _subdivision_matrix(_NSUB))
 
 
 def test_quartic_values_reproduce_a_quartic_and_handle_empty_segments() -> None:
@@ -460,6 +464,9 @@ def test_batch_with_different_link_failures_and_rules_equals_each_network_alone(
         ref = simulate_reference(nets[b], rules[b], x0[b], xh0[b], 0.7, n_eval=15, max_step=2e-3)
         assert _max_event_gap(batch[b], ref) <= REF_TOL
         assert np.array_equal(batch[b].event_cause, ref.event_cause)
+        # h and g at the events: the reference's to the integration error (g ~ 0 at a trigger event)
+        assert np.abs(batch[b].event_h - ref.event_h).max() <= 1e-7
+        assert np.abs(batch[b].event_g - ref.event_g).max() <= 1e-6
         for name in ("x", "xhat", "u", "h", "g"):
             assert np.abs(getattr(ref, name) - getattr(batch[b], name)).max() <= 1e-7, name
 
@@ -497,6 +504,13 @@ def test_a_diverging_network_is_named(kernel: str) -> None:
         match=r"^network 0: the state became non-finite.* \(unstable loop or dt too large\)$",
     ):
         simulate_batch([bad], rule, x0, x0, 10.0, dt=0.1, kernel=kernel)
+    # network 0 at rest stays finite; in network 1 only agent 0 diverges (agent 1 receives from nobody)
+    one_way = EventTriggeredNetwork(
+        [[-1000.0]], [[1.0]], [[1.0]], [[0.1]], [[0.0]], [[0, 1], [0, 0]]
+    )
+    x0s = np.stack([np.zeros((2, 1)), np.array([[1.0], [0.0]])])
+    with pytest.raises(FloatingPointError, match="^network 1: the state became non-finite"):
+        simulate_batch([one_way, one_way], rule, x0s, x0s, 10.0, dt=0.1, kernel=kernel)
 
 
 def test_the_event_buffer_of_the_kernel_grows() -> None:
