@@ -570,3 +570,8 @@ def test_fixed_lyapunov_lmi_point_reassembled_has_the_reported_margin(problem, m
 
 def _lmax(M):
     return float(np.linalg.eigvalsh(M)[-1])
+
+
+def test_fixed_gain_point_names_a_bad_backoff(problem):
+    with pytest.raises(ValueError, match="^gamma_backoff must be"):
+        fixed_gain_point(problem, [[0.75]], *ALPHA, gamma_backoff=-1.0, n_grid=3)

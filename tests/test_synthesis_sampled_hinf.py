@@ -1953,7 +1953,9 @@ def _paper_17r_18r(
     from consensus_verify.uncertainty import delay_uncertainty
 
     n, T, s = prob.n_states, prob.T, prob.T
-    unc = delay_uncertainty(prob.A, prob.B_lambda, T, prob.frac_range, form=prob.form)  # type: ignore[arg-type]
+    unc = delay_uncertainty(
+        prob.A, prob.B_lambda, T, prob.frac_range, form=prob.form, **prob.form_options
+    )  # type: ignore[arg-type]
     d0 = discretize_delayed(prob.A, prob.B_lambda, T, 0.0, prob.G)
     Y = K @ X
     Z = np.zeros
@@ -2015,3 +2017,28 @@ def test_paper_theorem_point_satisfies_the_lmis_and_bounds_the_max_margin() -> N
     )
     t_point = -float(best.fun)
     assert 1e-6 - 1e-8 <= t_point <= res.max_margin + 1e-7
+
+
+@pytest.mark.paper("fan")
+def test_paper_theorem_uses_the_problem_decomposition_options() -> None:
+    """paper_theorem_lmi builds F(tau) with the problem's form and form_options: the paper's form on
+    an integrator needs zero_eigenvalues='centred' (refused without it), and the solved point
+    satisfies the LMIs assembled with that decomposition."""
+    import scipy.optimize
+
+    from consensus_verify.uncertainty import delay_uncertainty
+
+    args = ([[0.0]], [[1.0]], [[1.0]], [[1.0]], 1.0, 0.5, (0.1, 0.45), 0.6)
+    prob = SampledConsensusProblem.create(
+        *args, form="paper", form_options={"zero_eigenvalues": "centred"}
+    )
+    with pytest.raises(ValueError):
+        delay_uncertainty(prob.A, prob.B_lambda, prob.T, prob.frac_range, form="paper")
+    res = paper_theorem_lmi(prob, 0.6, 0.9, gamma=10.0)
+    assert res.status == "optimal" and res.K is not None and res.X is not None
+    lmis = _paper_17r_18r(prob, res.K, res.X, 0.6, 0.9, 10.0)
+    best = scipy.optimize.minimize_scalar(
+        lambda le: -min(_lmin(M) for M in lmis(math.exp(le))),  # type: ignore[operator]
+        bounds=(-20.0, 20.0), method="bounded", options={"xatol": 1e-8},
+    )  # fmt: skip
+    assert 1e-6 - 1e-8 <= -float(best.fun) <= res.max_margin + 1e-7
