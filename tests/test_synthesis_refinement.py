@@ -242,16 +242,22 @@ class _Stubs:
     k' = (k + 1) / 2, which gain() returns. certify passes iff log alpha_1 <= cert_max."""
 
     def __init__(
-        self, cert_max: float = math.inf, flat: bool = False, margin_ok: bool = True
+        self,
+        cert_max: float = math.inf,
+        flat: bool = False,
+        margin_ok: bool = True,
+        level: float = 0.5,
     ) -> None:
         self.cert_max, self.flat, self.margin_ok = cert_max, flat, margin_ok
         self.cert_calls: list[tuple] = []
         self.built: list[float] = []
+        self.built_kw: list[dict] = []
+        self.level = level
         stubs = self
 
         def bound(k: float, a2: float | None) -> float:
             shift = 0.0 if a2 is None else -4.0 * (math.log(a2) + 0.3) ** 2  # best alpha_2 = e^-0.3
-            return (0.5 if stubs.flat else _c(k)) + shift
+            return (stubs.level if stubs.flat else _c(k)) + shift
 
         class FG:
             mu = REFINE_MARGIN_STUB
@@ -259,6 +265,7 @@ class _Stubs:
             def __init__(self, problem: object, K: object, **kw: object) -> None:
                 self.k = float(np.asarray(K)[0, 0])
                 stubs.built.append(self.k)
+                stubs.built_kw.append(kw)
 
             def feasible(self, a1: float, a2: float | None = None) -> bool:
                 return math.log(a1) <= bound(self.k, a2)
@@ -575,3 +582,35 @@ def _lmax(M):
 def test_fixed_gain_point_names_a_bad_backoff(problem):
     with pytest.raises(ValueError, match="^gamma_backoff must be"):
         fixed_gain_point(problem, [[0.75]], *ALPHA, gamma_backoff=-1.0, n_grid=3)
+
+
+def test_refine_gain_defaults_and_a_best_rate_of_exactly_one(monkeypatch, problem):
+    """The (R.1) builders get the documented defaults (mode, Clarabel, gamma_cap 1e4); a best
+    rate of exactly 1 is backed off multiplicatively (1 * 0.999), not in log (which would stay 1)."""
+    st = _Stubs(flat=True, level=0.0)  # feasible iff log alpha_1 <= 0: the bisection returns 1.0
+    st.install(monkeypatch)
+    r = refine_gain(problem, [[0.2]], None, mode="MS", iterations=0)
+    assert r.history == [("P", 1.0)] and r.alpha_1 == 0.999
+    assert all(kw == {"mode": "MS", "solver": "CLARABEL", "gamma_cap": 1e4} for kw in st.built_kw)
+    refine_gain(problem, [[0.2]], None, mode="MS", iterations=0, solver="SCS", gamma_cap=50.0)
+    assert st.built_kw[-1] == {"mode": "MS", "solver": "SCS", "gamma_cap": 50.0}
+
+
+def test_feasible_needs_a_margin_strictly_above_the_floor(problem):
+    """feasible() is margin > floor: a margin equal to the floor is not strict feasibility, one
+    just above is (the solve replaced by its stated margin); a solver failure counts as infeasible."""
+    from consensus_verify.certificate import SynthesisError
+    from consensus_verify.synthesis.sampled_hinf import FixedLyapunovLMI, SampledHinfSynthesis
+
+    lmis = [FixedGainLMI(problem, [[0.75]]), FixedLyapunovLMI(problem, _reproducer_P()),
+            SampledHinfSynthesis(problem)]  # fmt: skip
+    for lmi in lmis:
+        for value, ok in ((lmi.mu, False), (lmi.mu * (1 + 1e-12), True)):
+            lmi.margin_at = lambda *a, v=value, **k: v  # type: ignore[method-assign]
+            assert lmi.feasible(*ALPHA) is ok
+
+        def fail(*a: object, **k: object) -> float:
+            raise SynthesisError("stand-in solver failure")
+
+        lmi.margin_at = fail  # type: ignore[method-assign]
+        assert lmi.feasible(*ALPHA) is False
