@@ -614,3 +614,12 @@ def test_feasible_needs_a_margin_strictly_above_the_floor(problem):
 
         lmi.margin_at = fail  # type: ignore[method-assign]
         assert lmi.feasible(*ALPHA) is False
+
+
+def test_fixed_gain_lmi_names_a_bad_gamma(problem):
+    with pytest.raises(ValueError, match="^gamma must be"):
+        FixedGainLMI(problem, [[0.75]]).margin_at(*ALPHA, gamma=-1.0)
+    with pytest.raises(ValueError, match="^alpha_1 must be"):
+        FixedGainLMI(problem, [[0.75]]).margin_at(-1.0, ALPHA[1])
+    with pytest.raises(ValueError, match="^alpha_2 must be"):
+        FixedGainLMI(problem, [[0.75]]).margin_at(ALPHA[0], 0.0)
