@@ -1657,6 +1657,8 @@ def test_gain_factorisation_boundaries() -> None:
         consensus_spectral_abscissa([[0.0]], np.ones((2, 1)), [[1.0]], L3)
     with pytest.raises(ValueError, match="^laplacian must be square"):
         consensus_spectral_abscissa([[0.0]], [[1.0]], [[1.0]], np.ones((2, 3)))
+    with pytest.raises(ValueError, match="^K must have 1 columns"):
+        consensus_spectral_abscissa([[0.0]], [[1.0]], [[1.0, 2.0]], L3)
     adj = np.zeros((3, 3))
     adj[0, 1] = 1.0  # node 2 isolated: two zero Laplacian eigenvalues
     with pytest.raises(
@@ -1699,6 +1701,12 @@ def test_synthesis_certificates_use_the_callers_tol() -> None:
     assert {c.name: c.tol for c in two.certificate.checks}["(15) LHS + theta I"] == pytest.approx(
         expected2, rel=1e-12
     )
+    # a tiny tol with ||LHS||_2 > 1 (A = -3 I): the floor is 1e-12 x the spectral norm of LHS(15)
+    big = synthesize_controller(-3.0 * np.eye(2), np.eye(2), np.zeros((2, 1)), dc, 0.3, tol=1e-14)
+    lhs3 = condition15_matrix(-3.0 * np.eye(2), np.eye(2), np.zeros((2, 1)), big.P, dc)
+    assert np.linalg.norm(lhs3, 2) > 1.0 and np.linalg.norm(lhs3) > 1.2 * np.linalg.norm(lhs3, 2)
+    tol_big = {c.name: c.tol for c in big.certificate.checks}["(15) LHS + theta I"]
+    assert tol_big == pytest.approx(1e-12 * float(np.linalg.norm(lhs3, 2)), rel=1e-12)
     # a tiny tol: the (15) tol is then the round-off floor 1e-12 x max(1, ||LHS||) (||LHS|| < 1 here)
     tiny = synthesize_controller([[-1.0]], [[1.0]], [[0.0]], dc, 0.3, tol=1e-14)
     lhs_t = abs(condition15_matrix([[-1.0]], [[1.0]], [[0.0]], tiny.P, dc)[0, 0])
@@ -1720,5 +1728,11 @@ def test_hinf_norm_negligible_and_tiny_systems() -> None:
     assert hinf_norm_peak(A, [[1.0], [0.0]], [[1e-14, 1.0]]) == (0.0, 0.0)
     g, w = hinf_norm_peak(A, [[1.0], [0.0]], [[2.5e-14, 1.0]])
     assert g == pytest.approx(2.5e-14, rel=1e-9) and w == 0.0
+    # the threshold is relative to ||B||_2 ||C||_2: B = [e1, e3] (||B||_2 = 1, Frobenius sqrt 2) and
+    # C = [1.2e-14, 1, 0] give ||C B|| = 1.2e-14 > 1e-14 (kept); C scaled by 10 with 0.5e-14
+    # gives 5e-14 <= 1e-14 x 10 (taken as 0)
+    A3, B3 = np.diag([-1.0, -3.0, -5.0]), np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    assert hinf_norm_peak(A3, B3, [[1.2e-14, 1.0, 0.0]])[0] == pytest.approx(1.2e-14, rel=1e-9)
+    assert hinf_norm_peak(A3, B3, [[0.5e-13, 10.0, 0.0]]) == (0.0, 0.0)
     g, w = hinf_norm_peak([[-1.0]], [[1e-155]], [[1e-155]])
     assert g == pytest.approx(1e-310, rel=1e-9) and 0.0 <= w < 1e-4
