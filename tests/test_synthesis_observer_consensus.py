@@ -1727,12 +1727,14 @@ def test_hinf_norm_negligible_and_tiny_systems() -> None:
     # exactly at the threshold (||C B|| = 1e-14 = 1e-14 ||B|| ||C|| in floating point): still 0
     assert hinf_norm_peak(A, [[1.0], [0.0]], [[1e-14, 1.0]]) == (0.0, 0.0)
     g, w = hinf_norm_peak(A, [[1.0], [0.0]], [[2.5e-14, 1.0]])
-    assert g == pytest.approx(2.5e-14, rel=1e-9) and w == 0.0
+    assert g == pytest.approx(2.5e-14, rel=1e-9, abs=0.0) and w == 0.0
     # the threshold is relative to ||B||_2 ||C||_2: B = [e1, e3] (||B||_2 = 1, Frobenius sqrt 2) and
     # C = [1.2e-14, 1, 0] give ||C B|| = 1.2e-14 > 1e-14 (kept); C scaled by 10 with 0.5e-14
     # gives 5e-14 <= 1e-14 x 10 (taken as 0)
     A3, B3 = np.diag([-1.0, -3.0, -5.0]), np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
-    assert hinf_norm_peak(A3, B3, [[1.2e-14, 1.0, 0.0]])[0] == pytest.approx(1.2e-14, rel=1e-9)
+    assert hinf_norm_peak(A3, B3, [[1.2e-14, 1.0, 0.0]])[0] == pytest.approx(
+        1.2e-14, rel=1e-9, abs=0.0
+    )
     assert hinf_norm_peak(A3, B3, [[0.5e-13, 10.0, 0.0]]) == (0.0, 0.0)
     g, w = hinf_norm_peak([[-1.0]], [[1e-155]], [[1e-155]])
-    assert g == pytest.approx(1e-310, rel=1e-9) and 0.0 <= w < 1e-4
+    assert g == pytest.approx(1e-310, rel=1e-9, abs=0.0) and 0.0 <= w < 1e-4
