@@ -253,10 +253,24 @@ def mutants(session: nox.Session) -> None:
 def nightly(session: nox.Session) -> None:
     """The long checks CI leaves out: thorough properties, benchmarks, every mutant.
 
-    Queues ``properties`` (10x the examples), ``bench`` (speed targets) and ``mutants``
+    Queues ``properties`` (10x the examples), ``bench`` (speed targets), ``holes`` (issue 9's
+    classes of test holes, each edit killed by its named tests) and ``mutants``
     (every group whole, hours on 2 cores; ``tests/mutants_record.json`` is then refreshed
     with ``--record``: commit it).  Arguments after ``--`` go to the mutants run.
     """
     session.notify("properties")
     session.notify("bench")
+    session.notify("holes")
     session.notify("mutants", ["--record", "--jobs", str(os.cpu_count() or 1), *session.posargs])
+
+
+@nox.session
+def holes(session: nox.Session) -> None:
+    """Issue 9's classes of test holes, each as a realistic edit the named tests must kill.
+
+    Runs tests/mutants_classes.py (tests/mutants_classes.toml: class, edit, killing tests):
+    each edit is applied in a temporary copy, never the working tree; ~10 min on 2 cores.
+    ``-- --only 5b`` runs one entry.
+    """
+    install_locked(session)
+    session.run("python", "tests/mutants_classes.py", *session.posargs)
