@@ -345,9 +345,13 @@ def test_decay_rate_fit_windows_envelopes_and_refusals():
     ):
         fitted_decay_rate(t, np.exp(-t), t_start=4.999, t_end=5.001)  # one grid point in the window
     assert fitted_decay_rate(t, np.exp(-t), t_start=4.99, t_end=5.0) == pytest.approx(1.0, rel=1e-9)
-    with pytest.raises(ValueError, match="same length"):
+    with pytest.raises(
+        ValueError, match=r"^t and y must have the same length, got \(1001,\) and \(1000,\)$"
+    ):
         fitted_decay_rate(t, np.exp(-t[:-1]))
-    with pytest.raises(ValueError, match="same length"):
+    with pytest.raises(
+        ValueError, match=r"^t and y must have the same length, got \(2, 1001\) and \(1001,\)$"
+    ):
         fitted_decay_rate(np.stack([t, t]), np.exp(-t))
 
 
@@ -365,7 +369,9 @@ def test_oscillation_frequency_windows_components_and_refusals():
         2.0, rel=1e-3
     )
     assert math.isnan(oscillation_frequency(t[:2], y[:2]))  # fewer than 3 points
-    with pytest.raises(ValueError, match="same length"):
+    with pytest.raises(
+        ValueError, match=r"^t and y must have the same length, got \(4001,\) and \(4000,\)$"
+    ):
         oscillation_frequency(t, y[:-1])
 
 

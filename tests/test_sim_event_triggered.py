@@ -903,6 +903,22 @@ def test_recorded_W_u_and_g_follow_their_definitions() -> None:
     assert np.all(per.g == 0.0) and per.W is None
 
 
+def test_reference_with_a_periodic_sampler_is_the_exact_zero_order_hold() -> None:
+    """The solve_ivp reference samples at k T too: linear agents, 5 samples, against the fast path
+    (itself checked against the exact ZOH recursion above) to the reference's accuracy."""
+    x0, xh0 = _auv_initial()
+    t = 0.05 * np.arange(6)
+    ref = simulate_reference(
+        _linear_network(A_STAR), PeriodicSampler(0.05), x0, xh0, 0.25, t_eval=t
+    )
+    fast = simulate(_linear_network(A_STAR), PeriodicSampler(0.05), x0, xh0, 0.25, dt=DT, t_eval=t)
+    np.testing.assert_allclose(ref.x, fast.x, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(ref.u, fast.u, rtol=0, atol=1e-8)
+    for i in range(6):
+        np.testing.assert_array_equal(ref.event_times(("periodic",))[i], 0.05 * np.arange(1, 5))
+    assert np.all(ref.g == 0.0) and np.all(ref.h == 0.0)
+
+
 def test_periodic_sampling_counts_steps_and_lands_on_per_agent_periods() -> None:
     """Per-agent periods: agent i samples at k T_i exactly; RK4 steps are cut at every sample time."""
     x0, xh0 = _auv_initial()

@@ -126,6 +126,7 @@ def test_loss_free_random_delay_receives_every_packet() -> None:
         events="independent",
     )
     assert res.events is not None and res.events.received.all()
+    assert res.events.received.dtype == bool  # receptions are booleans (NetworkEvents)
     ev = sample_events(40, 3, 4, T, (0.0, T), 1.0, kind="independent", seed=7)
     assert np.array_equal(ev.tau, res.events.tau)
     # a lossy network with the same seed does lose packets (the eta = 1 path is not a no-op)
