@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from scipy.signal import place_poles
 
 from consensus_verify import graphs
-from consensus_verify.certificate import InfeasibleError, SynthesisError
+from consensus_verify.certificate import InfeasibleError, SolveReport, SynthesisError
 from consensus_verify.synthesis.observer_consensus import (
     ControllerLMIData,
     analyze_observer_gain,
@@ -1738,3 +1738,42 @@ def test_hinf_norm_negligible_and_tiny_systems() -> None:
     assert hinf_norm_peak(A3, B3, [[0.5e-13, 10.0, 0.0]]) == (0.0, 0.0)
     g, w = hinf_norm_peak([[-1.0]], [[1e-155]], [[1e-155]])
     assert g == pytest.approx(1e-310, rel=1e-9, abs=0.0) and 0.0 <= w < 1e-4
+
+
+def _lying_solver(problem: object, **_: object) -> SolveReport:
+    """Stands in for solve_checked: claims 'optimal' but leaves a point that violates the LMI --
+    every symmetric variable I, every other matrix variable 0, every scalar 1."""
+    for v in problem.variables():  # type: ignore[attr-defined]
+        if v.shape == ():
+            v.value = 1.0
+        elif v.is_symmetric():
+            v.value = np.eye(v.shape[0])
+        else:
+            v.value = np.zeros(v.shape)
+    return SolveReport("optimal", "CLARABEL", 0.0, 1.0)
+
+
+def test_a_wrong_solver_answer_is_caught_by_the_certificate(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The solver is never trusted: if it reports 'optimal' for a point that violates the LMI, the
+    solver-free re-check refuses it with SynthesisError naming the failed checks.  Scalar A = C = H = 1
+    (unstable): Gamma = Q = eps = 1, Y = 0 (L_ob = 0) violate (14); A = 1, S = 1, thetabar = 1
+    violate (45) (Phi = 2 A S - kappa B^2 + zeta_M Lambda > 0 for kappa = 0.5)."""
+    import consensus_verify.synthesis.observer_consensus.controller as ctrl
+    import consensus_verify.synthesis.observer_consensus.observer as obs
+
+    monkeypatch.setattr(obs, "solve_checked", _lying_solver)
+    monkeypatch.setattr(ctrl, "solve_checked", _lying_solver)
+    one = [[1.0]]
+    with pytest.raises(
+        SynthesisError, match=r"^observer LMI \(44\) solution fails its certificate: \['\(14\)"
+    ):
+        synthesize_observer(one, one, one, 0.5)
+    with pytest.raises(SynthesisError, match=r"^\(14\) solution fails its certificate: \['\(14\)"):
+        certify_observer_gain(one, one, one, [[0.0]], 0.5, precheck=False)
+    d = ControllerLMIData(kappa=0.5, zeta_max=0.5, zeta_min=0.5, Lambda=0.1, U=0.1)
+    with pytest.raises(
+        SynthesisError, match=r"^\(45\) solution fails its certificate: \['\(45\) congruence"
+    ):
+        synthesize_controller(one, one, [[0.0]], d, 0.1, check_obstruction=False)
