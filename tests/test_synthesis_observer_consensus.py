@@ -1777,3 +1777,27 @@ def test_a_wrong_solver_answer_is_caught_by_the_certificate(
         SynthesisError, match=r"^\(45\) solution fails its certificate: \['\(45\) congruence"
     ):
         synthesize_controller(one, one, [[0.0]], d, 0.1, check_obstruction=False)
+
+
+def test_bounded_real_riccati_failures_are_named(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The Riccati route never returns an unverified answer: a Riccati solver error, or a solution
+    that does not make (14) negative definite (here X = -1 for A_c = -2: the top block is then
+    positive), raise SynthesisError with the cause and the U gamma product (= 1 x 1/2)."""
+    import consensus_verify.synthesis.observer_consensus.observer as obs
+
+    one = [[1.0]]
+
+    def singular(*_: object) -> np.ndarray:
+        raise np.linalg.LinAlgError("singular Hamiltonian")
+
+    monkeypatch.setattr(obs.sla, "solve_continuous_are", singular)
+    with pytest.raises(
+        SynthesisError, match="^bounded-real Riccati equation not solvable: singular Hamiltonian$"
+    ):
+        bounded_real_certificate(one, one, one, [[3.0]], 1.0)
+    monkeypatch.setattr(obs.sla, "solve_continuous_are", lambda *_: -np.eye(1))
+    with pytest.raises(SynthesisError) as exc:
+        bounded_real_certificate(one, one, one, [[3.0]], 1.0)
+    msg = str(exc.value)
+    assert msg.startswith("bounded-real Riccati solution does not satisfy (14) (lambda_max = ")
+    assert msg.endswith("; U gamma = 0.5 is too close to 1 for double precision")
