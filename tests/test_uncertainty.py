@@ -1171,3 +1171,13 @@ def test_imaginary_part_tolerance_is_relative_to_max_1_norm_A() -> None:
     for form in ("centred", "real_jordan"):
         with pytest.raises(ValueError, match="needs a diagonalisable A"):
             delay_uncertainty(near, B, T, rng, form=form)  # type: ignore[arg-type]
+
+
+def test_imaginary_part_exactly_at_the_tolerance_counts_as_real() -> None:
+    """The boundary itself: with ||A|| = 0.5 < 1 the tolerance is exactly 1e-6, and LAPACK returns
+    exactly +-1e-6 i for this normal 2x2 block (checked first), which counts as real (then a
+    defective-looking cluster: refused as not diagonalisable, not as complex)."""
+    A = np.array([[-0.5, 1e-6], [-1e-6, -0.5]])
+    assert np.all(np.abs(np.linalg.eigvals(A).imag) == 1e-6)
+    with pytest.raises(ValueError, match="needs a diagonalisable A"):
+        delay_uncertainty(A, np.ones((2, 1)), 0.5, (0.1, 0.3), form="centred")
