@@ -1384,6 +1384,8 @@ def test_observer_synthesis_scalar_min_norm_band() -> None:
         d = synthesize_observer([[1.0]], [[1.0]], [[1.0]], 1.0)
     f_star = 2.5005
     assert f_star - 1e-5 < abs(d.Y[0, 0]) <= 1.05 * f_star + 1e-5  # 1e-5: margin 1e-6 + solver 1e-8
+    # an interior point of the band, not the boundary minimiser: (14) margin far above the 1e-6 solver margin
+    assert abs(d.Y[0, 0]) > f_star + 1e-3 and d.certificate.checks[0].margin > 1e-4
     assert d.L_ob[0, 0] == pytest.approx(d.Y[0, 0] / d.Gamma[0, 0], rel=1e-12)
     assert d.Gamma[0, 0] >= 1.0 - 1e-7 and d.Q[0, 0] >= 1.001 - 1e-7 and d.U == 1.0
     again = check_condition14([[1.0]], [[1.0]], [[1.0]], d.L_ob, d.Gamma, d.Q, d.eps, 1.0)
@@ -1544,7 +1546,9 @@ def test_controller_min_theta_bar_scalar_band() -> None:
     assert m["(45) congruence"] == pytest.approx(
         -_lmax(lmi45_matrix(A, B, H, des.S, des.theta_bar, d)), rel=1e-12
     )
-    assert m["(45) congruence"] > 1e-7
+    # stage 2 is an interior point of {thetabar <= 1.05 thetabar*}: strictly above the stage-1 optimum
+    # (which sits on the LMI boundary, margin ~ the 1e-6 solver margin), with a margin far above it
+    assert des.theta_bar > 4 / 3 + 1e-3 and m["(45) congruence"] > 1e-4
     p = des.P[0, 0]
     assert m["(15) LHS + theta I"] == pytest.approx(2 * p - p**2 - 0.25 - des.theta, rel=1e-9)
     assert (
@@ -1801,3 +1805,16 @@ def test_bounded_real_riccati_failures_are_named(monkeypatch: pytest.MonkeyPatch
     msg = str(exc.value)
     assert msg.startswith("bounded-real Riccati solution does not satisfy (14) (lambda_max = ")
     assert msg.endswith("; U gamma = 0.5 is too close to 1 for double precision")
+
+
+def test_obstruction_sees_a_real_critical_mode_after_a_conjugate_pair() -> None:
+    """A = blockdiag(rotation, 0): eigenvalues (+j, -j, 0) in that order.  The -j member is skipped
+    (its subspace is the conjugate of +j's), and the zero mode after it is still examined: with
+    B = [I2; 0] it is invisible to the consensus term, so w^* M0 w = zeta_M Lambda = 0.5 >= 0 there
+    (obstructed, at eigenvalue 0), while the rotation modes give 0.5 - kappa < 0."""
+    A = np.zeros((3, 3))
+    A[0, 1], A[1, 0] = 1.0, -1.0
+    B = np.vstack([np.eye(2), np.zeros((1, 2))])
+    d = ControllerLMIData(kappa=5.0, zeta_max=0.5, zeta_min=0.5, Lambda=1.0, U=0.0)
+    ob = controller_lmi_obstruction(A, B, np.zeros((3, 1)), d)
+    assert ob.obstructed and ob.eigenvalue == 0 and ob.value == pytest.approx(0.5, rel=1e-12)
