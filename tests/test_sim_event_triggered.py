@@ -595,6 +595,7 @@ def test_network_rejects_bad_input(kwargs: dict[str, object], match: str) -> Non
     [
         (dict(x0=np.zeros((5, 6))), "^x0 must have 6 rows"),
         (dict(x0=np.full((6, 6), np.nan)), "^x0 contains NaN"),
+        (dict(x0=np.zeros((6, 5))), "^x0 must have 6 columns"),
         (dict(xhat0=np.zeros((6, 5))), "^xhat0 must have 6 columns"),
         (dict(t_final=0.0), "^t_final must be > 0"),
         (dict(t_final=-1.0), "^t_final must be > 0"),
