@@ -909,9 +909,11 @@ def test_reference_with_a_periodic_sampler_is_the_exact_zero_order_hold() -> Non
     (itself checked against the exact ZOH recursion above) to the reference's accuracy."""
     x0, xh0 = _auv_initial()
     t = 0.05 * np.arange(6)
-    ref = simulate_reference(
-        _linear_network(A_STAR), PeriodicSampler(0.05), x0, xh0, 0.25, t_eval=t
-    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # and it runs without any warning
+        ref = simulate_reference(
+            _linear_network(A_STAR), PeriodicSampler(0.05), x0, xh0, 0.25, t_eval=t
+        )
     fast = simulate(_linear_network(A_STAR), PeriodicSampler(0.05), x0, xh0, 0.25, dt=DT, t_eval=t)
     np.testing.assert_allclose(ref.x, fast.x, rtol=0, atol=1e-8)
     np.testing.assert_allclose(ref.u, fast.u, rtol=0, atol=1e-8)
