@@ -1909,6 +1909,10 @@ def test_paper_structure_obstruction_refusals_and_delays() -> None:
     K = np.array([[0.4]])
     with pytest.raises(ValueError, match="P must be symmetric positive definite"):
         paper_structure_obstruction(np.array([[-1.0]]), K, prob)
+    with pytest.raises(ValueError, match="P must be 1x1"):
+        paper_structure_obstruction(np.eye(2), K, prob)
+    with pytest.raises(ValueError, match="K must have 1 columns"):
+        paper_structure_obstruction(np.eye(1), np.array([[0.4, 0.0]]), prob)
     with pytest.raises(ValueError, match=r"case A \(eqs\. \(10\), \(11\)\)"):
         paper_structure_obstruction(np.eye(1), K, _scalar("B"))
     lo, hi = prob.frac_range
