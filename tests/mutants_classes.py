@@ -9,7 +9,7 @@ it a command that can be re-run and fails when a claim stops being true::
 
     python tests/mutants_classes.py              # every entry
     python tests/mutants_classes.py --only 5     # the entries of class 5 (or --only 5b, --only 5,7)
-    python tests/mutants_classes.py --json /tmp/classes.json
+    python tests/mutants_classes.py --json classes.json   # the results as JSON too
 
 How a claim is checked (never touching the working tree, where other people work):
 

@@ -359,8 +359,12 @@ def estimate(groups: dict[str, Any], names: list[str]) -> dict[str, Any] | None:
     1000-mutant module counts ten times a 100-mutant module run whole.  The 95 % interval is
     the normal approximation of the stratified estimate (variance sum w^2 p(1-p)/n over the
     sampled groups), clipped to [0, 1]; it is exact (zero width) when every group ran whole.
-    None if a group has no result yet."""
-    if any(n not in groups or groups[n].get("kill_rate") is None for n in names):
+    None if a group has no result yet or its last run is incomplete (interrupted, or its results
+    reset by mutmut because the tests changed afterwards)."""
+    if any(
+        n not in groups or groups[n].get("kill_rate") is None or not groups[n].get("complete")
+        for n in names
+    ):
         return None
     W = 0.0
     acc = 0.0
@@ -476,7 +480,7 @@ def render_html(doc: dict[str, Any]) -> str:
         est = t["estimate"]
         if est is None:
             trows.append(
-                f"<tr><td>{e(area)}</td><td>{_rate(t['target'])}</td><td colspan='3'>not every group has run</td></tr>"
+                f"<tr><td>{e(area)}</td><td>{_rate(t['target'])}</td><td colspan='3'>a group has no complete result</td></tr>"
             )
             continue
         how = f"sampled: {', '.join(est['sampled'])}" if est["sampled"] else "every group run whole"
@@ -588,13 +592,30 @@ def main(argv: list[str] | None = None) -> int:
             seconds = run_mutmut(work, args.jobs, names_to_run)
             if names_to_run is not None:
                 sampled[name] = {"sampled": len(names_to_run), "of": len(pend), "seed": args.seed}
+            run_info = {"commit": commit, "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+                        "seconds": seconds}  # fmt: skip
+            (work / "run.json").write_text(json.dumps(run_info), encoding="utf-8")
         if not (work / "mutants").is_dir():
             print(f"group {name}: no mutmut results in {work}", file=sys.stderr)
             continue
         res = collect(name, work, equivalents)
+        # the commit and date of the run that produced these results (not of this report)
+        ran = (
+            json.loads((work / "run.json").read_text(encoding="utf-8"))
+            if (work / "run.json").is_file()
+            else {}
+        )
+        if not ran:  # a run before run.json existed: when mutmut last wrote a result, no commit
+            last = max(
+                (m.stat().st_mtime for m in (work / "mutants").glob("src/**/*.py.meta")),
+                default=None,
+            )
+            if last is not None:
+                when = _dt.datetime.fromtimestamp(last, _dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
+                ran = {"commit": "not recorded", "date": when}
         res |= {
-            "commit": commit, "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
-            "seconds": seconds, "tests": all_groups[name]["tests"],
+            "commit": ran.get("commit", "unknown"), "date": ran.get("date", "unknown"),
+            "seconds": ran.get("seconds", seconds), "tests": all_groups[name]["tests"],
             "patterns": all_groups[name]["source"], "quick": bool(all_groups[name].get("quick")),
             "sample": sampled.get(name) or _sample_info(work),
         }  # fmt: skip
