@@ -48,6 +48,14 @@ def find_benchmarks(out_dir: str | Path, root: str | Path | None = None) -> list
     return [] if reports is None else sorted(reports.glob(_PATTERN))
 
 
+def _read_json(p: Path) -> Any:
+    """The JSON in ``p``; ``ValueError`` naming the file if it is not valid JSON."""
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{p} is not valid JSON: {exc}") from exc
+
+
 def _repo_reports(root: str | Path | None) -> Path | None:
     if root is None:
         from .runner import find_root
@@ -82,10 +90,7 @@ def load_mutants(path: str | Path | None) -> dict[str, Any] | None:
     if path is None:
         return None
     p = Path(path)
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{p} is not valid JSON: {exc}") from exc
+    data = _read_json(p)
     if not isinstance(data, dict) or not isinstance(data.get("groups"), dict):
         raise ValueError(f"{p} is not a mutation-testing summary (no 'groups' object)")
     groups = []
@@ -130,10 +135,7 @@ def load_benchmarks(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
     runs = []
     for path in paths:
         p = Path(path)
-        try:
-            data = json.loads(p.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{p} is not valid JSON: {exc}") from exc
+        data = _read_json(p)
         if not isinstance(data, dict) or not isinstance(data.get("benchmarks"), list):
             raise ValueError(f"{p} is not pytest-benchmark JSON (no 'benchmarks' list)")
         machine = data.get("machine_info", {}) or {}
