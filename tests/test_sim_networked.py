@@ -21,6 +21,7 @@ from consensus_verify.closed_loop import case_a_modes, discretize_subsystem, ite
 from consensus_verify.graphs import laplacian, reduced_laplacian, reduction_matrix
 from consensus_verify.sampled import discretize_delayed
 from consensus_verify.sim.networked import (
+    NetworkedSimResult,
     _tables,
     discrete_noise_covariance,
     reduce_state,
@@ -310,20 +311,23 @@ def robot_gain() -> np.ndarray:
     return K
 
 
+def _robot_network(gain: np.ndarray, **overrides: object) -> NetworkedSimResult:
+    """simulate_network of the robot example on COMPLETE5 from ROBOT_X0 with gain ``gain``.
+
+    Shared defaults: T = 0.01, case-A delays tau in (0, 0.01], reception rate eta = 0.9; a call
+    gives the rest (steps or horizon, runs, seed, store, events, ...) and may override these."""
+    kw: dict[str, object] = dict(T=0.01, tau_range=(0.0, 0.01), eta=0.9)
+    kw.update(overrides)
+    return simulate_network(ROBOT_A, ROBOT_B, gain, COMPLETE5, ROBOT_X0, **kw)  # type: ignore[arg-type]
+
+
 @pytest.mark.paper("fan")
 def test_robot_consensus_azimuth_is_mean_theta_plus_mean_omega_over_b(
     robot_gain: np.ndarray,
 ) -> None:
     """Common events: theta -> mean(theta0) + mean(omega0)/b (the invariant of sum_i u_i = 0), v, omega -> 0."""
-    res = simulate_network(
-        ROBOT_A,
-        ROBOT_B,
+    res = _robot_network(
         robot_gain,
-        COMPLETE5,
-        ROBOT_X0,
-        T=0.01,
-        tau_range=(0.0, 0.01),
-        eta=0.9,
         horizon=40.0,
         runs=2,
         seed=3,
@@ -341,15 +345,8 @@ def test_robot_consensus_azimuth_is_mean_theta_plus_mean_omega_over_b(
 @pytest.mark.paper("fan")
 def test_independent_losses_break_the_invariant(robot_gain: np.ndarray) -> None:
     """Per-agent losses/delays (a per-node network) break sum_i u_i = 0: the consensus azimuth moves off the invariant."""
-    res = simulate_network(
-        ROBOT_A,
-        ROBOT_B,
+    res = _robot_network(
         robot_gain,
-        COMPLETE5,
-        ROBOT_X0,
-        T=0.01,
-        tau_range=(0.0, 0.01),
-        eta=0.9,
         horizon=40.0,
         runs=4,
         seed=3,
@@ -367,15 +364,8 @@ def test_independent_losses_break_the_invariant(robot_gain: np.ndarray) -> None:
 
 def test_settling_time_follows_its_definition(robot_gain: np.ndarray) -> None:
     """Online settling times equal the definition applied to the stored disagreement history."""
-    res = simulate_network(
-        ROBOT_A,
-        ROBOT_B,
+    res = _robot_network(
         robot_gain,
-        COMPLETE5,
-        ROBOT_X0,
-        T=0.01,
-        tau_range=(0.0, 0.01),
-        eta=0.9,
         horizon=8.0,
         runs=3,
         seed=5,
@@ -385,15 +375,8 @@ def test_settling_time_follows_its_definition(robot_gain: np.ndarray) -> None:
     off = settling_times(res.spread, 0.01, 0.02)
     assert np.array_equal(off, res.settling_time)
     assert np.all(np.isfinite(res.settling_time)) and np.all(res.settling_time > 0)
-    short = simulate_network(
-        ROBOT_A,
-        ROBOT_B,
+    short = _robot_network(
         robot_gain,
-        COMPLETE5,
-        ROBOT_X0,
-        T=0.01,
-        tau_range=(0.0, 0.01),
-        eta=0.9,
         steps=3,
         runs=1,
         seed=5,
@@ -404,9 +387,6 @@ def test_settling_time_follows_its_definition(robot_gain: np.ndarray) -> None:
 def test_seeded_runs_are_reproducible_and_independent_of_threads(robot_gain: np.ndarray) -> None:
     """Same seed -> same result; 1 or 2 worker threads -> same result; sample_events replays the events."""
     kw = dict(
-        T=0.01,
-        tau_range=(0.0, 0.01),
-        eta=0.9,
         steps=50,
         runs=7,
         seed=11,
@@ -415,21 +395,13 @@ def test_seeded_runs_are_reproducible_and_independent_of_threads(robot_gain: np.
         noise_intensity=1e-3,
         keep_events=True,
     )
-    r1 = simulate_network(ROBOT_A, ROBOT_B, robot_gain, COMPLETE5, ROBOT_X0, workers=1, **kw)  # type: ignore[arg-type]
-    r2 = simulate_network(ROBOT_A, ROBOT_B, robot_gain, COMPLETE5, ROBOT_X0, workers=2, **kw)  # type: ignore[arg-type]
+    r1 = _robot_network(robot_gain, workers=1, **kw)
+    r2 = _robot_network(robot_gain, workers=2, **kw)
     assert np.array_equal(r1.final, r2.final)
     ev = sample_events(50, 7, 5, 0.01, (0.0, 0.01), 0.9, seed=11, block=3)
     assert r1.events is not None
     assert np.array_equal(ev.tau, r1.events.tau) and np.array_equal(ev.received, r1.events.received)
-    r3 = simulate_network(
-        ROBOT_A,
-        ROBOT_B,
-        robot_gain,
-        COMPLETE5,
-        ROBOT_X0,
-        workers=1,  # type: ignore[arg-type]
-        **{**kw, "seed": 12},
-    )
+    r3 = _robot_network(robot_gain, workers=1, **{**kw, "seed": 12})
     assert not np.array_equal(r1.final, r3.final)
 
 
@@ -608,22 +580,11 @@ def test_a_fixed_delay_consumes_no_randomness() -> None:
 
 def test_events_longer_than_one_chunk_are_replayed_exactly() -> None:
     """300 steps (more than one chunk of drawn events): a run's kept events are those of sample_events."""
+    x0 = np.array([[1.0], [0.0], [-1.0]])
+    kw = dict(T=0.01, tau_range=(0.0, 0.01), eta=0.7, steps=300, runs=2)
     for kind in ("common", "independent"):
         res = simulate_network(
-            A1,
-            B1,
-            K1,
-            RING3,
-            np.array([[1.0], [0.0], [-1.0]]),
-            T=0.01,
-            tau_range=(0.0, 0.01),
-            eta=0.7,
-            steps=300,
-            runs=2,
-            seed=21,
-            keep_events=True,
-            events=kind,
-            delay_levels=8,
+            A1, B1, K1, RING3, x0, seed=21, keep_events=True, events=kind, delay_levels=8, **kw
         )  # type: ignore[arg-type]
         ev = sample_events(300, 2, 3, 0.01, (0.0, 0.01), 0.7, kind=kind, delay_levels=8, seed=21)  # type: ignore[arg-type]
         assert res.events is not None and res.events.level is not None and ev.level is not None
@@ -632,19 +593,7 @@ def test_events_longer_than_one_chunk_are_replayed_exactly() -> None:
         assert np.array_equal(res.events.received, ev.received)
         assert np.array_equal(res.events.level, ev.level)
         # replaying them gives the same run
-        rep = simulate_network(
-            A1,
-            B1,
-            K1,
-            RING3,
-            np.array([[1.0], [0.0], [-1.0]]),
-            T=0.01,
-            tau_range=(0.0, 0.01),
-            eta=0.7,
-            steps=300,
-            runs=2,
-            events=ev,
-        )
+        rep = simulate_network(A1, B1, K1, RING3, x0, events=ev, **kw)  # type: ignore[arg-type]
         assert np.array_equal(rep.final, res.final)
 
 
@@ -736,15 +685,8 @@ def test_noise_factor_has_the_rank_of_the_covariance() -> None:
 
 
 def test_consensus_value_is_the_agent_mean_of_the_final_state(robot_gain: np.ndarray) -> None:
-    res = simulate_network(
-        ROBOT_A,
-        ROBOT_B,
+    res = _robot_network(
         robot_gain,
-        COMPLETE5,
-        ROBOT_X0,
-        T=0.01,
-        tau_range=(0.0, 0.01),
-        eta=0.9,
         steps=10,
         runs=2,
         seed=1,
