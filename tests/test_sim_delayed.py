@@ -27,6 +27,19 @@ DOUBLE_B = np.array([[0.0], [1.0]])
 SIM_STEP = 0.05
 
 
+# a valid call (two single integrators on a 2-cycle, gain 1, delay 0.1): the bad-input tests
+# change one argument of it at a time
+_GOOD_PAIR = {
+    "A": [[0.0]],
+    "B": [[1.0]],
+    "K": [[1.0]],
+    "adjacency": [[0, 1], [1, 0]],
+    "x0": [[1.0], [0.0]],
+    "tau": 0.1,
+    "horizon": 1.0,
+}
+
+
 def _steps_solution(c: float, tau: float, t: np.ndarray) -> np.ndarray:
     """x' = -c x(t - tau), x = 1 on [-tau, 0]: x(t) = sum_{k=0}^{floor(t/tau)+1} (-c)^k (t-(k-1)tau)^k / k!."""
     out = np.zeros_like(t)
@@ -171,18 +184,8 @@ def test_metrics_on_a_known_signal():
     ],
 )
 def test_bad_input_is_named(kwargs, match):
-    args = {
-        "A": [[0.0]],
-        "B": [[1.0]],
-        "K": [[1.0]],
-        "adjacency": [[0, 1], [1, 0]],
-        "x0": [[1.0], [0.0]],
-        "tau": 0.1,
-        "horizon": 1.0,
-    }
-    args.update(kwargs)
     with pytest.raises(ValueError, match=match):
-        simulate(**args)
+        simulate(**{**_GOOD_PAIR, **kwargs})
 
 
 def test_zero_input_history_is_the_constant_history_solution_delayed_by_tau():
@@ -294,18 +297,8 @@ def test_stacked_x0_and_graphs_without_spanning_tree():
     ],
 )
 def test_more_bad_input_is_named(kwargs, match):
-    args = {
-        "A": [[0.0]],
-        "B": [[1.0]],
-        "K": [[1.0]],
-        "adjacency": [[0, 1], [1, 0]],
-        "x0": [[1.0], [0.0]],
-        "tau": 0.1,
-        "horizon": 1.0,
-    }
-    args.update(kwargs)
     with pytest.raises(ValueError, match=match):
-        simulate(**args)
+        simulate(**{**_GOOD_PAIR, **kwargs})
 
 
 def test_decay_rate_fit_windows_envelopes_and_refusals():
