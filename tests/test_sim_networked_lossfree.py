@@ -110,40 +110,15 @@ def test_scalar_tau_range_is_a_fixed_delay_and_continuous_draws_agree() -> None:
 
 
 def test_loss_free_random_delay_receives_every_packet() -> None:
-    res = simulate_network(
-        A,
-        B,
-        K,
-        ADJ,
-        X0,
-        T=T,
-        tau_range=(0.0, T),
-        eta=1.0,
-        steps=40,
-        runs=3,
-        seed=7,
-        keep_events=True,
-        events="independent",
-    )
+    # both runs: random delays in (0, T], 40 steps of 3 runs, seed 7, events kept
+    kw = dict(T=T, tau_range=(0.0, T), steps=40, runs=3, seed=7, keep_events=True)
+    res = simulate_network(A, B, K, ADJ, X0, eta=1.0, events="independent", **kw)  # type: ignore[arg-type]
     assert res.events is not None and res.events.received.all()
     assert res.events.received.dtype == bool  # receptions are booleans (NetworkEvents)
     ev = sample_events(40, 3, 4, T, (0.0, T), 1.0, kind="independent", seed=7)
     assert np.array_equal(ev.tau, res.events.tau)
     # a lossy network with the same seed does lose packets (the eta = 1 path is not a no-op)
-    lossy = simulate_network(
-        A,
-        B,
-        K,
-        ADJ,
-        X0,
-        T=T,
-        tau_range=(0.0, T),
-        eta=0.7,
-        steps=40,
-        runs=3,
-        seed=7,
-        keep_events=True,
-    )
+    lossy = simulate_network(A, B, K, ADJ, X0, eta=0.7, **kw)  # type: ignore[arg-type]
     assert lossy.events is not None and not lossy.events.received.all()
 
 
