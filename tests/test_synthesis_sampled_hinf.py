@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from numpy.typing import ArrayLike
 
 from consensus_verify.certificate import InfeasibleError, SynthesisError
 from consensus_verify.closed_loop import case_a_modes
@@ -1317,6 +1318,15 @@ def test_refinement_start_backs_off_further_when_the_dilated_solve_fails(
 # ---------------------------------------------------------------------------------------------
 
 
+def _generic_2d(
+    A: ArrayLike, B: ArrayLike, lam: float, T: float, tau_range: tuple[float, float], eta: float
+) -> SampledConsensusProblem:
+    """A two-state problem with C = G = I and the generic decomposition (no assumption on A)."""
+    return SampledConsensusProblem.create(
+        A, B, np.eye(2), np.eye(2), lam, T, tau_range, eta, form="generic"
+    )
+
+
 def test_problem_fields_and_delay_case() -> None:
     """create() stores the data as given, B_lambda = -lam B, the fractional range per case."""
     A, B = np.array([[0.0, 1.0], [0.0, -2.0]]), np.array([[0.0], [3.0]])
@@ -1428,17 +1438,7 @@ def test_problem_tau_grid_and_input_normalisation() -> None:
     su, Wc = input_normalisation(prob)
     assert su.tolist() == [7.5, 2.5]  # column norms of -2.5 B: 2.5 * 3 and 2.5 * 1
     assert np.array_equal(Wc, np.diag([1.0, 1.0, 7.5, 2.5, 7.5, 2.5]))  # m = 2: two input blocks
-    zero = SampledConsensusProblem.create(
-        A,
-        np.array([[0.0, 1.0], [0.0, 1.0]]),
-        np.eye(2),
-        np.eye(2),
-        1.0,
-        0.2,
-        (0.05, 0.15),
-        0.7,
-        form="generic",
-    )
+    zero = _generic_2d(A, np.array([[0.0, 1.0], [0.0, 1.0]]), 1.0, 0.2, (0.05, 0.15), 0.7)
     with pytest.raises(ValueError, match="B has a zero column"):
         input_normalisation(zero)
 
@@ -1810,17 +1810,7 @@ def test_dilated_builder_refuses_bad_input() -> None:
     ):
         with pytest.raises(ValueError, match=f"^{name} must be"):
             SampledHinfSynthesis(prob, **kw)  # type: ignore[arg-type]
-    unstab = SampledConsensusProblem.create(
-        np.diag([1.0, -1.0]),
-        [[0.0], [1.0]],
-        np.eye(2),
-        np.eye(2),
-        1.0,
-        0.1,
-        (0.0, 0.1),
-        0.9,
-        form="generic",
-    )
+    unstab = _generic_2d(np.diag([1.0, -1.0]), [[0.0], [1.0]], 1.0, 0.1, (0.0, 0.1), 0.9)
     with pytest.raises(ValueError, match="not stabilisable"):
         SampledHinfSynthesis(unstab)
     bld = SampledHinfSynthesis(prob)
