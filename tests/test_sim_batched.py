@@ -285,35 +285,19 @@ def test_max_events_is_per_network_and_exact_at_its_boundary(kernel: str) -> Non
     x0, xh0 = _auv_init()
     rule = _rule(1.0, 0.6, 0.5, 1.0, bhat_norm_from_gain(K_AUV, MU_AUV))
     net = EventTriggeredNetwork(A_AUV, B_AUV, C_AUV, K_AUV, LOB_AUV, A_STAR)  # linear: both kernels
-    full = simulate_batch(
-        [net, net], rule, np.stack([x0, x0]), np.stack([xh0, xh0]), 0.5, kernel=kernel
-    )
+    # two copies of the same network over 0.5 s: the three runs differ only in max_events
+    batch = ([net, net], rule, np.stack([x0, x0]), np.stack([xh0, xh0]), 0.5)
+    full = simulate_batch(*batch, kernel=kernel)
     count = int(full[0].event_time.size)  # initial events included
     # the documented defaults: 501 grid points, dt = 5 ms, xtol = 1e-10
     assert full[0].t.size == 501 and full[0].stats["dt"] == 5e-3 and full[0].xtol == 1e-10
-    ok = simulate_batch(
-        [net, net],
-        rule,
-        np.stack([x0, x0]),
-        np.stack([xh0, xh0]),
-        0.5,
-        kernel=kernel,
-        max_events=count,
-    )
+    ok = simulate_batch(*batch, kernel=kernel, max_events=count)
     assert ok[1].event_time.size == count  # the bound is per network, not for the batch
     with pytest.raises(
         TooManyEventsError,
         match=r"^network 0: more than max_events = \d+ events .*\(near-Zeno triggering\?\); raise max_events if this is expected$",
     ):
-        simulate_batch(
-            [net, net],
-            rule,
-            np.stack([x0, x0]),
-            np.stack([xh0, xh0]),
-            0.5,
-            kernel=kernel,
-            max_events=count - 1,
-        )
+        simulate_batch(*batch, kernel=kernel, max_events=count - 1)
 
 
 # ---------------------------------------------------------------------------
