@@ -389,23 +389,19 @@ def test_mean_square_mode_is_certified() -> None:
 @pytest.mark.paper("fan")
 @settings(max_examples=max(3, settings().max_examples // 10))
 @given(
+    # one or two states, one input, real eigenvalues, controllable: stable or critically stable
     plant=st.one_of(
-        plants(
-            min_states=1,
-            max_states=2,
-            max_inputs=1,
-            stability="stable",
-            eigenvalues="real",
-            controllable=True,
-        ),
-        plants(
-            min_states=1,
-            max_states=2,
-            max_inputs=1,
-            stability="critical",
-            eigenvalues="real",
-            controllable=True,
-        ),
+        *(
+            plants(
+                min_states=1,
+                max_states=2,
+                max_inputs=1,
+                stability=stability,
+                eigenvalues="real",
+                controllable=True,
+            )
+            for stability in ("stable", "critical")
+        )
     ),
     seed=st.integers(0, 2**32 - 1),
 )
