@@ -418,25 +418,22 @@ def test_discrete_noise_covariance_is_the_integral() -> None:
     assert np.abs(W - ref).max() <= 1e-12 * np.abs(ref).max()
 
 
+def _one_noisy_step_from_rest(
+    A: np.ndarray, B: np.ndarray, adj: np.ndarray, G: np.ndarray, Q: float | np.ndarray, runs: int
+) -> NetworkedSimResult:
+    """One period T = 0.1 from x0 = 0 with K = 0 (tau in (0, 0.1], eta = 0.9, seed 1): the
+    final state of every agent is its noise increment w alone, of covariance W_d(A, G, Q, 0.1)."""
+    n, p = B.shape
+    kw = dict(T=0.1, tau_range=(0.0, 0.1), eta=0.9, steps=1, runs=runs, seed=1)
+    zero_x0 = np.zeros((adj.shape[0], n))
+    return simulate_network(A, B, np.zeros((p, n)), adj, zero_x0, G=G, noise_intensity=Q, **kw)  # type: ignore[arg-type]
+
+
 def test_simulated_noise_has_the_discrete_covariance() -> None:
     """One step from rest with K = 0: x(1) = w, whose sample covariance matches W_d (2e5 samples)."""
     G = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
     W = discrete_noise_covariance(ROBOT_A, G, 0.4, 0.1)
-    res = simulate_network(
-        ROBOT_A,
-        ROBOT_B,
-        np.zeros((2, 3)),
-        COMPLETE5,
-        np.zeros((5, 3)),
-        T=0.1,
-        tau_range=(0.0, 0.1),
-        eta=0.9,
-        steps=1,
-        runs=40000,
-        seed=1,
-        G=G,
-        noise_intensity=0.4,
-    )
+    res = _one_noisy_step_from_rest(ROBOT_A, ROBOT_B, COMPLETE5, G, 0.4, runs=40000)
     S = res.final.reshape(-1, 3)
     C = S.T @ S / S.shape[0]
     # 2e5 Gaussian samples: the relative standard error of a (co)variance is <= sqrt(2/2e5) ~ 0.3 %;
@@ -664,21 +661,7 @@ def test_noise_factor_has_the_rank_of_the_covariance() -> None:
     Gm = np.array([[1.0], [0.0]])
     W = discrete_noise_covariance(A0, Gm, 3.0, 0.1)
     np.testing.assert_allclose(W, [[0.3, 0.0], [0.0, 0.0]], rtol=1e-14, atol=1e-16)
-    res = simulate_network(
-        A0,
-        np.array([[0.0], [1.0]]),
-        np.zeros((1, 2)),
-        RING3,
-        np.zeros((3, 2)),
-        T=0.1,
-        tau_range=(0.0, 0.1),
-        eta=0.9,
-        steps=1,
-        runs=2000,
-        seed=1,
-        G=Gm,
-        noise_intensity=3.0,
-    )
+    res = _one_noisy_step_from_rest(A0, np.array([[0.0], [1.0]]), RING3, Gm, 3.0, runs=2000)
     assert np.all(res.final[..., 1] == 0.0)  # no noise on the second coordinate
     # 6000 samples of N(0, 0.3): the sample variance is within 10 % (> 5 standard errors)
     assert abs(np.var(res.final[..., 0]) / 0.3 - 1.0) <= 0.1
@@ -1014,17 +997,9 @@ def test_noise_directions_down_to_1e_14_of_the_largest_are_kept() -> None:
     """The noise factor keeps eigen-directions of W_d above 1e-14 of the largest eigenvalue: with
     A = 0, W_d = T Q; Q = diag(1e-3, 1e-15) (ratio 1e-12) keeps the small direction, 1e-18 drops it."""
     A0 = np.zeros((2, 2))
-    kw = dict(T=0.1, tau_range=(0.0, 0.1), eta=0.9, steps=1, runs=50, seed=1, G=np.eye(2))
     for small, kept in ((1e-15, True), (1e-18, False)):
-        res = simulate_network(
-            A0,
-            np.eye(2),
-            np.zeros((2, 2)),
-            RING3,
-            np.zeros((3, 2)),
-            noise_intensity=np.diag([1e-3, small]),
-            **kw,
-        )  # type: ignore[arg-type]
+        Q = np.diag([1e-3, small])
+        res = _one_noisy_step_from_rest(A0, np.eye(2), RING3, np.eye(2), Q, runs=50)
         assert np.all(res.final[..., 0] != 0.0)
         second = res.final[..., 1]
         if kept:  # 150 samples of N(0, 1e-16): all of them within 6 sigma and not all zero
