@@ -504,8 +504,9 @@ def render_html(doc: dict[str, Any]) -> str:
         "<style>body{font-family:sans-serif;max-width:70em;margin:2em auto}td,th{padding:2px 8px}"
         "tr.group{background:#eef}pre{background:#f6f6f6;padding:4px;overflow-x:auto}</style></head><body>"
         f"<h1>Mutation testing ({e(doc['tool'])})</h1>"
-        f"<p>Overall kill rate <b>{_rate(ov['kill_rate'])}</b> over {ov['mutants']} mutants "
-        "(kill rate = (killed + timeout) / (mutants - equivalent)); hypothesis profile "
+        f"<p>Pooled over the {ov['mutants']} mutants run: kill rate <b>{_rate(ov['kill_rate'])}</b> "
+        "(not weighted by module size: the targets below are; kill rate = (killed + timeout) / "
+        "(mutants - equivalent)); hypothesis profile "
         f"<code>{e(doc['profile'])}</code>. Regenerate with <code>nox -s mutants</code>.</p>"
         + ttable
         + "<h2>Per group and file</h2><table><tr><th>group</th><th>file</th><th>mutants</th><th>killed</th><th>timeout</th>"

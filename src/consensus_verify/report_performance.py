@@ -48,6 +48,14 @@ def find_benchmarks(out_dir: str | Path, root: str | Path | None = None) -> list
     return [] if reports is None else sorted(reports.glob(_PATTERN))
 
 
+def _short_commit(commit: str) -> str:
+    """A commit id shortened to 10 hex digits (keeping a ``-dirty`` mark); any other text as is."""
+    head, dirty, _ = commit.partition("-dirty")
+    if head and all(c in "0123456789abcdef" for c in head):
+        return head[:10] + dirty
+    return commit
+
+
 def _read_json(p: Path) -> Any:
     """The JSON in ``p``; ``ValueError`` naming the file if it is not valid JSON."""
     try:
@@ -108,7 +116,7 @@ def load_mutants(path: str | Path | None) -> dict[str, Any] | None:
                 "interval": g.get("interval"),
                 "sample": g.get("sample"),
                 "complete": g.get("complete"),
-                "commit": (g.get("commit") or "")[:10],
+                "commit": _short_commit(g.get("commit") or ""),
                 "date": g.get("date"),
             }
         )
