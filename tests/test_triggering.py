@@ -312,14 +312,7 @@ def test_zeno_bound_constants_follow_eq_46_to_49() -> None:
 
 def test_zeno_ratios_on_a_hand_made_event_sequence() -> None:
     """ratios() divides each inter-event time by the (49) bound at the interval's end."""
-    zb = ZenoBound(
-        form="corrected",
-        W0=1.0,
-        X0=1.0,
-        What0=np.ones(2),
-        amplitude=np.array([0.1, 0.2]),
-        rate=np.array([0.5, 0.0]),
-    )
+    zb = _hand_bound(rate=(0.5, 0.0))
     times = [np.array([0.0, 0.5, 2.0]), np.array([0.0, 0.1])]
     r = zb.ratios(times)
     np.testing.assert_allclose(r[0], [0.5 / (0.1 * math.exp(-0.25)), 1.5 / (0.1 * math.exp(-1.0))])
@@ -674,14 +667,15 @@ def test_zeta_residual_boundary(weight: float) -> None:
 # ---------------------------------------------------------------------------
 
 
-def _hand_bound() -> ZenoBound:
+def _hand_bound(rate: tuple[float, float] = (0.5, 0.25)) -> ZenoBound:
+    """A two-agent corrected bound with amplitudes 0.1, 0.2 and the given decay rates."""
     return ZenoBound(
         form="corrected",
         W0=1.0,
         X0=1.0,
         What0=np.ones(2),
         amplitude=np.array([0.1, 0.2]),
-        rate=np.array([0.5, 0.25]),
+        rate=np.array(rate),
     )
 
 
